@@ -1,0 +1,50 @@
+# gaitstudio: two commands on a fresh clone.
+#   make studio  — set up .venv (only if missing or stale) and launch the studio on http://127.0.0.1:8080
+#   make test    — the same set-up (plus Chromium for the browser tests) and the whole suite
+PYTHON ?= python3
+VENV := .venv
+BIN := $(VENV)/bin
+STAMP := $(VENV)/.installed
+HOST ?= 127.0.0.1
+PORT ?= 8080
+
+.PHONY: setup studio test lint format bench browser models clean
+
+$(STAMP): pyproject.toml
+	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --upgrade pip
+	$(BIN)/python -m pip install --quiet -e '.[dev]'
+	@touch $(STAMP)
+
+setup: $(STAMP)
+
+# Debian's chromium for the browser tests (playwright's own download does not work here).
+browser:
+	@if [ -x /usr/bin/chromium ]; then :; \
+	elif [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null; then \
+	  echo "installing Debian's chromium for the browser tests"; \
+	  apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null; \
+	else echo "warning: /usr/bin/chromium missing and not root on Debian: browser tests will be skipped"; fi
+
+studio: setup
+	$(BIN)/gaitstudio serve --host $(HOST) --port $(PORT) --demo
+
+lint: setup
+	$(BIN)/ruff check .
+	$(BIN)/ruff format --check .
+
+format: setup
+	$(BIN)/ruff format .
+	$(BIN)/ruff check --fix .
+
+test: setup browser lint
+	$(BIN)/python -m pytest -q
+
+bench: setup
+	$(BIN)/python -m tests.bench
+
+models: setup
+	$(BIN)/gaitstudio models generate
+
+clean:
+	rm -rf $(VENV) .pytest_cache .ruff_cache

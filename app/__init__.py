@@ -1,0 +1,1 @@
+"""The `gaitstudio` command."""

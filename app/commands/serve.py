@@ -1,0 +1,24 @@
+"""`gaitstudio serve`: the browser studio."""
+
+from __future__ import annotations
+
+import argparse
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    """Add `serve` to the command line."""
+    p = sub.add_parser("serve", help="run the browser studio")
+    p.add_argument("--host", default="127.0.0.1", help="bind address (default loopback only)")
+    p.add_argument("--port", type=int, default=8080, help="port (0 picks a free one)")
+    p.add_argument("--robot", default="khr1-21", help="robot variant")
+    p.add_argument("--demo", action="store_true", help="open the demo motion")
+    p.add_argument("motion", nargs="?", help="motion file to open")
+    p.set_defaults(func=cmd_serve)
+
+
+def cmd_serve(args: argparse.Namespace) -> int:
+    """Serve the studio until interrupted."""
+    from studio.app import serve_forever
+
+    serve_forever(args.host, args.port, args.robot)
+    return 0

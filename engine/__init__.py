@@ -1,0 +1,1 @@
+"""gaitstudio's headless core: robot models, motions, simulation, the norm χ and the enhancer."""

@@ -1,0 +1,31 @@
+"""The exception tree: one root, one subclass per subsystem."""
+
+from __future__ import annotations
+
+
+class StudioError(Exception):
+    """Root of every error gaitstudio raises on purpose (bad input, impossible settings)."""
+
+
+class ModelError(StudioError):
+    """A robot description is missing, malformed or inconsistent."""
+
+
+class MotionError(StudioError):
+    """A motion (keyframes Θ, intervals τ, support u) is invalid."""
+
+
+class SimulationError(StudioError):
+    """The dynamic model could not be run as asked."""
+
+
+class EnhanceError(StudioError):
+    """The enhancer's settings are invalid."""
+
+
+class JobError(StudioError):
+    """The job store or a worker refused an operation."""
+
+
+class FormatError(StudioError):
+    """A keyframe file (native or a robot board's) could not be read or written."""

@@ -1,0 +1,82 @@
+"""The motion: keyframes Θ, intervals τ, support segments u, and the board's interpolation.
+
+A motion of K phases has K+1 keyframes. Keyframe 0 is the start pose; phase k (1…K) runs from
+keyframe k−1 to keyframe k over ``tau[k-1]`` seconds with segment ``support[k-1]`` unyielding.
+
+.. math::
+    t_k = \\sum_{i \\le k} \\tau_i, \\qquad
+    \\theta(t) = \\Theta_{k-1} + \\frac{t - t_{k-1}}{\\tau_k} (\\Theta_k - \\Theta_{k-1})
+    \\quad (t_{k-1} \\le t \\le t_k,\\ n = 1)
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from engine.errors import MotionError
+
+LINEAR, CUBIC = 1, 3
+
+
+@dataclass(frozen=True)
+class Motion:
+    """A keyframe motion of one robot.
+
+    Attributes:
+        robot: robot variant name, e.g. ``khr1-21``.
+        joints: joint names (J,) in the order of theta's columns.
+        theta: keyframe servo angles (K+1, J) [rad]; row 0 is the start pose.
+        tau: interval lengths (K,) [s]; tau[k-1] ends at keyframe k.
+        support: unyielding segment name per phase (K,).
+        order: interpolation order n, 1 (linear, the board's) or 3 (cubic).
+    """
+
+    robot: str
+    joints: tuple[str, ...]
+    theta: np.ndarray
+    tau: np.ndarray
+    support: tuple[str, ...]
+    order: int = LINEAR
+    name: str = ""
+    meta: dict = field(default_factory=dict, compare=False)
+
+    def __post_init__(self) -> None:
+        theta = np.array(self.theta, dtype=float)
+        tau = np.array(self.tau, dtype=float).reshape(-1)
+        if theta.ndim != 2 or theta.shape[1] != len(self.joints):
+            raise MotionError(f"theta must be (K+1, {len(self.joints)}), got {theta.shape}")
+        if theta.shape[0] != tau.shape[0] + 1 or len(self.support) != tau.shape[0]:
+            raise MotionError(
+                f"{theta.shape[0]} keyframes need {theta.shape[0] - 1} intervals and supports, "
+                f"got tau {tau.shape[0]} and support {len(self.support)}"
+            )
+        if self.order not in (LINEAR, CUBIC):
+            raise MotionError(f"interpolation order must be 1 or 3, got {self.order}")
+        theta.setflags(write=False)
+        tau.setflags(write=False)
+        object.__setattr__(self, "theta", theta)
+        object.__setattr__(self, "tau", tau)
+        object.__setattr__(self, "joints", tuple(self.joints))
+        object.__setattr__(self, "support", tuple(self.support))
+
+    @property
+    def n_phases(self) -> int:
+        """K, the number of phases (intervals)."""
+        return int(self.tau.shape[0])
+
+    @property
+    def n_joints(self) -> int:
+        """J, the number of servo joints."""
+        return len(self.joints)
+
+    @property
+    def times(self) -> np.ndarray:
+        """Keyframe times t_0 = 0 … t_K (K+1,) [s]."""
+        return np.concatenate([[0.0], np.cumsum(self.tau)])
+
+    @property
+    def duration(self) -> float:
+        """Total duration T = t_K [s]."""
+        return float(np.sum(self.tau))

@@ -1,0 +1,23 @@
+"""Visual meshes of the segments, built with trimesh from the description's boxes."""
+
+from __future__ import annotations
+
+import trimesh
+
+from engine.robot.description import RobotDescription
+
+
+def box_mesh_stl(size: tuple[float, ...], pos: tuple[float, ...]) -> bytes:
+    """A binary STL of a box of extents ``size`` (3,) [m] centred at ``pos`` (3,) [m]."""
+    box = trimesh.creation.box(extents=size)
+    box.apply_translation(pos)
+    return box.export(file_type="stl")
+
+
+def mesh_files(desc: RobotDescription) -> dict[str, bytes]:
+    """Every visual mesh of ``desc`` by file name: one per table segment, in its own frame."""
+    return {
+        f"{box.source}.stl": box_mesh_stl(box.size, box.pos)
+        for seg in desc.segments
+        for box in seg.boxes
+    }

@@ -1,0 +1,226 @@
+"""The loaded robot: joint table, MuJoCo model, Pinocchio model, segments and forward kinematics."""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass, field
+from functools import cached_property
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import pinocchio as pin
+
+from engine.errors import ModelError
+from engine.robot.description import RobotDescription, load_description
+from engine.robot.mjcf import ROOT_JOINT
+from engine.robot.registry import ModelEntry, find_model
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class JointTable:
+    """The servo joints in model order: names (J,), limits and home (J,) [rad], channel map."""
+
+    names: tuple[str, ...]
+    lower: np.ndarray
+    upper: np.ndarray
+    home: np.ndarray
+    channels: tuple[int, ...]
+    signs: tuple[int, ...]
+    offsets_deg: tuple[float, ...]
+
+    def index(self, name: str) -> int:
+        """The position of joint ``name`` in the model order."""
+        try:
+            return self.names.index(name)
+        except ValueError:
+            raise ModelError(f"unknown joint {name!r}; joints: {list(self.names)}") from None
+
+
+@dataclass(frozen=True, eq=False)
+class Robot:
+    """One robot variant, loaded: everything the engine needs, read-only after construction."""
+
+    description: RobotDescription
+    entry: ModelEntry
+    mj_model: mujoco.MjModel = field(repr=False)
+    pin_model: pin.Model = field(repr=False)
+
+    @property
+    def name(self) -> str:
+        """The variant name, e.g. ``khr1-21``."""
+        return self.description.name
+
+    @cached_property
+    def joints(self) -> JointTable:
+        """The joint table in model order."""
+        js = self.description.joints
+        arr = np.array
+        return JointTable(
+            names=tuple(j.name for j in js),
+            lower=_ro(arr([j.lower for j in js])),
+            upper=_ro(arr([j.upper for j in js])),
+            home=_ro(arr([j.home for j in js])),
+            channels=tuple(j.channel for j in js),
+            signs=tuple(j.sign for j in js),
+            offsets_deg=tuple(j.offset_deg for j in js),
+        )
+
+    @property
+    def n_joints(self) -> int:
+        """J, the number of servo joints."""
+        return len(self.description.joints)
+
+    @property
+    def segment_names(self) -> list[str]:
+        """The J+1 segment names, fixed order: trunk first, segment j+1 is joint j's child."""
+        return self.description.segment_names
+
+    def segment_index(self, name: str) -> int:
+        """The position of segment ``name`` in the fixed order."""
+        names = self.segment_names
+        if name not in names:
+            raise ModelError(f"unknown segment {name!r}; segments: {names}")
+        return names.index(name)
+
+    @cached_property
+    def mj_body_ids(self) -> np.ndarray:
+        """MuJoCo body id of each segment (J+1,)."""
+        return _ro(np.array([self.mj_model.body(n).id for n in self.segment_names]))
+
+    @cached_property
+    def mj_qpos_adr(self) -> np.ndarray:
+        """MuJoCo qpos address of each servo joint (J,)."""
+        return _ro(np.array([self.mj_model.joint(n).qposadr[0] for n in self.joints.names]))
+
+    @cached_property
+    def mj_actuator_ids(self) -> np.ndarray:
+        """MuJoCo actuator id of each servo joint (J,)."""
+        return _ro(np.array([self.mj_model.actuator(n).id for n in self.joints.names]))
+
+    @cached_property
+    def sole_frames(self) -> dict[str, tuple[str, np.ndarray]]:
+        """Sole frames: name → (segment, position (3,) [m] in that segment's frame)."""
+        return {f.name: (f.segment, np.array(f.pos)) for f in self.description.frames}
+
+    def home_qpos(self) -> np.ndarray:
+        """MuJoCo qpos (7+J,) of the home pose standing on the floor: [x y z qw qx qy qz, q]."""
+        key = self.mj_model.key("home")
+        return key.qpos.copy()
+
+    # --- forward kinematics ------------------------------------------------------------------
+
+    def segment_poses(self, q: np.ndarray, T_world_trunk: np.ndarray | None = None) -> np.ndarray:
+        """World poses of all segments, vectorised over samples.
+
+        Args:
+            q: joint angles (N, J) [rad] (or (J,)).
+            T_world_trunk: trunk poses (N, 4, 4) (or (4, 4)); identity if None.
+
+        Returns:
+            Ts_world_segment (N, J+1, 4, 4) (or (J+1, 4, 4) for a single sample).
+        """
+        q = np.asarray(q, dtype=float)
+        single = q.ndim == 1
+        q = np.atleast_2d(q)
+        n, nj = q.shape
+        if nj != self.n_joints:
+            raise ValueError(f"q has {nj} joints, the robot {self.name} has {self.n_joints}")
+        T0 = np.eye(4) if T_world_trunk is None else np.asarray(T_world_trunk, dtype=float)
+        T0 = np.broadcast_to(T0, (n, 4, 4))
+        out = np.empty((n, nj + 1, 4, 4))
+        out[:, 0] = T0
+        index = {name: i for i, name in enumerate(self.segment_names)}
+        for j, spec in enumerate(self.description.joints):
+            local = _rotations(np.array(spec.axis), q[:, j])  # (N, 4, 4)
+            local[:, :3, 3] = spec.pos
+            out[:, j + 1] = out[:, index[spec.parent]] @ local
+        return out[0] if single else out
+
+    def fk_mujoco(self, qpos: np.ndarray) -> np.ndarray:
+        """World poses (J+1, 4, 4) of the segments from MuJoCo for one qpos (7+J,)."""
+        data = mujoco.MjData(self.mj_model)
+        data.qpos[:] = qpos
+        mujoco.mj_kinematics(self.mj_model, data)
+        T = np.tile(np.eye(4), (self.n_joints + 1, 1, 1))
+        T[:, :3, 3] = data.xpos[self.mj_body_ids]
+        T[:, :3, :3] = data.xmat[self.mj_body_ids].reshape(-1, 3, 3)
+        return T
+
+    def fk_pinocchio(self, qpos: np.ndarray) -> np.ndarray:
+        """World poses (J+1, 4, 4) of the segments from Pinocchio for one MuJoCo-ordered qpos."""
+        data = self.pin_model.createData()
+        pin.framesForwardKinematics(self.pin_model, data, self.mujoco_to_pinocchio(qpos))
+        return np.array([data.oMf[i].homogeneous for i in self._pin_frame_ids])
+
+    def mujoco_to_pinocchio(self, qpos: np.ndarray) -> np.ndarray:
+        """Convert a MuJoCo qpos [x y z qw qx qy qz, q] to Pinocchio's [x y z qx qy qz qw, q]."""
+        q = np.empty(self.pin_model.nq)
+        q[:3] = qpos[:3]
+        q[3:7] = (qpos[4], qpos[5], qpos[6], qpos[3])
+        for j, name in enumerate(self.joints.names):
+            q[self.pin_model.joints[self.pin_model.getJointId(name)].idx_q] = qpos[7 + j]
+        return q
+
+    @cached_property
+    def _pin_frame_ids(self) -> list[int]:
+        return [self.pin_model.getFrameId(n, pin.BODY) for n in self.segment_names]
+
+    def placo_robot(self):  # -> placo.HumanoidRobot (placo imported lazily: it is slow to load)
+        """A fresh placo HumanoidRobot of this variant (not thread-safe: one per user)."""
+        import placo
+
+        return placo.HumanoidRobot(str(self.entry.urdf))
+
+
+def load_robot(name_or_path: str | Path = "khr1-21", variant: str | None = None) -> Robot:
+    """Load a robot by shipped variant name (``khr1``, ``khr1-21``) or description-table path."""
+    entry = find_model(name_or_path, variant)
+    desc = load_description(entry.table, entry.name)
+    for path in (entry.mjcf, entry.urdf):
+        if not path.is_file():
+            raise ModelError(
+                f"{path}: generated model file not found (run `gaitstudio models generate`)"
+            )
+    try:
+        mj_model = mujoco.MjModel.from_xml_path(str(entry.mjcf))
+    except ValueError as e:
+        raise ModelError(f"{entry.mjcf}: MuJoCo could not load it: {e}") from e
+    try:
+        pin_model = pin.buildModelFromUrdf(str(entry.urdf), pin.JointModelFreeFlyer())
+    except (ValueError, RuntimeError) as e:
+        raise ModelError(f"{entry.urdf}: Pinocchio could not load it: {e}") from e
+    _check_consistent(desc, entry, mj_model, pin_model)
+    return Robot(desc, entry, mj_model, pin_model)
+
+
+def _check_consistent(desc: RobotDescription, entry: ModelEntry, mj, pm) -> None:
+    """Refuse generated files that no longer match the table (stale or hand-edited)."""
+    mj_joints = [mj.joint(i).name for i in range(mj.njnt) if mj.joint(i).name != ROOT_JOINT]
+    if mj_joints != desc.joint_names:
+        raise ModelError(
+            f"{entry.mjcf}: joints {mj_joints} differ from {entry.table}'s {desc.joint_names}; "
+            "regenerate with `gaitstudio models generate`"
+        )
+    pin_joints = [n for n in pm.names[1:] if n != "root_joint"]
+    if sorted(pin_joints) != sorted(desc.joint_names):
+        raise ModelError(
+            f"{entry.urdf}: joints {pin_joints} differ from {entry.table}'s {desc.joint_names}"
+        )
+
+
+def _rotations(axis: np.ndarray, angles: np.ndarray) -> np.ndarray:
+    """Homogeneous rotations (N, 4, 4) about unit ``axis`` (3,) by ``angles`` (N,) [rad]."""
+    K = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
+    s, c = np.sin(angles)[:, None, None], np.cos(angles)[:, None, None]
+    out = np.zeros((len(angles), 4, 4))
+    out[:, :3, :3] = np.eye(3) + s * K + (1 - c) * (K @ K)
+    out[:, 3, 3] = 1.0
+    return out
+
+
+def _ro(a: np.ndarray) -> np.ndarray:
+    a.setflags(write=False)
+    return a

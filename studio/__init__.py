@@ -1,0 +1,1 @@
+"""The browser studio (viser) over the engine: GUI state only, never physics."""

@@ -1,0 +1,61 @@
+"""Draws a robot in a viser scene from the engine's segment poses."""
+
+from __future__ import annotations
+
+import numpy as np
+import trimesh
+import viser
+
+from engine.robot import Robot
+
+
+class RobotView:
+    """The robot's segment meshes as viser scene nodes under ``root``; ``show`` poses them."""
+
+    def __init__(
+        self,
+        server: viser.ViserServer,
+        robot: Robot,
+        root: str = "/robot",
+        color: tuple[int, int, int] = (70, 90, 120),
+        opacity: float | None = None,
+    ) -> None:
+        self._server = server
+        self._robot = robot
+        self._frames = []
+        mesh_dir = robot.entry.table.parent / "meshes"
+        for seg in robot.description.segments:
+            frame = server.scene.add_frame(f"{root}/{seg.name}", show_axes=False)
+            for k, box in enumerate(seg.boxes):
+                mesh = trimesh.load_mesh(mesh_dir / f"{box.source}.stl")
+                mesh.apply_translation(box.offset)
+                server.scene.add_mesh_simple(
+                    f"{root}/{seg.name}/mesh{k}",
+                    vertices=np.asarray(mesh.vertices, dtype=np.float32),
+                    faces=np.asarray(mesh.faces, dtype=np.uint32),
+                    color=color,
+                    opacity=opacity,
+                )
+            self._frames.append(frame)
+
+    def show(self, Ts_world_segment: np.ndarray) -> None:
+        """Pose every segment: ``Ts_world_segment`` (J+1, 4, 4) in world coordinates [m]."""
+        with self._server.atomic():
+            for frame, T in zip(self._frames, Ts_world_segment, strict=True):
+                frame.position = T[:3, 3]
+                frame.wxyz = _wxyz(T[:3, :3])
+
+    def show_qpos(self, qpos: np.ndarray) -> None:
+        """Pose the robot from a MuJoCo-ordered qpos (7+J,)."""
+        T0 = np.eye(4)
+        T0[:3, 3] = qpos[:3]
+        T0[:3, :3] = _matrix(qpos[3:7])
+        self.show(self._robot.segment_poses(qpos[7:], T0))
+
+
+def _wxyz(R: np.ndarray) -> np.ndarray:
+    return viser.transforms.SO3.from_matrix(R).wxyz
+
+
+def _matrix(wxyz: np.ndarray) -> np.ndarray:
+    return viser.transforms.SO3(np.asarray(wxyz, dtype=float)).as_matrix()
