@@ -80,3 +80,25 @@ class Motion:
     def duration(self) -> float:
         """Total duration T = t_K [s]."""
         return float(np.sum(self.tau))
+
+
+def phase_of(motion: Motion, times: np.ndarray) -> np.ndarray:
+    """Phase index k−1 (0…K−1) containing each time (N,) [s]; times past T map to the last."""
+    t = np.asarray(times, dtype=float)
+    return np.clip(np.searchsorted(motion.times, t, side="right") - 1, 0, motion.n_phases - 1)
+
+
+def interpolate(motion: Motion, times: np.ndarray) -> np.ndarray:
+    """Servo angles (N, J) [rad] the board commands at ``times`` (N,) [s] (held after T).
+
+    Order 1 is linear within each phase; order 3 is the cubic with zero speed at both keyframes,
+    3s² − 2s³, so every keyframe is hit exactly in both cases.
+    """
+    t = np.asarray(times, dtype=float)
+    k = phase_of(motion, t)
+    t0 = motion.times[k]
+    s = np.clip((t - t0) / motion.tau[k], 0.0, 1.0)
+    if motion.order == CUBIC:
+        s = s * s * (3.0 - 2.0 * s)
+    a, b = motion.theta[k], motion.theta[k + 1]
+    return a + s[:, None] * (b - a)
