@@ -1,8 +1,9 @@
 """Robot models: the description table, its generated MJCF/URDF, and the loaded robot object."""
 
-from engine.robot.description import JointSpec, RobotDescription, SegmentSpec, load_description
+from engine.robot.description import JointSpec, RobotDescription, SegmentSpec
 from engine.robot.registry import ModelEntry, find_model, shipped_models
 from engine.robot.robot import Robot, load_robot
+from engine.robot.table import load_description
 
 __all__ = [
     "JointSpec",

@@ -5,9 +5,9 @@ from __future__ import annotations
 import logging
 from pathlib import Path
 
-from engine.robot.description import list_variants, load_description
 from engine.robot.meshes import mesh_files
 from engine.robot.mjcf import build_mjcf
+from engine.robot.table import list_variants, load_description
 from engine.robot.urdf import build_urdf
 
 log = logging.getLogger(__name__)

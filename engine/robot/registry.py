@@ -6,7 +6,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from engine.errors import ModelError
-from engine.robot.description import list_variants
+from engine.robot.table import list_variants
 
 MODELS_DIR = Path(__file__).resolve().parents[2] / "models"
 

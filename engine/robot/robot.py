@@ -12,9 +12,10 @@ import numpy as np
 import pinocchio as pin
 
 from engine.errors import ModelError
-from engine.robot.description import RobotDescription, load_description
+from engine.robot.description import RobotDescription
 from engine.robot.mjcf import ROOT_JOINT
 from engine.robot.registry import ModelEntry, find_model
+from engine.robot.table import load_description
 
 log = logging.getLogger(__name__)
 
