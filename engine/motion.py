@@ -12,10 +12,14 @@ keyframe k−1 to keyframe k over ``tau[k-1]`` seconds with segment ``support[k-
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from engine.errors import MotionError
+
+if TYPE_CHECKING:
+    from engine.robot import Robot
 
 LINEAR, CUBIC = 1, 3
 
@@ -61,6 +65,18 @@ class Motion:
         object.__setattr__(self, "joints", tuple(self.joints))
         object.__setattr__(self, "support", tuple(self.support))
 
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, Motion):
+            return NotImplemented
+        return (
+            (self.robot, self.joints, self.support, self.order, self.name)
+            == (other.robot, other.joints, other.support, other.order, other.name)
+            and np.array_equal(self.theta, other.theta)
+            and np.array_equal(self.tau, other.tau)
+        )
+
+    __hash__ = None  # arrays inside: not hashable
+
     @property
     def n_phases(self) -> int:
         """K, the number of phases (intervals)."""
@@ -102,3 +118,76 @@ def interpolate(motion: Motion, times: np.ndarray) -> np.ndarray:
         s = s * s * (3.0 - 2.0 * s)
     a, b = motion.theta[k], motion.theta[k + 1]
     return a + s[:, None] * (b - a)
+
+
+LIMIT_TOLERANCE = 1e-9  # [rad] slack on joint limits, for degree ↔ radian round trips
+
+
+def validate_motion(motion: Motion, robot: Robot) -> None:
+    """Raise MotionError naming keyframe, joint and value if ``motion`` cannot run on ``robot``.
+
+    Checks: robot variant, joint count/names/order, finite angles inside the joint limits
+    (robot.joints.lower/upper [rad], ±1e-9 rad), finite τ > 0 [s], known support segments.
+    Every problem found is listed, the first one first.
+    """
+    if motion.robot != robot.name:
+        raise MotionError(f"motion is for robot {motion.robot!r}, not {robot.name!r}")
+    _check_joints(motion, robot)
+    problems = _angle_problems(motion, robot) + _phase_problems(motion, robot)
+    if problems:
+        more = f" (and {len(problems) - 10} more)" if len(problems) > 10 else ""
+        raise MotionError("; ".join(problems[:10]) + more)
+
+
+def _check_joints(motion: Motion, robot: Robot) -> None:
+    """Joint names must be robot.joints.names, in that order."""
+    expected, got = tuple(robot.joints.names), tuple(motion.joints)
+    if got == expected:
+        return
+    if len(got) != len(expected):
+        raise MotionError(
+            f"motion has {len(got)} joints, robot {robot.name} has {len(expected)}: "
+            f"missing {[j for j in expected if j not in got]}, "
+            f"unknown {[j for j in got if j not in expected]}"
+        )
+    unknown = [j for j in got if j not in expected]
+    if unknown:
+        raise MotionError(
+            f"unknown joint {unknown[0]!r} for robot {robot.name}; joints: {list(expected)}"
+        )
+    i = next(i for i, (a, b) in enumerate(zip(got, expected, strict=True)) if a != b)
+    raise MotionError(
+        f"joint order differs from robot {robot.name}'s at column {i}: "
+        f"{got[i]!r} where {expected[i]!r} belongs"
+    )
+
+
+def _angle_problems(motion: Motion, robot: Robot) -> list[str]:
+    """One message per non-finite or out-of-limit keyframe angle."""
+    out = []
+    lower, upper = robot.joints.lower, robot.joints.upper
+    for k, j in zip(*np.nonzero(~np.isfinite(motion.theta)), strict=True):
+        out.append(
+            f"keyframe {k}, joint {motion.joints[j]}: angle {motion.theta[k, j]} is not finite"
+        )
+    bad = (motion.theta < lower - LIMIT_TOLERANCE) | (motion.theta > upper + LIMIT_TOLERANCE)
+    for k, j in zip(*np.nonzero(bad), strict=True):
+        out.append(
+            f"keyframe {k}, joint {motion.joints[j]}: angle {np.degrees(motion.theta[k, j]):.4g}° "
+            f"({motion.theta[k, j]:.6g} rad) outside its limits "
+            f"[{np.degrees(lower[j]):.4g}°, {np.degrees(upper[j]):.4g}°]"
+        )
+    return out
+
+
+def _phase_problems(motion: Motion, robot: Robot) -> list[str]:
+    """One message per bad interval τ or unknown support segment (keyframe k = end of phase k)."""
+    out = []
+    segments = robot.segment_names
+    for k in range(1, motion.n_phases + 1):
+        tau, support = motion.tau[k - 1], motion.support[k - 1]
+        if not (np.isfinite(tau) and tau > 0):
+            out.append(f"keyframe {k}: tau {tau} s must be finite and > 0")
+        if support not in segments:
+            out.append(f"keyframe {k}: unknown support segment {support!r}; segments: {segments}")
+    return out
