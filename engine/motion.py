@@ -117,7 +117,8 @@ def interpolate(motion: Motion, times: np.ndarray) -> np.ndarray:
     if motion.order == CUBIC:
         s = s * s * (3.0 - 2.0 * s)
     a, b = motion.theta[k], motion.theta[k + 1]
-    return a + s[:, None] * (b - a)
+    s = s[:, None]
+    return np.where(s < 1.0, a + s * (b - a), b)  # exact at both keyframes and where a = b
 
 
 LIMIT_TOLERANCE = 1e-9  # [rad] slack on joint limits, for degree ↔ radian round trips

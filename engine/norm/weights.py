@@ -56,6 +56,13 @@ class Weights:
         object.__setattr__(self, "w", w)
         object.__setattr__(self, "segments", segments)
 
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, Weights):
+            return NotImplemented
+        return self.segments == other.segments and np.array_equal(self.w, other.w)
+
+    __hash__ = None  # an array inside: not hashable
+
     @classmethod
     def uniform(
         cls,
