@@ -114,6 +114,7 @@ def interpolate(motion: Motion, times: np.ndarray) -> np.ndarray:
     k = phase_of(motion, t)
     t0 = motion.times[k]
     s = np.clip((t - t0) / motion.tau[k], 0.0, 1.0)
+    s[t >= motion.times[k + 1]] = 1.0  # exact at t_k despite rounding in the cumulative sum
     if motion.order == CUBIC:
         s = s * s * (3.0 - 2.0 * s)
     a, b = motion.theta[k], motion.theta[k + 1]
@@ -129,12 +130,13 @@ def validate_motion(motion: Motion, robot: Robot) -> None:
 
     Checks: robot variant, joint count/names/order, finite angles inside the joint limits
     (robot.joints.lower/upper [rad], ±1e-9 rad), finite τ > 0 [s], known support segments.
-    Every problem found is listed, the first one first.
+    Every problem found is listed, in keyframe order.
     """
     if motion.robot != robot.name:
         raise MotionError(f"motion is for robot {motion.robot!r}, not {robot.name!r}")
     _check_joints(motion, robot)
-    problems = _angle_problems(motion, robot) + _phase_problems(motion, robot)
+    found = _angle_problems(motion, robot) + _phase_problems(motion, robot)
+    problems = [text for _, text in sorted(found, key=lambda p: p[0])]
     if problems:
         more = f" (and {len(problems) - 10} more)" if len(problems) > 10 else ""
         raise MotionError("; ".join(problems[:10]) + more)
@@ -163,32 +165,33 @@ def _check_joints(motion: Motion, robot: Robot) -> None:
     )
 
 
-def _angle_problems(motion: Motion, robot: Robot) -> list[str]:
-    """One message per non-finite or out-of-limit keyframe angle."""
+def _angle_problems(motion: Motion, robot: Robot) -> list[tuple[int, str]]:
+    """(keyframe, message) per non-finite or out-of-limit keyframe angle."""
     out = []
     lower, upper = robot.joints.lower, robot.joints.upper
-    for k, j in zip(*np.nonzero(~np.isfinite(motion.theta)), strict=True):
-        out.append(
-            f"keyframe {k}, joint {motion.joints[j]}: angle {motion.theta[k, j]} is not finite"
-        )
-    bad = (motion.theta < lower - LIMIT_TOLERANCE) | (motion.theta > upper + LIMIT_TOLERANCE)
+    theta, names = motion.theta, motion.joints
+    for k, j in zip(*np.nonzero(~np.isfinite(theta)), strict=True):
+        out.append((int(k), f"keyframe {k}, joint {names[j]}: angle {theta[k, j]} is not finite"))
+    bad = (theta < lower - LIMIT_TOLERANCE) | (theta > upper + LIMIT_TOLERANCE)
     for k, j in zip(*np.nonzero(bad), strict=True):
-        out.append(
-            f"keyframe {k}, joint {motion.joints[j]}: angle {np.degrees(motion.theta[k, j]):.4g}° "
-            f"({motion.theta[k, j]:.6g} rad) outside its limits "
-            f"[{np.degrees(lower[j]):.4g}°, {np.degrees(upper[j]):.4g}°]"
+        deg, lo, hi = np.degrees([theta[k, j], lower[j], upper[j]])
+        text = (
+            f"keyframe {k}, joint {names[j]}: angle {deg:.4g}° ({theta[k, j]:.6g} rad) "
+            f"outside its limits [{lo:.4g}°, {hi:.4g}°]"
         )
+        out.append((int(k), text))
     return out
 
 
-def _phase_problems(motion: Motion, robot: Robot) -> list[str]:
-    """One message per bad interval τ or unknown support segment (keyframe k = end of phase k)."""
+def _phase_problems(motion: Motion, robot: Robot) -> list[tuple[int, str]]:
+    """(keyframe, message) per bad interval τ or unknown support (keyframe k ends phase k)."""
     out = []
     segments = robot.segment_names
     for k in range(1, motion.n_phases + 1):
         tau, support = motion.tau[k - 1], motion.support[k - 1]
         if not (np.isfinite(tau) and tau > 0):
-            out.append(f"keyframe {k}: tau {tau} s must be finite and > 0")
+            out.append((k, f"keyframe {k}: tau {tau} s must be finite and > 0"))
         if support not in segments:
-            out.append(f"keyframe {k}: unknown support segment {support!r}; segments: {segments}")
+            text = f"keyframe {k}: unknown support segment {support!r}; segments: {segments}"
+            out.append((k, text))
     return out
