@@ -1,16 +1,25 @@
 """Kinematics over the robot's forward kinematics: placement, reference Ψ_Kin, rotations."""
 
-from engine.kinematics.placement import initial_trunk_pose, sole_frame_of, sole_poses
+from engine.kinematics.placement import initial_qpos, initial_trunk_pose, sole_frame_of, sole_poses
 from engine.kinematics.reference import Reference, kinematic_reference, reference_grid
-from engine.kinematics.rotations import exp_so3, invert_transforms, log_so3, rotation_z, yaw_of
+from engine.kinematics.rotations import (
+    exp_so3,
+    invert_transforms,
+    log_so3,
+    quaternion_wxyz,
+    rotation_z,
+    yaw_of,
+)
 
 __all__ = [
     "Reference",
     "exp_so3",
+    "initial_qpos",
     "initial_trunk_pose",
     "invert_transforms",
     "kinematic_reference",
     "log_so3",
+    "quaternion_wxyz",
     "reference_grid",
     "rotation_z",
     "sole_frame_of",

@@ -22,7 +22,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from engine.errors import MotionError
-from engine.kinematics.rotations import invert_transforms
+from engine.kinematics.rotations import invert_transforms, quaternion_wxyz
 
 if TYPE_CHECKING:
     from engine.robot import Robot
@@ -72,3 +72,13 @@ def initial_trunk_pose(robot: Robot, q0: np.ndarray, support: str) -> np.ndarray
     mid_xy = np.mean([T[:2, 3] for T in T_world_sole.values()], axis=0)
     T_world_trunk[:2, 3] -= mid_xy
     return T_world_trunk
+
+
+def initial_qpos(robot: Robot, q0: np.ndarray, support: str) -> np.ndarray:
+    """MuJoCo qpos (7+J,) [x y z qw qx qy qz, q] at ``initial_trunk_pose``, joints ``q0`` [rad]."""
+    T_world_trunk = initial_trunk_pose(robot, q0, support)
+    qpos = np.empty(7 + robot.n_joints)
+    qpos[:3] = T_world_trunk[:3, 3]
+    qpos[3:7] = quaternion_wxyz(T_world_trunk[:3, :3])
+    qpos[7:] = np.asarray(q0, dtype=float)
+    return qpos

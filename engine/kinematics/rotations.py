@@ -89,3 +89,38 @@ def _log_near_pi(R: np.ndarray, vee: np.ndarray, cos: np.ndarray, theta: np.ndar
     axis = axis / np.linalg.norm(axis, axis=-1, keepdims=True)
     sign = np.where(np.einsum("...i,...i->...", axis, vee) < 0.0, -1.0, 1.0)
     return (sign * theta)[:, None] * axis
+
+
+def quaternion_wxyz(R: np.ndarray) -> np.ndarray:
+    """Unit quaternions (..., 4) [w x y z], w ≥ 0, of rotation matrices (..., 3, 3) (Shepperd)."""
+    R = np.asarray(R, dtype=float)
+    tr = R[..., 0, 0] + R[..., 1, 1] + R[..., 2, 2]
+    cand = np.stack([tr, R[..., 0, 0], R[..., 1, 1], R[..., 2, 2]], axis=-1)
+    best = np.argmax(cand, axis=-1)
+    q = np.empty(R.shape[:-2] + (4,))
+    # Each case divides by its own largest component, 4|q_i| ≥ 1, so none is ill-conditioned.
+    w = best == 0
+    q[w] = _quat_case(R[w], 0)
+    for i in (1, 2, 3):
+        m = best == i
+        q[m] = _quat_case(R[m], i)
+    q /= np.linalg.norm(q, axis=-1, keepdims=True)
+    return np.where(q[..., :1] < 0, -q, q)
+
+
+def _quat_case(R: np.ndarray, i: int) -> np.ndarray:
+    """Quaternions (M, 4) from rotations (M, 3, 3) whose component i (0 = w) is the largest."""
+    r = lambda a, b: R[:, a, b]  # noqa: E731
+    if i == 0:
+        s = 2.0 * np.sqrt(np.maximum(1.0 + r(0, 0) + r(1, 1) + r(2, 2), 1e-300))
+        return np.stack(
+            [s / 4, (r(2, 1) - r(1, 2)) / s, (r(0, 2) - r(2, 0)) / s, (r(1, 0) - r(0, 1)) / s], -1
+        )
+    a, b, c = (i - 1, i % 3, (i + 1) % 3)
+    s = 2.0 * np.sqrt(np.maximum(1.0 + r(a, a) - r(b, b) - r(c, c), 1e-300))
+    out = np.empty((R.shape[0], 4))
+    out[:, 0] = (r(c, b) - r(b, c)) / s
+    out[:, 1 + a] = s / 4
+    out[:, 1 + b] = (r(a, b) + r(b, a)) / s
+    out[:, 1 + c] = (r(a, c) + r(c, a)) / s
+    return out

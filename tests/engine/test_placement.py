@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from engine.errors import MotionError
-from engine.kinematics import initial_trunk_pose, sole_frame_of, sole_poses, yaw_of
+from engine.kinematics import initial_qpos, initial_trunk_pose, sole_frame_of, sole_poses, yaw_of
 from engine.robot import load_robot
 
 
@@ -75,3 +75,15 @@ def test_bad_support_or_angles_are_refused(robot):
         initial_trunk_pose(robot, q, "left_foot")
     with pytest.raises(MotionError, match="q0 must be"):
         initial_trunk_pose(robot, q[:-1], "left_foot")
+
+
+def test_initial_qpos_puts_mujoco_in_the_same_pose(robot):
+    q = robot.joints.home.copy()
+    q[robot.joints.index("left_hip_roll")] += np.radians(6.0)
+    q[robot.joints.index("right_ankle_roll")] -= np.radians(6.0)
+    q[robot.joints.index("left_shoulder_pitch")] += np.radians(30.0)
+    qpos = initial_qpos(robot, q, "right_foot")
+    assert qpos.shape == (7 + robot.n_joints,)
+    assert qpos[3] >= 0 and np.linalg.norm(qpos[3:7]) == pytest.approx(1.0, abs=1e-12)
+    expected = robot.segment_poses(q, initial_trunk_pose(robot, q, "right_foot"))
+    np.testing.assert_allclose(robot.fk_mujoco(qpos), expected, atol=1e-9)

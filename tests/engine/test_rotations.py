@@ -2,9 +2,17 @@
 
 from __future__ import annotations
 
+import mujoco
 import numpy as np
 
-from engine.kinematics.rotations import exp_so3, invert_transforms, log_so3, rotation_z, yaw_of
+from engine.kinematics.rotations import (
+    exp_so3,
+    invert_transforms,
+    log_so3,
+    quaternion_wxyz,
+    rotation_z,
+    yaw_of,
+)
 
 
 def random_axes(n: int, seed: int = 0) -> np.ndarray:
@@ -53,3 +61,15 @@ def test_invert_transforms_gives_the_identity_when_composed():
     np.testing.assert_allclose(
         invert_transforms(T) @ T, np.broadcast_to(np.eye(4), T.shape), atol=1e-13
     )
+
+
+def test_quaternions_rebuild_the_rotation_in_mujoco():
+    angles = np.concatenate([[0.0, 1e-9, np.pi - 1e-9, np.pi], np.linspace(0.1, 3.1, 40)])
+    v = (angles[:, None, None] * random_axes(6, seed=2)[None]).reshape(-1, 3)
+    R = exp_so3(v)
+    q = quaternion_wxyz(R)
+    assert np.all(q[:, 0] >= 0)
+    for qi, Ri in zip(q, R, strict=True):
+        m = np.zeros(9)
+        mujoco.mju_quat2Mat(m, qi)
+        np.testing.assert_allclose(m.reshape(3, 3), Ri, atol=1e-12)
