@@ -64,19 +64,31 @@ def log_so3(R: np.ndarray) -> np.ndarray:
     from the largest column of (R + Rᵀ)/2 − cos θ·I = (1 − cos θ) a aᵀ, its sign from the skew part.
     """
     R = np.asarray(R, dtype=float)
-    vee = 0.5 * np.stack(
-        [R[..., 2, 1] - R[..., 1, 2], R[..., 0, 2] - R[..., 2, 0], R[..., 1, 0] - R[..., 0, 1]],
-        axis=-1,
-    )
-    cos = np.clip(0.5 * (R[..., 0, 0] + R[..., 1, 1] + R[..., 2, 2] - 1.0), -1.0, 1.0)
-    sin = np.linalg.norm(vee, axis=-1)
-    theta = np.arctan2(sin, cos)
-    safe_sin = np.where(sin > 1e-12, sin, 1.0)
-    factor = np.where(sin > 1e-12, theta / safe_sin, 1.0 + theta**2 / 6.0)
-    out = factor[..., None] * vee
-    near_pi = cos < _NEAR_PI_COS
+    out = np.empty(R.shape[:-2] + (3,))
+    np.subtract(R[..., 2, 1], R[..., 1, 2], out=out[..., 0])  # 2 sin θ · a
+    np.subtract(R[..., 0, 2], R[..., 2, 0], out=out[..., 1])
+    np.subtract(R[..., 1, 0], R[..., 0, 1], out=out[..., 2])
+    cos2 = R[..., 0, 0] + R[..., 1, 1] + R[..., 2, 2] - 1.0  # 2 cos θ
+    sin2 = np.sqrt(np.einsum("...i,...i->...", out, out))  # 2 sin θ
+    theta = np.arctan2(sin2, cos2)
+    small = sin2 < 1e-12
+    factor = np.divide(theta, sin2, out=np.full_like(theta, 0.5), where=~small)
+    out *= factor[..., None]
+    near_pi = cos2 < 2.0 * _NEAR_PI_COS
     if np.any(near_pi):
-        out[near_pi] = _log_near_pi(R[near_pi], vee[near_pi], cos[near_pi], theta[near_pi])
+        vee = (
+            0.5
+            * np.stack(
+                [
+                    R[..., 2, 1] - R[..., 1, 2],
+                    R[..., 0, 2] - R[..., 2, 0],
+                    R[..., 1, 0] - R[..., 0, 1],
+                ],
+                axis=-1,
+            )[near_pi]
+        )
+        cos = np.clip(0.5 * cos2[near_pi], -1.0, 1.0)
+        out[near_pi] = _log_near_pi(R[near_pi], vee, cos, theta[near_pi])
     return out
 
 

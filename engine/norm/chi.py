@@ -19,6 +19,9 @@ simulations against one reference.
 
 from __future__ import annotations
 
+import functools
+import os
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
@@ -82,8 +85,14 @@ def residuals(
     weights: Weights | np.ndarray | None = None,
 ) -> np.ndarray:
     """Residuals r (..., N·(J+1)·6) [√s·weighted units] with Σ r² = χ² (sample-major order)."""
-    r = _weighted_error(Ts_ref, Ts_dyn, times, weights)
-    return r.reshape(r.shape[:-3] + (-1,))
+    c, w = _grid_and_weights(Ts_ref, Ts_dyn, times, weights)
+    scale = np.sqrt(c)[:, None, None] * w  # (N, J+1, 6)
+
+    def one(dyn: np.ndarray) -> tuple[np.ndarray]:
+        r = scale * pose_error(Ts_ref, dyn)
+        return (r.reshape(r.shape[:-3] + (-1,)),)
+
+    return _over_batch(one, Ts_dyn)[0]
 
 
 def chi(
@@ -93,8 +102,14 @@ def chi(
     weights: Weights | np.ndarray | None = None,
 ) -> np.ndarray:
     """χ (...) [√s·weighted units]: the weighted L2 pose error over the grid ``times`` (N,) [s]."""
-    r = _weighted_error(Ts_ref, Ts_dyn, times, weights)
-    return np.sqrt(np.sum(r * r, axis=(-3, -2, -1)))
+    c, w = _grid_and_weights(Ts_ref, Ts_dyn, times, weights)
+    scale2 = c[:, None, None] * w**2  # (N, J+1, 6)
+
+    def one(dyn: np.ndarray) -> tuple[np.ndarray]:
+        d = pose_error(Ts_ref, dyn)
+        return (np.sqrt(np.tensordot(d * d, scale2, axes=3)),)
+
+    return _over_batch(one, Ts_dyn)[0]
 
 
 @dataclass(frozen=True)
@@ -135,27 +150,60 @@ def norm_report(
     weights: Weights | np.ndarray | None = None,
 ) -> NormReport:
     """χ with its per-segment (position, orientation) and per-time breakdown."""
-    Ts_ref = np.asarray(Ts_ref, dtype=float)
-    dGamma = pose_error(Ts_ref, Ts_dyn)  # (..., N, J+1, 6)
-    w = weight_matrix(weights, dGamma.shape[-2])
-    c = trapezoid_weights(times)
-    if c.shape[0] != dGamma.shape[-3]:
-        raise ValueError(f"times has {c.shape[0]} samples, the poses {dGamma.shape[-3]}")
-    sq = (w * dGamma) ** 2  # (..., N, J+1, 6)
-    cs = c[:, None, None]
-    position2 = np.sum(cs * sq[..., :3], axis=(-3, -1))
-    orientation2 = np.sum(cs * sq[..., 3:], axis=(-3, -1))
-    e2 = np.sum(sq, axis=(-2, -1))
+    c, w = _grid_and_weights(Ts_ref, Ts_dyn, times, weights)
+    w2 = w**2
+
+    def one(dyn: np.ndarray) -> tuple[np.ndarray, ...]:
+        d = pose_error(Ts_ref, dyn)
+        sq = d * d * w2  # (..., N, J+1, 6)
+        e2 = np.sum(sq, axis=(-2, -1))
+        position2 = np.einsum("...ijc,i->...j", sq[..., :3], c)
+        orientation2 = np.einsum("...ijc,i->...j", sq[..., 3:], c)
+        return position2, orientation2, e2
+
+    position2, orientation2, e2 = _over_batch(one, Ts_dyn)
     total = np.sqrt(np.sum(position2 + orientation2, axis=-1))
     segments = weights.segments if isinstance(weights, Weights) else ()
     return NormReport(np.array(times, dtype=float), total, position2, orientation2, e2, segments)
 
 
-def _weighted_error(Ts_ref, Ts_dyn, times, weights) -> np.ndarray:
-    """√c_i · w ⊙ ΔΓ (..., N, J+1, 6)."""
-    dGamma = pose_error(Ts_ref, Ts_dyn)
-    w = weight_matrix(weights, dGamma.shape[-2])
+def _grid_and_weights(Ts_ref, Ts_dyn, times, weights) -> tuple[np.ndarray, np.ndarray]:
+    """Trapezoid weights c (N,) [s] and W (J+1, 6), after checking poses, grid and weights."""
+    Ts_ref, Ts_dyn = np.asarray(Ts_ref), np.asarray(Ts_dyn)
+    if Ts_ref.ndim < 4 or Ts_ref.shape[-4:] != Ts_dyn.shape[-4:] or Ts_ref.shape[-2:] != (4, 4):
+        raise ValueError(
+            f"Ts_dyn {Ts_dyn.shape} must end in the reference's (N, J+1, 4, 4) = {Ts_ref.shape}"
+        )
+    n, n_segments = Ts_ref.shape[-4], Ts_ref.shape[-3]
     c = trapezoid_weights(times)
-    if c.shape[0] != dGamma.shape[-3]:
-        raise ValueError(f"times has {c.shape[0]} samples, the poses {dGamma.shape[-3]}")
-    return np.sqrt(c)[:, None, None] * w * dGamma
+    if c.shape[0] != n:
+        raise ValueError(f"times has {c.shape[0]} samples, the poses {n}")
+    return c, weight_matrix(weights, n_segments)
+
+
+_PARALLEL_MIN_POSES = 100_000  # below this many poses a thread pool costs more than it saves
+
+
+@functools.cache
+def _pool(workers: int) -> ThreadPoolExecutor:
+    """The norm's shared thread pool (created on first use)."""
+    return ThreadPoolExecutor(max_workers=workers, thread_name_prefix="norm")
+
+
+def _over_batch(fn, Ts_dyn: np.ndarray) -> tuple[np.ndarray, ...]:
+    """fn over the leading batch of Ts_dyn (..., N, J+1, 4, 4), split across threads if large.
+
+    NumPy releases the GIL inside its array loops, so chunks of the batch run in parallel.
+    """
+    Ts_dyn = np.asarray(Ts_dyn, dtype=float)
+    lead = Ts_dyn.shape[:-4]
+    workers = min(os.cpu_count() or 1, 32)
+    n_batch = int(np.prod(lead)) if lead else 1
+    if n_batch < 2 or workers < 2 or Ts_dyn.size // 16 < _PARALLEL_MIN_POSES:
+        return fn(Ts_dyn)
+    flat = Ts_dyn.reshape((n_batch,) + Ts_dyn.shape[-4:])
+    parts = list(_pool(workers).map(fn, np.array_split(flat, min(workers, n_batch))))
+    return tuple(
+        np.concatenate([p[i] for p in parts]).reshape(lead + parts[0][i].shape[1:])
+        for i in range(len(parts[0]))
+    )

@@ -150,3 +150,24 @@ def test_bad_weights_and_grids_are_refused(robot):
         chi(T, T, np.array([0.0, 1.0]))
     with pytest.raises(ValueError, match="must end in"):
         pose_error(T, T[:2])
+
+
+def test_a_large_batch_split_over_threads_gives_the_per_simulation_values():
+    rng = np.random.default_rng(5)
+    n, s, b = 301, 22, 16  # 105 952 poses: above the threshold for threads
+    Ts_ref = poses(0.3 * rng.normal(size=(n, s, 3)), rng.normal(size=(n, s, 3)))
+    Ts_dyn = poses(
+        0.3 * rng.normal(size=(2, b // 2, n, s, 3)), rng.normal(size=(2, b // 2, n, s, 3))
+    )
+    times = np.cumsum(rng.uniform(0.001, 0.01, n))
+    c = chi(Ts_ref, Ts_dyn, times)
+    r = residuals(Ts_ref, Ts_dyn, times)
+    report = norm_report(Ts_ref, Ts_dyn, times)
+    assert c.shape == (2, b // 2) and r.shape == (2, b // 2, n * s * 6)
+    for i in range(2):
+        for j in range(b // 2):
+            alone = norm_report(Ts_ref, Ts_dyn[i, j], times)
+            assert c[i, j] == pytest.approx(float(alone.chi), rel=1e-13)
+            np.testing.assert_allclose(report.position2[i, j], alone.position2, rtol=1e-13)
+            np.testing.assert_allclose(report.e2[i, j], alone.e2, rtol=1e-13)
+    np.testing.assert_allclose(np.sum(r**2, axis=-1), c**2, rtol=1e-12)
