@@ -100,6 +100,10 @@ def kinematic_reference(
         raise MotionError(f"times must be a finite (N,) array [s], got shape {times.shape}")
     if tuple(motion.joints) != tuple(robot.joints.names):
         raise MotionError(f"motion joints {list(motion.joints)} differ from robot {robot.name}'s")
+    unknown = [(k + 1, s) for k, s in enumerate(motion.support) if s not in robot.segment_names]
+    if unknown:
+        k, s = unknown[0]
+        raise MotionError(f"keyframe {k}: unknown support segment {s!r}; {robot.segment_names}")
     u = np.array([robot.segment_index(s) for s in motion.support])  # (K,)
     if T_world_trunk0 is None:
         T_world_trunk0 = initial_trunk_pose(robot, motion.theta[0], motion.support[0])

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -166,5 +168,8 @@ def test_bad_inputs_are_refused_with_a_clear_error(robot):
     other = load_robot("khr1" if robot.name == "khr1-21" else "khr1-21")
     with pytest.raises(MotionError, match="joints"):
         kinematic_reference(other, motion, np.array([0.0]))
+    odd = dataclasses.replace(motion, support=("left_foot", "tail", *motion.support[2:]))
+    with pytest.raises(MotionError, match="keyframe 2: unknown support segment 'tail'"):
+        kinematic_reference(robot, odd, np.array([0.0]))
     with pytest.raises(MotionError, match="T_world_trunk0"):
         kinematic_reference(robot, motion, np.array([0.0]), T_world_trunk0=np.eye(3))
