@@ -1,0 +1,364 @@
+"""Headless IK posing over placo: hold a support foot, move segments to targets, keep balance.
+
+One :class:`PoseSolver` per robot (and per thread). A solve sets the pose, then runs a
+quadratic program per iteration (placo's ``KinematicsSolver``) with
+
+- the support segment held where it is: a **hard** frame task (it does not move at all),
+- every target segment or frame pulled to its target pose: **soft** frame tasks,
+- the centre of mass xy over the support foot's sole: soft (optional),
+- the trunk upright (its world rotation's roll and pitch → 0, yaw kept): soft (optional),
+- posture regularisation towards the starting angles: soft, tiny,
+- the URDF's joint limits as hard inequalities.
+
+Soft tasks compete: weighted least squares over the linearised errors,
+
+.. math::
+    \\min_{\\Delta q} \\sum_i w_i \\lVert J_i \\Delta q - e_i \\rVert^2
+    \\quad \\text{s.t.}\\quad J_s \\Delta q = e_s,\\; q_{lo} \\le q + \\Delta q \\le q_{hi}
+
+After the soft iterations, targets that came close are **locked in**: a few more iterations with
+the targets hard, so a reachable target is met exactly rather than traded against balance. If that
+is infeasible (placo raises ``RuntimeError``: "Infeasible QP"), the soft result stands. An
+unreachable target therefore ends at the nearest reachable pose with ``reached = False`` and a
+message; no exception reaches the caller.
+
+Joints not on the chain from the trunk to the support or to a target are left where they are
+(masked out of the QP) unless ``locked`` says otherwise, so dragging a foot never swings the arms.
+
+Not thread-safe: a PoseSolver owns one placo robot whose state every solve overwrites. Use one
+solver per thread, or guard calls with a lock.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from engine.errors import ModelError
+from engine.robot import Robot
+
+log = logging.getLogger(__name__)
+
+TRUNK = "trunk"
+FEET = ("left_foot", "right_foot")
+
+
+@dataclass(frozen=True)
+class IKWeights:
+    """Soft task weights (dimensionless; errors are in metres and radians)."""
+
+    target_position: float = 1.0
+    target_orientation: float = 1.0
+    com: float = 0.1
+    trunk: float = 0.01
+    posture: float = 1e-5
+
+
+@dataclass(frozen=True)
+class IKResult:
+    """The outcome of one solve.
+
+    Attributes:
+        q: joint angles (J,) [rad] in ``robot.joints`` order, within the joint limits.
+        T_world_trunk: trunk pose (4, 4) in the world [m].
+        reached: every target met within the solver's tolerances.
+        errors: name → (position error [m], rotation error [rad]) for each target and the support.
+        message: empty when reached; otherwise what stopped short and by how much.
+        com: centre of mass (3,) [m] in the world.
+    """
+
+    q: np.ndarray
+    T_world_trunk: np.ndarray
+    reached: bool
+    errors: dict[str, tuple[float, float]]
+    message: str
+    com: np.ndarray
+
+    def __post_init__(self) -> None:
+        for name, shape in (("T_world_trunk", (4, 4)), ("com", (3,))):
+            a = np.array(getattr(self, name), dtype=float)
+            if a.shape != shape:
+                raise ValueError(f"IKResult.{name} must be {shape}, got {a.shape}")
+            a.setflags(write=False)
+            object.__setattr__(self, name, a)
+        q = np.array(self.q, dtype=float).reshape(-1)
+        q.setflags(write=False)
+        object.__setattr__(self, "q", q)
+
+
+class PoseSolver:
+    """IK posing of one robot with placo (not thread-safe: one per thread or behind a lock).
+
+    Args:
+        robot: the loaded robot variant.
+        weights: soft task weights.
+        tolerance: (position [m], rotation [rad]) within which a target counts as reached.
+    """
+
+    def __init__(
+        self,
+        robot: Robot,
+        weights: IKWeights | None = None,
+        tolerance: tuple[float, float] = (5e-4, 5e-3),
+    ) -> None:
+        import placo  # slow to import; only IK users pay for it
+
+        self._placo = placo
+        self.robot = robot
+        self.weights = weights or IKWeights()
+        self.tolerance = (float(tolerance[0]), float(tolerance[1]))
+        self._probot = robot.placo_robot()
+        self._names = robot.joints.names
+        self._lower = np.asarray(robot.joints.lower)
+        self._upper = np.asarray(robot.joints.upper)
+        self._frames = {n: n for n in robot.segment_names} | {
+            f: seg for f, (seg, _) in robot.sole_frames.items()
+        }
+        self._chains = _chains(robot)
+
+    @property
+    def frame_names(self) -> list[str]:
+        """Names usable as support or target: every segment and every named frame (soles)."""
+        return list(self._frames)
+
+    def solve(
+        self,
+        q: np.ndarray,
+        T_world_trunk: np.ndarray,
+        support: str | None,
+        targets: Mapping[str, np.ndarray],
+        *,
+        com: bool = True,
+        trunk_upright: bool = True,
+        iterations: int = 10,
+        locked: Iterable[str] | None = None,
+        position_only: Iterable[str] = (),
+    ) -> IKResult:
+        """Pose the robot so that ``targets`` are met with ``support`` held still.
+
+        Args:
+            q: starting joint angles (J,) [rad] in ``robot.joints`` order (clipped into limits).
+            T_world_trunk: starting trunk pose (4, 4) [m].
+            support: segment or frame held still (hard), e.g. ``"right_foot"``; None holds the
+                trunk still instead (unless the trunk is itself a target).
+            targets: segment or frame name → desired world pose T_world_<name> (4, 4) [m].
+            com: keep the centre of mass xy over the support foot's sole (soft).
+            trunk_upright: keep the trunk's roll and pitch at zero, its yaw as it is (soft).
+            iterations: soft QP iterations (each followed by forward kinematics).
+            locked: joint names not to move; None locks every joint off the support/target chains.
+            position_only: targets whose orientation is left free (e.g. a hand of a 3-DoF arm).
+
+        Returns:
+            The posed robot; an unreachable target gives reached=False and a message.
+        """
+        q0, T0 = self._check_inputs(q, T_world_trunk, support, targets, iterations)
+        notes = []
+        q_in = np.clip(q0, self._lower, self._upper)
+        if np.any(q_in != q0):
+            bad = [self._names[i] for i in np.flatnonzero(q_in != q0)]
+            notes.append(f"start pose clipped into joint limits at {bad}")
+        self._set_state(q_in, T0)
+        prob = _Problem(
+            support=support,
+            T_support=None if support is None else self._probot.get_T_world_frame(support).copy(),
+            T_targets={n: np.array(T, dtype=float) for n, T in targets.items()},
+            position_only=frozenset(position_only),
+            free=frozenset(self._free_joints(support, targets, locked)),
+            base_free=support is not None or TRUNK in targets,
+            balance=_balance_point(self.robot, support) if com and support in FEET else None,
+            upright=trunk_upright and TRUNK not in targets,
+            q_posture=q_in,
+        )
+        if not self._iterate(prob, iterations, hard_targets=False):
+            notes.append("the QP became infeasible; kept the last feasible pose")
+        elif prob.T_targets and self._close(prob, 20.0):
+            saved = self._probot.state.q.copy()
+            if not self._iterate(prob, 5, hard_targets=True):
+                self._restore(saved)
+        return self._result(prob, notes)
+
+    # --- internals -------------------------------------------------------------------------
+
+    def _check_inputs(self, q, T_world_trunk, support, targets, iterations):
+        q = np.asarray(q, dtype=float)
+        if q.shape != (len(self._names),) or not np.all(np.isfinite(q)):
+            raise ValueError(f"q must be ({len(self._names)},) finite [rad], got {q.shape}")
+        T = _check_pose("T_world_trunk", T_world_trunk)
+        for name in ([support] if support is not None else []) + list(targets):
+            if name not in self._frames:
+                raise ModelError(f"unknown segment or frame {name!r}; known: {self.frame_names}")
+        for name, T_target in targets.items():
+            _check_pose(f"target {name!r}", T_target)
+        if support is not None and support in targets:
+            raise ValueError(f"{support!r} cannot be both the support and a target")
+        if iterations < 1:
+            raise ValueError(f"iterations must be ≥ 1, got {iterations}")
+        return q, T
+
+    def _set_state(self, q: np.ndarray, T_world_trunk: np.ndarray) -> None:
+        for name, value in zip(self._names, q, strict=True):
+            self._probot.set_joint(name, float(value))
+        self._probot.set_T_world_fbase(T_world_trunk)
+        self._probot.update_kinematics()
+
+    def _restore(self, state_q: np.ndarray) -> None:
+        self._probot.state.q = state_q
+        self._probot.update_kinematics()
+
+    def _free_joints(self, support, targets, locked) -> set[str]:
+        if locked is not None:
+            return set(self._names) - set(locked)
+        free: set[str] = set()
+        for name in ([support] if support is not None else []) + list(targets):
+            free |= self._chains[self._frames[name]]
+        return free
+
+    def _iterate(self, prob: _Problem, iterations: int, *, hard_targets: bool) -> bool:
+        """Run ``iterations`` QP steps; False (last step rolled back) if one was infeasible."""
+        solver = self._build(prob, hard_targets)
+        for _ in range(iterations):
+            saved = self._probot.state.q.copy()
+            try:
+                solver.solve(True)
+            except RuntimeError as e:
+                log.debug("IK step infeasible (%s); rolled back", e)
+                self._restore(saved)
+                return False
+            self._probot.update_kinematics()
+        return True
+
+    def _build(self, prob: _Problem, hard_targets: bool):
+        """A placo KinematicsSolver holding ``prob``'s tasks."""
+        w = self.weights
+        solver = self._placo.KinematicsSolver(self._probot)
+        solver.enable_joint_limits(True)
+        solver.enable_velocity_limits(False)
+        solver.mask_fbase(not prob.base_free)
+        for name in self._names:
+            if name not in prob.free:
+                solver.mask_dof(name)
+        if prob.support is not None:
+            task = solver.add_frame_task(prob.support, prob.T_support)
+            task.configure(f"support:{prob.support}", "hard", 1.0, 1.0)
+        prio = "hard" if hard_targets else "soft"
+        for name, T in prob.T_targets.items():
+            if name in prob.position_only:
+                task = solver.add_position_task(name, T[:3, 3])
+                task.configure(f"target:{name}", prio, w.target_position)
+            else:
+                task = solver.add_frame_task(name, T)
+                task.configure(f"target:{name}", prio, w.target_position, w.target_orientation)
+        if prob.balance is not None:
+            task = solver.add_com_task(self._probot.get_T_world_frame(prob.balance)[:3, 3])
+            task.configure("com", "soft", w.com)
+            task.mask.set_axises("xy")
+        if prob.upright:
+            task = solver.add_orientation_task(TRUNK, _upright(self._probot.get_T_world_fbase()))
+            task.configure("trunk", "soft", w.trunk)
+        posture = solver.add_joints_task()
+        posture.set_joints({n: float(v) for n, v in zip(self._names, prob.q_posture, strict=True)})
+        posture.configure("posture", "soft", w.posture)
+        return solver
+
+    def _errors(self, T_targets: Mapping[str, np.ndarray]) -> dict[str, tuple[float, float]]:
+        out = {}
+        for name, T in T_targets.items():
+            T_now = self._probot.get_T_world_frame(name)
+            dp = float(np.linalg.norm(T_now[:3, 3] - T[:3, 3]))
+            dr = float(np.linalg.norm(pin.log3(T[:3, :3].T @ T_now[:3, :3])))
+            out[name] = (dp, dr)
+        return out
+
+    def _short(self, prob: _Problem, factor: float = 1.0) -> dict[str, tuple[float, float]]:
+        """The targets (and the support) off by more than ``factor`` × the tolerance."""
+        errors = self._errors(prob.T_targets)
+        tp, tr = factor * self.tolerance[0], factor * self.tolerance[1]
+        return {
+            n: (dp, dr)
+            for n, (dp, dr) in errors.items()
+            if dp > tp or (dr > tr and n not in prob.position_only)
+        }
+
+    def _close(self, prob: _Problem, factor: float) -> bool:
+        return not self._short(prob, factor)
+
+    def _result(self, prob: _Problem, notes: list[str]) -> IKResult:
+        errors = self._errors(prob.T_targets)
+        short = self._short(prob)
+        if prob.support is not None:
+            errors[prob.support] = e = self._errors({prob.support: prob.T_support})[prob.support]
+            if e[0] > self.tolerance[0] or e[1] > self.tolerance[1]:
+                short[prob.support] = e
+        msgs = [
+            f"{n}: unreachable, stopped {dp * 1000:.1f} mm / {np.degrees(dr):.1f}° from the "
+            "target (nearest reachable pose)"
+            for n, (dp, dr) in short.items()
+        ]
+        q = np.array([self._probot.get_joint(n) for n in self._names])
+        q = np.clip(q, self._lower, self._upper)  # placo's limits hold to ~1e-12; make it exact
+        return IKResult(
+            q=q,
+            T_world_trunk=self._probot.get_T_world_fbase().copy(),
+            reached=not short,
+            errors=errors,
+            message="; ".join(msgs + notes),
+            com=np.array(self._probot.com_world()),
+        )
+
+
+@dataclass(frozen=True)
+class _Problem:
+    """One solve's tasks: what is held, what is pulled where, what may move."""
+
+    support: str | None
+    T_support: np.ndarray | None
+    T_targets: dict[str, np.ndarray]
+    position_only: frozenset[str]
+    free: frozenset[str]
+    base_free: bool
+    balance: str | None
+    upright: bool
+    q_posture: np.ndarray
+
+
+def _check_pose(what: str, T: np.ndarray) -> np.ndarray:
+    T = np.asarray(T, dtype=float)
+    if T.shape != (4, 4) or not np.all(np.isfinite(T)):
+        raise ValueError(f"{what} must be a finite (4, 4) transform, got shape {T.shape}")
+    R = T[:3, :3]
+    if np.abs(R.T @ R - np.eye(3)).max() > 1e-6 or np.linalg.det(R) < 0:
+        raise ValueError(f"{what}: the rotation part is not a rotation matrix")
+    return T
+
+
+def _upright(T_world_trunk: np.ndarray) -> np.ndarray:
+    """The rotation (3, 3) with the trunk's current yaw and no roll or pitch."""
+    x = T_world_trunk[:3, 0]
+    yaw = np.arctan2(x[1], x[0])
+    c, s = np.cos(yaw), np.sin(yaw)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def _balance_point(robot: Robot, support: str) -> str:
+    """The frame whose xy the centre of mass is kept over: the support foot's sole."""
+    for frame, (segment, _) in robot.sole_frames.items():
+        if segment == support:
+            return frame
+    return support
+
+
+def _chains(robot: Robot) -> dict[str, set[str]]:
+    """Segment name → the joints on the chain from the trunk to that segment."""
+    parent_joint = {j.child: j for j in robot.description.joints}
+    out: dict[str, set[str]] = {}
+    for seg in robot.segment_names:
+        chain, s = set(), seg
+        while s in parent_joint:
+            chain.add(parent_joint[s].name)
+            s = parent_joint[s].parent
+        out[seg] = chain
+    return out
