@@ -33,7 +33,7 @@ from __future__ import annotations
 
 import logging
 from collections.abc import Iterable, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import pinocchio as pin
@@ -45,6 +45,7 @@ log = logging.getLogger(__name__)
 
 TRUNK = "trunk"
 FEET = ("left_foot", "right_foot")
+LOCK_IN = (5e-3, 0.1)  # (m, rad): targets this close after the soft iterations are made hard
 
 
 @dataclass(frozen=True)
@@ -175,7 +176,7 @@ class PoseSolver:
         )
         if not self._iterate(prob, iterations, hard_targets=False):
             notes.append("the QP became infeasible; kept the last feasible pose")
-        elif prob.T_targets and self._close(prob, 20.0):
+        elif prob.T_targets and not self._short(prob, LOCK_IN):
             saved = self._probot.state.q.copy()
             if not self._iterate(prob, 5, hard_targets=True):
                 self._restore(saved)
@@ -218,18 +219,53 @@ class PoseSolver:
         return free
 
     def _iterate(self, prob: _Problem, iterations: int, *, hard_targets: bool) -> bool:
-        """Run ``iterations`` QP steps; False (last step rolled back) if one was infeasible."""
+        """Run ``iterations`` QP steps; False if one was infeasible.
+
+        Each QP step is first order, so the hard support drifts a little while it moves; near a
+        joint limit the next step may be infeasible and cannot take the drift back. Then a repair
+        pass holds only the support; failing that, the last state with the support in place stays.
+        """
         solver = self._build(prob, hard_targets)
+        good = self._probot.state.q.copy()
+        feasible = True
         for _ in range(iterations):
-            saved = self._probot.state.q.copy()
             try:
                 solver.solve(True)
             except RuntimeError as e:
-                log.debug("IK step infeasible (%s); rolled back", e)
-                self._restore(saved)
+                log.debug("IK step infeasible (%s)", e)
+                feasible = False
+                break
+            self._probot.update_kinematics()
+            if self._support_held(prob):
+                good = self._probot.state.q.copy()
+        if not self._support_held(prob) and not self._repair(prob):
+            self._restore(good)
+        return feasible
+
+    def _repair(self, prob: _Problem) -> bool:
+        """Pull the support back onto its pose, nothing else; True if it got there."""
+        only = replace(
+            prob, T_targets={}, balance=None, upright=False, q_posture=self._joint_values()
+        )
+        solver = self._build(only, hard_targets=False)
+        for _ in range(10):
+            try:
+                solver.solve(True)
+            except RuntimeError:
                 return False
             self._probot.update_kinematics()
-        return True
+            if self._support_held(prob):
+                return True
+        return False
+
+    def _joint_values(self) -> np.ndarray:
+        return np.array([self._probot.get_joint(n) for n in self._names])
+
+    def _support_held(self, prob: _Problem) -> bool:
+        if prob.support is None:
+            return True
+        dp, dr = self._errors({prob.support: prob.T_support})[prob.support]
+        return dp <= self.tolerance[0] and dr <= self.tolerance[1]
 
     def _build(self, prob: _Problem, hard_targets: bool):
         """A placo KinematicsSolver holding ``prob``'s tasks."""
@@ -273,18 +309,17 @@ class PoseSolver:
             out[name] = (dp, dr)
         return out
 
-    def _short(self, prob: _Problem, factor: float = 1.0) -> dict[str, tuple[float, float]]:
-        """The targets (and the support) off by more than ``factor`` × the tolerance."""
+    def _short(
+        self, prob: _Problem, tolerance: tuple[float, float] | None = None
+    ) -> dict[str, tuple[float, float]]:
+        """The targets off by more than ``tolerance`` (m, rad; default the solver's)."""
         errors = self._errors(prob.T_targets)
-        tp, tr = factor * self.tolerance[0], factor * self.tolerance[1]
+        tp, tr = tolerance or self.tolerance
         return {
             n: (dp, dr)
             for n, (dp, dr) in errors.items()
             if dp > tp or (dr > tr and n not in prob.position_only)
         }
-
-    def _close(self, prob: _Problem, factor: float) -> bool:
-        return not self._short(prob, factor)
 
     def _result(self, prob: _Problem, notes: list[str]) -> IKResult:
         errors = self._errors(prob.T_targets)
@@ -298,8 +333,9 @@ class PoseSolver:
             "target (nearest reachable pose)"
             for n, (dp, dr) in short.items()
         ]
-        q = np.array([self._probot.get_joint(n) for n in self._names])
-        q = np.clip(q, self._lower, self._upper)  # placo's limits hold to ~1e-12; make it exact
+        q = np.clip(
+            self._joint_values(), self._lower, self._upper
+        )  # placo's limits hold to ~1e-12; make it exact
         return IKResult(
             q=q,
             T_world_trunk=self._probot.get_T_world_fbase().copy(),
