@@ -72,7 +72,8 @@ def cmd_show(args: argparse.Namespace) -> int:
 
     motion = load_motion(args.file)
     if args.json:
-        print_json(motion_to_dict(motion))
+        # out= explicitly: print_json/print_table bind sys.stdout as a default at import time
+        print_json(motion_to_dict(motion), out=sys.stdout)
         return 0
     sys.stdout.write(
         f"{args.file}: {motion.name or '(unnamed)'} for {motion.robot}, {motion.n_phases} phases, "
@@ -84,14 +85,14 @@ def cmd_show(args: argparse.Namespace) -> int:
         + ["start" if k == 0 else motion.support[k - 1]]
         for k in range(motion.n_phases + 1)
     ]
-    print_table(["keyframe", "t [s]", "tau [s]", "support"], rows)
+    print_table(["keyframe", "t [s]", "tau [s]", "support"], rows, out=sys.stdout)
     sys.stdout.write("\nangles [deg]\n")
     headers = ["joint"] + [str(k) for k in range(motion.n_phases + 1)]
     angles = [
         [name] + [f"{math.degrees(v):.2f}" for v in motion.theta[:, j]]
         for j, name in enumerate(motion.joints)
     ]
-    print_table(headers, angles)
+    print_table(headers, angles, out=sys.stdout)
     return 0
 
 

@@ -32,7 +32,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from engine.errors import MotionError
-from engine.ik import PoseSolver
+from engine.ik import IKResult, PoseSolver
 from engine.kinematics.placement import initial_trunk_pose
 from engine.motion import LINEAR, Motion
 from engine.robot import Robot
@@ -53,6 +53,7 @@ PHASES = (
 DEFAULT_DURATIONS = (0.6, 0.4, 0.5, 0.4, 0.8, 0.6, 0.4, 0.6)
 DEFAULT_LIFT = 0.015  # m
 IK_ITERATIONS = 50
+FEET = ("left_foot", "right_foot")
 FOOT_IN_AIR = (2, 3, 6)  # keyframes whose centre of mass must lie over the support sole
 
 
@@ -87,9 +88,6 @@ def forward_step(
     q_home = np.array(robot.joints.home)
     if T_world_trunk is None:
         T_world_trunk = initial_trunk_pose(robot, q_home, trail)
-    T0 = np.asarray(T_world_trunk, dtype=float)
-    Ts = robot.segment_poses(q_home, T0)
-    home = {f: Ts[robot.segment_index(f)] for f in (lead, trail)}
     plan = [  # (support, moving foot, forward offset [m], height [m]) for keyframes 1…7
         (trail, lead, 0.0, 0.0),
         (trail, lead, 0.0, lift),
@@ -99,27 +97,13 @@ def forward_step(
         (lead, trail, length, lift),
         (lead, trail, length, 0.0),
     ]
-    solver = PoseSolver(robot, tolerance=(1e-5, 1e-4))
-    thetas, q, T = [q_home], q_home, T0
-    for k, (support, moving, dx, dz) in enumerate(plan, start=1):
-        target = home[moving].copy()
-        target[:3, 3] += home[moving][:3, 0] * dx + np.array([0.0, 0.0, dz])
-        res = solver.solve(q, T, support, {moving: target}, iterations=IK_ITERATIONS)
-        if not res.reached:
-            raise MotionError(
-                f"forward step of {length * 100:g} cm ({foot} foot first): the IK cannot reach "
-                f"keyframe {k} ({PHASES[k - 1]}): {res.message}"
-            )
-        if k in FOOT_IN_AIR:
-            _check_balance(robot, res.q, res.T_world_trunk, res.com, support, k, length)
-        thetas.append(res.q)
-        q, T = res.q, res.T_world_trunk
-    thetas.append(q_home)
+    what = f"forward step of {length * 100:g} cm ({foot} foot first)"
+    thetas = _solve_keyframes(robot, plan, q_home, np.asarray(T_world_trunk, dtype=float), what)
     support = (trail,) * 4 + (lead,) * 4
     return Motion(
         robot=robot.name,
         joints=robot.joints.names,
-        theta=np.array(thetas),
+        theta=np.array([q_home, *thetas, q_home]),
         tau=tau,
         support=support,
         order=LINEAR,
@@ -132,6 +116,28 @@ def forward_step(
             "phases": list(PHASES),
         },
     )
+
+
+def _solve_keyframes(robot, plan, q_home: np.ndarray, T0: np.ndarray, what: str) -> list:
+    """Keyframes 1…7 (J,) [rad] of ``plan``, each solved from the previous one."""
+    Ts = robot.segment_poses(q_home, T0)
+    home = {f: Ts[robot.segment_index(f)] for f in FEET}
+    solver = PoseSolver(robot, tolerance=(1e-5, 1e-4))
+    thetas, q, T = [], q_home, T0
+    for k, (support, moving, dx, dz) in enumerate(plan, start=1):
+        target = home[moving].copy()
+        target[:3, 3] += home[moving][:3, 0] * dx + np.array([0.0, 0.0, dz])
+        res = solver.solve(q, T, support, {moving: target}, iterations=IK_ITERATIONS)
+        if not res.reached:
+            raise MotionError(
+                f"{what}: the IK cannot reach keyframe {k} ({PHASES[k - 1]}): {res.message}; "
+                "try a shorter length or a lower lift"
+            )
+        if k in FOOT_IN_AIR:
+            _check_balance(robot, res, support, k, what)
+        thetas.append(res.q)
+        q, T = res.q, res.T_world_trunk
+    return thetas
 
 
 def _check_settings(length, foot, durations, lift) -> np.ndarray:
@@ -162,13 +168,13 @@ def sole_margin(robot: Robot, T_world_foot: np.ndarray, foot: str, point: np.nda
     return float(np.min(half - np.abs(p_foot[:2] - np.array(box.centre[:2]))))
 
 
-def _check_balance(robot, q, T_world_trunk, com, support, k, length) -> None:
+def _check_balance(robot: Robot, res: IKResult, support: str, k: int, what: str) -> None:
     """Refuse a single-support keyframe whose centre of mass is not over the support sole."""
-    T_world_foot = robot.segment_poses(q, T_world_trunk)[robot.segment_index(support)]
-    margin = sole_margin(robot, T_world_foot, support, com)
+    T_world_foot = robot.segment_poses(res.q, res.T_world_trunk)[robot.segment_index(support)]
+    margin = sole_margin(robot, T_world_foot, support, res.com)
     log.debug("keyframe %d: centre of mass %.1f mm inside the %s sole", k, margin * 1e3, support)
     if margin <= 0:
         raise MotionError(
-            f"forward step of {length * 100:g} cm: keyframe {k} ({PHASES[k - 1]}) would topple: "
+            f"{what}: keyframe {k} ({PHASES[k - 1]}) would topple: "
             f"the centre of mass is {-margin * 1e3:.1f} mm outside the {support} sole"
         )
