@@ -287,7 +287,7 @@ class PoseSolver:
             if e[0] > self.tolerance[0] or e[1] > self.tolerance[1]:
                 short[prob.support] = e
         msgs = [
-            f"{n}: unreachable, stopped {dp * 1000:.1f} mm / {np.degrees(dr):.1f}° from the "
+            f"{n}: unreachable, stopped {dp * 1000:.2f} mm / {np.degrees(dr):.1f}° from the "
             "target (nearest reachable pose)"
             for n, (dp, dr) in short.items()
         ]

@@ -102,3 +102,13 @@ def test_impossible_settings_are_refused(robots):
         forward_step(robot, 0.03, lift=float("nan"))
     with pytest.raises(MotionError, match="IK cannot reach keyframe 3"):
         forward_step(robot, 0.20)
+
+
+@pytest.mark.parametrize("length", [0.025, 0.04, 0.05])
+def test_the_papers_other_step_lengths_end_that_far_ahead(robots, length):
+    robot = robots["khr1-21"]
+    motion = forward_step(robot, length, "right")
+    ref = kinematic_reference(robot, motion, motion.times[[0, -1]])
+    for name, T in sole_poses(robot, ref.Ts_world_segment).items():
+        assert T[1, 0, 3] - T[0, 0, 3] == pytest.approx(length, abs=5e-4), name
+        assert T[1, 1, 3] == pytest.approx(T[0, 1, 3], abs=5e-4), name
