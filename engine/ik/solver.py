@@ -25,13 +25,15 @@ message; no exception reaches the caller.
 Joints not on the chain from the trunk to the support or to a target are left where they are
 (masked out of the QP) unless ``locked`` says otherwise, so dragging a foot never swings the arms.
 
-Not thread-safe: a PoseSolver owns one placo robot whose state every solve overwrites. Use one
-solver per thread, or guard calls with a lock.
+Threads: a PoseSolver owns one placo robot whose state every solve overwrites, and placo is not
+thread-safe. Calls on one solver are therefore serialised by an internal lock (a GUI server's
+thread pool may call it from anywhere); to solve in parallel, use one solver per thread.
 """
 
 from __future__ import annotations
 
 import logging
+import threading
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, replace
 
@@ -50,7 +52,7 @@ LOCK_IN = (5e-3, 0.1)  # (m, rad): targets this close after the soft iterations 
 
 
 class PoseSolver:
-    """IK posing of one robot with placo (not thread-safe: one per thread or behind a lock).
+    """IK posing of one robot with placo (calls serialised by a lock; placo is not thread-safe).
 
     Args:
         robot: the loaded robot variant.
@@ -78,6 +80,7 @@ class PoseSolver:
             f: seg for f, (seg, _) in robot.sole_frames.items()
         }
         self._chains = _chains(robot)
+        self._lock = threading.Lock()
 
     @property
     def frame_names(self) -> list[str]:
@@ -105,7 +108,8 @@ class PoseSolver:
             support: segment or frame held still (hard), e.g. ``"right_foot"``; None holds the
                 trunk still instead (unless the trunk is itself a target).
             targets: segment or frame name → desired world pose T_world_<name> (4, 4) [m].
-            com: keep the centre of mass xy over the support foot's sole (soft).
+            com: keep the centre of mass xy over the support foot's sole (soft; off while the
+                trunk itself is a target, which then decides where the mass goes).
             trunk_upright: keep the trunk's roll and pitch at zero, its yaw as it is (soft).
             iterations: soft QP iterations (each followed by forward kinematics).
             locked: joint names not to move; None locks every joint off the support/target chains.
@@ -115,6 +119,12 @@ class PoseSolver:
             The posed robot; an unreachable target gives reached=False and a message.
         """
         q0, T0 = self._check_inputs(q, T_world_trunk, support, targets, iterations)
+        with self._lock:
+            return self._solve(q0, T0, support, targets, com, trunk_upright, iterations, locked,
+                               position_only)  # fmt: skip
+
+    def _solve(self, q0, T0, support, targets, com, trunk_upright, iterations, locked,
+               position_only) -> IKResult:  # fmt: skip
         notes = []
         q_in = np.clip(q0, self._lower, self._upper)
         if np.any(q_in != q0):
@@ -128,7 +138,9 @@ class PoseSolver:
             position_only=frozenset(position_only),
             free=frozenset(self._free_joints(support, targets, locked)),
             base_free=support is not None or TRUNK in targets,
-            balance=_balance_point(self.robot, support) if com and support in FEET else None,
+            balance=_balance_point(self.robot, support)
+            if com and support in FEET and TRUNK not in targets
+            else None,
             upright=trunk_upright and TRUNK not in targets,
             q_posture=q_in,
         )

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from concurrent.futures import ThreadPoolExecutor
+
 import numpy as np
 import pytest
 
@@ -127,3 +129,32 @@ def test_bad_inputs_raise_clear_errors(setup):
         solver.solve(np.full_like(q, np.nan), T, "right_foot", {})
     with pytest.raises(ValueError, match="rotation"):
         solver.solve(q, T, "right_foot", {"left_foot": np.diag([2.0, 1.0, 1.0, 1.0])})
+
+
+def test_dragging_the_torso_down_bends_the_support_leg(setup):
+    robot, solver, q, T = setup
+    target = T.copy()
+    target[2, 3] -= 0.01
+    target[1, 3] -= 0.005
+    res = solver.solve(q, T, "right_foot", {"trunk": target})
+    assert res.reached, res.message
+    # khr1 (5-DoF legs): a hard trunk task is over-determined, so the soft residual stays
+    assert res.errors["trunk"][0] < 5e-4 and res.errors["trunk"][1] < 1e-3
+    i = robot.segment_index("right_foot")
+    before, after = robot.segment_poses(q, T)[i], _poses(robot, res)["right_foot"]
+    assert np.linalg.norm(after[:3, 3] - before[:3, 3]) < 1e-6
+
+
+def test_concurrent_calls_give_the_serial_answers(setup):
+    robot, solver, q, T = setup
+    i = robot.segment_index("left_foot")
+    targets = []
+    for dx in np.linspace(-0.02, 0.02, 8):
+        target = robot.segment_poses(q, T)[i].copy()
+        target[0, 3] += dx
+        targets.append(target)
+    serial = [solver.solve(q, T, "right_foot", {"left_foot": t}).q for t in targets]
+    with ThreadPoolExecutor(4) as pool:
+        futures = [pool.submit(solver.solve, q, T, "right_foot", {"left_foot": t}) for t in targets]
+        parallel = [f.result().q for f in futures]
+    np.testing.assert_array_equal(np.array(parallel), np.array(serial))
