@@ -41,6 +41,7 @@ import numpy as np
 import pinocchio as pin
 
 from engine.errors import ModelError
+from engine.ik.placo_robot import quiet_placo_robot
 from engine.ik.result import IKResult, IKWeights
 from engine.robot import Robot
 
@@ -72,7 +73,7 @@ class PoseSolver:
         self.robot = robot
         self.weights = weights or IKWeights()
         self.tolerance = (float(tolerance[0]), float(tolerance[1]))
-        self._probot = robot.placo_robot()
+        self._probot = quiet_placo_robot(robot)
         self._names = robot.joints.names
         self._lower = np.asarray(robot.joints.lower)
         self._upper = np.asarray(robot.joints.upper)

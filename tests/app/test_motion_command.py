@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pytest
 
@@ -30,6 +32,9 @@ def test_show_and_validate_print_the_keyframes(tmp_path, capsys):
     assert main(["motion", "show", str(out)]) == 0
     text = capsys.readouterr().out
     assert "left_hip_pitch" in text and "right_foot" in text and "4.300" in text
+    assert main(["motion", "show", "--json", str(out)]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["robot"] == "khr1-21" and len(data["keyframes"]) == 9
 
 
 @pytest.mark.parametrize(
