@@ -9,9 +9,10 @@ from typing import Any, TextIO
 
 
 def print_table(
-    headers: Sequence[str], rows: Sequence[Sequence[Any]], out: TextIO = sys.stdout
+    headers: Sequence[str], rows: Sequence[Sequence[Any]], out: TextIO | None = None
 ) -> None:
-    """Print ``rows`` as an aligned text table under ``headers``."""
+    """Print ``rows`` as an aligned text table under ``headers`` (to stdout by default)."""
+    out = out or sys.stdout
     cells = [[str(h) for h in headers]] + [[_cell(v) for v in row] for row in rows]
     widths = [max(len(r[i]) for r in cells) for i in range(len(headers))]
     for k, row in enumerate(cells):
@@ -25,8 +26,9 @@ def print_table(
             out.write("  ".join("-" * w for w in widths) + "\n")
 
 
-def print_json(obj: Any, out: TextIO = sys.stdout) -> None:
-    """Print ``obj`` as indented JSON."""
+def print_json(obj: Any, out: TextIO | None = None) -> None:
+    """Print ``obj`` as indented JSON (to stdout by default)."""
+    out = out or sys.stdout
     json.dump(obj, out, indent=2, ensure_ascii=False)
     out.write("\n")
 
