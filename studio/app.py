@@ -1,38 +1,174 @@
-"""Starts the studio server: the robot in the scene, served on loopback by default."""
+"""The studio: one Session, the panels, the scene, and the one redraw loop (inside atomic())."""
 
 from __future__ import annotations
 
 import logging
 import threading
+from pathlib import Path
 
+import numpy as np
 import viser
 
-from engine.robot import load_robot
+from engine.motion import Motion, phase_of
+from engine.robot import Robot, load_robot
+from studio import documents, world
+from studio.gizmos import Gizmos
+from studio.overlays import Overlays
+from studio.panels import PanelContext, document, ik, joints, keyframes, playback
 from studio.scene import RobotView
+from studio.session import Session
 
 log = logging.getLogger(__name__)
 
+LOOPBACK = ("127.0.0.1", "localhost", "::1")
+SUPPORT_COLOR = (60, 170, 90)
+PLAYBACK_FPS = 30.0
+
+
+class Studio:
+    """A running studio: ``server`` (viser), ``session`` (the shared document)."""
+
+    def __init__(self, server: viser.ViserServer, robot: Robot, session: Session) -> None:
+        self.server, self.robot, self.session = server, robot, session
+        self._dirty = threading.Event()
+        self._drawn = threading.Condition()
+        self._drawn_version = -1
+        self._stop = False
+        server.scene.add_grid("/floor", width=1.0, height=1.0, cell_size=0.05)
+        self.robot_view = RobotView(server, robot)
+        self.overlays = Overlays(server, robot)
+        self.gizmos = Gizmos(server, session, self.request_redraw)
+        server.initial_camera.position = (0.45, -0.55, 0.35)
+        server.initial_camera.look_at = (0.0, 0.0, 0.15)
+        ctx = PanelContext(server, session, robot)
+        doc, keys, pose = document.build(ctx), keyframes.build(ctx), joints.build(ctx)
+        self.ik = ik.build(ctx)
+        self.playback = playback.PlaybackPanel(ctx, self.request_redraw)
+        self.panels = [doc, keys, pose, self.ik, self.playback]
+        session.subscribe(self.request_redraw)
+        self.draw()
+        self._thread = threading.Thread(target=self._loop, name="studio-redraw", daemon=True)
+        self._thread.start()
+
+    @property
+    def drawn_version(self) -> int:
+        """The session version the browser was last sent."""
+        return self._drawn_version
+
+    def request_redraw(self) -> None:
+        """Mark the scene and GUI stale; the redraw loop draws the latest state soon."""
+        self._dirty.set()
+
+    def wait_drawn(self, version: int | None = None, timeout_s: float = 5.0) -> bool:
+        """Block until the session's ``version`` (default: the current one) has been drawn."""
+        version = self.session.version if version is None else version
+        with self._drawn:
+            return self._drawn.wait_for(lambda: self._drawn_version >= version, timeout_s)
+
+    def draw(self) -> None:
+        """The one redraw path: GUI and scene from one consistent view, grouped atomically."""
+        v = self.session.view()
+        with self.server.atomic():
+            if v.version != self._drawn_version:
+                for panel in self.panels:
+                    panel.show(v)
+                self.gizmos.show(v, visible=bool(self.ik.show_gizmos.value))
+                self.overlays.show_paths(v.motion, v.version)
+            t = self.playback.time_s()
+            if t is None:
+                Ts, support = v.Ts_world_key[v.selected], world.key_support(v.motion, v.selected)
+            else:
+                Ts, support = _pose_at(self.robot, v.motion, t)
+                self.playback.show_time(t)
+            self.robot_view.show(Ts)
+            self.robot_view.highlight((support,), SUPPORT_COLOR)
+            self.overlays.show(Ts, support)
+        self.server.flush()
+        with self._drawn:
+            self._drawn_version = v.version
+            self._drawn.notify_all()
+
+    def stop(self) -> None:
+        """Stop the redraw loop and the server."""
+        self._stop = True
+        self._dirty.set()
+        self.server.stop()
+
+    def _loop(self) -> None:
+        while not self._stop:
+            self._dirty.wait(1.0 / PLAYBACK_FPS if self.playback.playing else None)
+            self._dirty.clear()
+            if self._stop:
+                return
+            try:
+                self.draw()
+            except Exception:  # keep the studio alive; the traceback goes to the log
+                log.exception("redraw failed")
+
+
+def _pose_at(robot: Robot, motion: Motion, t: float) -> tuple[np.ndarray, str]:
+    """The reference pose (J+1, 4, 4) [m] at time t [s] and the phase's support."""
+    Ts = world.reference_poses(robot, motion, np.array([t]))[0]
+    return Ts, motion.support[int(phase_of(motion, np.array([t]))[0])]
+
+
+def initial_motion(robot: Robot, motion_path: str | None, demo: bool, autosave: Path) -> Motion:
+    """The document to open: a file, the demo step, the last autosave, or a new one."""
+    if motion_path:
+        return documents.parse(Path(motion_path).read_bytes(), robot, motion_path)
+    if demo:
+        from engine.gaits.step import forward_step
+
+        return forward_step(robot, 0.03, "left")
+    return documents.load_autosave(autosave, robot) or documents.new_motion(robot)
+
 
 def start_studio(
-    host: str = "127.0.0.1", port: int = 8080, robot: str = "khr1-21"
-) -> viser.ViserServer:
-    """Start a studio server on ``host:port`` showing ``robot`` in its home pose; returns it."""
-    if host not in ("127.0.0.1", "localhost", "::1"):
+    host: str = "127.0.0.1",
+    port: int = 8080,
+    robot: str = "khr1-21",
+    motion: Motion | None = None,
+    data_dir: str | Path | None = None,
+    motion_path: str | None = None,
+    demo: bool = False,
+) -> Studio:
+    """Start a studio on ``host:port`` (0: a free port) editing ``motion``; returns it running."""
+    if host not in LOOPBACK:
         log.warning("the studio is bound to %s: anyone who can reach it can edit", host)
     r = load_robot(robot)
-    server = viser.ViserServer(host=host, port=port, label="gaitstudio")
-    server.scene.add_grid("/floor", width=1.0, height=1.0, cell_size=0.05)
-    view = RobotView(server, r)
-    view.show_qpos(r.home_qpos())
-    server.gui.add_markdown(f"**gaitstudio** — {r.name}, {r.n_joints} servos, home pose")
-    log.info("studio on http://%s:%d", host, server.get_port())
-    return server
+    autosave_path = autosave_file(data_dir, r.name)
+    if motion is None:
+        motion = initial_motion(r, motion_path, demo, autosave_path)
+    session = Session(r, motion, autosave=documents.Autosaver(autosave_path))
+    server = viser.ViserServer(host=host, port=port, label="gaitstudio", verbose=False)
+    studio = Studio(server, r, session)
+    log.info("studio on http://%s:%d (autosave %s)", host, server.get_port(), autosave_path)
+    return studio
 
 
-def serve_forever(host: str, port: int, robot: str) -> None:
-    """Run the studio until interrupted."""
-    server = start_studio(host, port, robot)
+def autosave_file(data_dir: str | Path | None, robot_name: str) -> Path:
+    """Where the studio autosaves: <data dir>/autosave/<robot>.json."""
+    try:
+        from engine.paths import data_dir as resolve
+    except ImportError:  # the jobs helper's engine/paths.py is not merged: same rule here
+        resolve = _data_dir
+    return Path(resolve(data_dir)) / "autosave" / f"{robot_name}.json"
+
+
+def _data_dir(explicit: str | Path | None) -> Path:
+    import os
+
+    import platformdirs
+
+    raw = explicit or os.environ.get("GAITSTUDIO_DATA")
+    return Path(raw).expanduser() if raw else Path(platformdirs.user_data_dir("gaitstudio"))
+
+
+def serve_forever(**kwargs) -> None:
+    """Run the studio until interrupted (keyword arguments as ``start_studio``)."""
+    studio = start_studio(**kwargs)
     try:
         threading.Event().wait()
     finally:
-        server.stop()
+        studio.session.flush_autosave()
+        studio.stop()

@@ -23,20 +23,34 @@ class RobotView:
         self._server = server
         self._robot = robot
         self._frames = []
+        self._meshes: dict[str, list] = {}
+        self._color = color
         mesh_dir = robot.entry.table.parent / "meshes"
         for seg in robot.description.segments:
             frame = server.scene.add_frame(f"{root}/{seg.name}", show_axes=False)
+            self._meshes[seg.name] = []
             for k, box in enumerate(seg.boxes):
                 mesh = trimesh.load_mesh(mesh_dir / f"{box.source}.stl")
                 mesh.apply_translation(box.offset)
-                server.scene.add_mesh_simple(
+                handle = server.scene.add_mesh_simple(
                     f"{root}/{seg.name}/mesh{k}",
                     vertices=np.asarray(mesh.vertices, dtype=np.float32),
                     faces=np.asarray(mesh.faces, dtype=np.uint32),
                     color=color,
                     opacity=opacity,
                 )
+                self._meshes[seg.name].append(handle)
             self._frames.append(frame)
+        self._highlighted: tuple[str, ...] = ()
+
+    def highlight(self, segments: tuple[str, ...], color: tuple[int, int, int]) -> None:
+        """Colour ``segments`` (e.g. the support foot) with ``color``; the others as built."""
+        if segments == self._highlighted:
+            return
+        for name, handles in self._meshes.items():
+            for h in handles:
+                h.color = color if name in segments else self._color
+        self._highlighted = segments
 
     def show(self, Ts_world_segment: np.ndarray) -> None:
         """Pose every segment: ``Ts_world_segment`` (J+1, 4, 4) in world coordinates [m]."""

@@ -11,7 +11,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--host", default="127.0.0.1", help="bind address (default loopback only)")
     p.add_argument("--port", type=int, default=8080, help="port (0 picks a free one)")
     p.add_argument("--robot", default="khr1-21", help="robot variant")
-    p.add_argument("--demo", action="store_true", help="open the demo motion")
+    p.add_argument(
+        "--demo", action="store_true", help="open the demo motion (the 3 cm forward step)"
+    )
     p.add_argument("motion", nargs="?", help="motion file to open")
     p.set_defaults(func=cmd_serve)
 
@@ -20,5 +22,12 @@ def cmd_serve(args: argparse.Namespace) -> int:
     """Serve the studio until interrupted."""
     from studio.app import serve_forever
 
-    serve_forever(args.host, args.port, args.robot)
+    serve_forever(
+        host=args.host,
+        port=args.port,
+        robot=args.robot,
+        data_dir=args.data_dir,
+        motion_path=args.motion,
+        demo=args.demo,
+    )
     return 0

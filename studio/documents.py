@@ -1,0 +1,155 @@
+"""Studio documents: parse uploads defensively, dump downloads, autosave atomically."""
+
+from __future__ import annotations
+
+import json
+import logging
+import os
+import tempfile
+import threading
+from pathlib import Path
+
+import numpy as np
+
+from engine.errors import FormatError, MotionError, StudioError
+from engine.formats.native import motion_from_dict, motion_to_dict
+from engine.motion import Motion
+from engine.robot import Robot
+
+log = logging.getLogger(__name__)
+
+MAX_UPLOAD_BYTES = 2_000_000  # a 21-joint motion of 1000 keyframes is ≈ 0.5 MB of JSON
+AUTOSAVE_PERIOD_S = 0.5
+
+
+def parse(data: bytes, robot: Robot, name: str = "upload") -> Motion:
+    """A Motion of ``robot`` from native JSON bytes, or FormatError saying what is wrong."""
+    if len(data) > MAX_UPLOAD_BYTES:
+        raise FormatError(
+            f"{name}: {len(data)} bytes is larger than the {MAX_UPLOAD_BYTES} allowed"
+        )
+    try:
+        obj = json.loads(data.decode("utf-8"), parse_constant=_reject_constant)
+    except FormatError as e:
+        raise FormatError(f"{name}: {e}") from e
+    except UnicodeDecodeError as e:
+        raise FormatError(f"{name}: not UTF-8 text ({e.reason} at byte {e.start})") from e
+    except json.JSONDecodeError as e:
+        raise FormatError(f"{name}: not JSON ({e.msg} at line {e.lineno}, column {e.colno})") from e
+    if not isinstance(obj, dict):
+        raise FormatError(f"{name}: a motion document is a JSON object, got {type(obj).__name__}")
+    try:
+        motion = motion_from_dict(obj, robot, name)
+    except StudioError as e:
+        raise FormatError(str(e)) from e
+    except (KeyError, TypeError, ValueError) as e:
+        raise FormatError(f"{name}: not a motion document ({type(e).__name__}: {e})") from e
+    try:
+        return check_for_robot(motion, robot)
+    except MotionError as e:
+        raise FormatError(f"{name}: {e}") from e
+
+
+def check_for_robot(motion: Motion, robot: Robot) -> Motion:
+    """``motion`` if it fits ``robot`` (joints, finite, limits, supports), else MotionError."""
+    if tuple(motion.joints) != robot.joints.names:
+        raise MotionError(
+            f"motion joints {list(motion.joints)} differ from "
+            f"{robot.name}'s {list(robot.joints.names)}"
+        )
+    if not (np.all(np.isfinite(motion.theta)) and np.all(np.isfinite(motion.tau))):
+        raise MotionError("motion contains NaN or infinite values")
+    if motion.n_phases < 1 or np.any(motion.tau <= 0):
+        raise MotionError(f"a motion needs ≥ 1 phase with every τ > 0 s, got τ = {motion.tau}")
+    lo, hi = robot.joints.lower - 1e-6, robot.joints.upper + 1e-6
+    bad = np.argwhere((motion.theta < lo) | (motion.theta > hi))
+    if bad.size:
+        k, j = (int(v) for v in bad[0])
+        raise MotionError(
+            f"keyframe {k}: {motion.joints[j]} = {np.degrees(motion.theta[k, j]):.1f}° is outside "
+            f"its limits [{np.degrees(lo[j]):.0f}°, {np.degrees(hi[j]):.0f}°]"
+        )
+    unknown = sorted(set(motion.support) - set(robot.segment_names))
+    if unknown:
+        raise MotionError(f"unknown support segments {unknown}; segments: {robot.segment_names}")
+    return motion
+
+
+def dump(motion: Motion) -> bytes:
+    """Native JSON bytes of ``motion`` (what `save` downloads and `open` reads back)."""
+    return json.dumps(motion_to_dict(motion), indent=1, allow_nan=False).encode("utf-8")
+
+
+def new_motion(robot: Robot) -> Motion:
+    """A fresh document: the home pose twice, one 0.5 s phase on the left foot."""
+    home = np.array(robot.joints.home)
+    return Motion(robot.name, robot.joints.names, np.stack([home, home]), [0.5], ("left_foot",))
+
+
+def write_atomic(path: Path, data: bytes) -> None:
+    """Write ``data`` to ``path`` through a temporary file and a rename (never half-written)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+class Autosaver:
+    """Writes the latest motion to ``path`` at most every AUTOSAVE_PERIOD_S, from its own thread."""
+
+    def __init__(self, path: Path) -> None:
+        self.path = path
+        self._pending: Motion | None = None
+        self._cond = threading.Condition()
+        self._thread = threading.Thread(target=self._run, name="autosave", daemon=True)
+        self._thread.start()
+
+    def request(self, motion: Motion) -> None:
+        """Schedule ``motion`` to be written (the latest request wins)."""
+        with self._cond:
+            self._pending = motion
+            self._cond.notify()
+
+    def flush(self) -> None:
+        """Write any pending motion now (from the calling thread)."""
+        with self._cond:
+            motion, self._pending = self._pending, None
+        if motion is not None:
+            self._write(motion)
+
+    def _run(self) -> None:
+        while True:
+            with self._cond:
+                while self._pending is None:
+                    self._cond.wait()
+            self._cond_wait(AUTOSAVE_PERIOD_S)
+            self.flush()
+
+    def _cond_wait(self, seconds: float) -> None:
+        threading.Event().wait(seconds)
+
+    def _write(self, motion: Motion) -> None:
+        try:
+            write_atomic(self.path, dump(motion))
+        except OSError as e:  # the studio keeps running; the user sees it in the log
+            log.error("autosave to %s failed: %s", self.path, e)
+
+
+def load_autosave(path: Path, robot: Robot) -> Motion | None:
+    """The autosaved motion at ``path`` if it exists and is valid, else None (logged)."""
+    if not path.is_file():
+        return None
+    try:
+        return parse(path.read_bytes(), robot, str(path))
+    except (FormatError, OSError) as e:
+        log.warning("ignoring autosave %s: %s", path, e)
+        return None
+
+
+def _reject_constant(token: str):
+    raise FormatError(f"{token} is not a number a motion may contain")

@@ -1,0 +1,69 @@
+"""IK gizmos on both feet, both hands and the torso: a drag sends pose_segment to the Session."""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Callable
+
+import numpy as np
+import viser
+
+from engine.errors import StudioError
+from studio.panels import notify
+from studio.session import POSE_TARGETS, Session, View
+
+log = logging.getLogger(__name__)
+GIZMO_SCALE = 0.06
+
+
+class Gizmos:
+    """One transform control per posable segment, kept on the selected keyframe's pose."""
+
+    def __init__(
+        self, server: viser.ViserServer, session: Session, on_release: Callable[[], None]
+    ) -> None:
+        self._server = server
+        self._session = session
+        self._on_release = on_release
+        self._dragging: str | None = None
+        self._gesture = 0
+        self.handles: dict[str, viser.TransformControlsHandle] = {}
+        for name in POSE_TARGETS:
+            h = server.scene.add_transform_controls(
+                f"/gizmo/{name}", scale=GIZMO_SCALE, depth_test=False, opacity=0.8
+            )
+            h.on_update(self._callback(name))
+            self.handles[name] = h
+
+    def show(self, view: View, visible: bool = True) -> None:
+        """Put every gizmo (except the one being dragged) on its segment in the selected key."""
+        Ts = view.Ts_world_key[view.selected]
+        robot = self._session.robot
+        for name, h in self.handles.items():
+            h.visible = visible
+            if name == self._dragging:
+                continue
+            T = Ts[robot.segment_index(name)]
+            h.position = T[:3, 3]
+            h.wxyz = viser.transforms.SO3.from_matrix(T[:3, :3]).wxyz
+
+    def _callback(self, name: str):
+        async def callback(event: viser.TransformControlsEvent) -> None:
+            if event.client is None:
+                return
+            if event.phase == "start":
+                self._dragging, self._gesture = name, self._gesture + 1
+                return
+            T = np.eye(4)
+            T[:3, :3] = viser.transforms.SO3(np.asarray(event.target.wxyz)).as_matrix()
+            T[:3, 3] = event.target.position
+            try:
+                self._session.pose_segment(name, T, group=("drag", name, self._gesture))
+            except StudioError as e:
+                notify(self._server, event.client, "IK", str(e), color="red")
+            if event.phase == "end":
+                self._dragging = None
+                self._session.end_gesture()
+                self._on_release()
+
+        return callback

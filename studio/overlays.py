@@ -1,0 +1,88 @@
+"""Scene overlays: CoM and its floor projection, the support polygon, the feet's reference paths."""
+
+from __future__ import annotations
+
+import numpy as np
+import viser
+
+from engine.motion import Motion
+from engine.robot import Robot
+from studio import world
+
+FEET = ("left_foot", "right_foot")
+COM_COLOR = (230, 60, 40)
+POLYGON_COLOR = (40, 170, 80)
+PATH_COLORS = {"left_foot": (40, 110, 230), "right_foot": (230, 150, 30)}
+PATH_RATE_HZ = 25.0
+_NO_LINE = np.zeros((1, 2, 3), dtype=np.float32)
+
+
+class Overlays:
+    """The analysis drawings over the robot; ``show`` redraws them for one posed keyframe."""
+
+    def __init__(self, server: viser.ViserServer, robot: Robot) -> None:
+        self._robot = robot
+        scene = server.scene
+        self._com = scene.add_icosphere("/overlay/com", radius=0.008, color=COM_COLOR)
+        self._com_floor = scene.add_icosphere(
+            "/overlay/com_floor", radius=0.005, color=COM_COLOR, opacity=0.6
+        )
+        self._com_line = scene.add_line_segments(
+            "/overlay/com_drop", _NO_LINE, COM_COLOR, thickness=0.001
+        )
+        self._polygon = scene.add_line_segments(
+            "/overlay/support_polygon", _NO_LINE, POLYGON_COLOR, thickness=0.002
+        )
+        self._paths = {
+            foot: scene.add_line_segments(f"/overlay/path_{foot}", _NO_LINE, c, thickness=0.0015)
+            for foot, c in PATH_COLORS.items()
+        }
+        self._paths_version = -1
+        self._soles = _sole_corners(robot)
+
+    def show(self, Ts_world_segment: np.ndarray, support: str) -> None:
+        """Draw CoM, projection and the support polygon for one pose (J+1, 4, 4) [m]."""
+        c = world.com_world(self._robot, Ts_world_segment)
+        self._com.position = c
+        self._com_floor.position = (c[0], c[1], 0.0)
+        self._com_line.points = np.array([[c, (c[0], c[1], 0.0)]], dtype=np.float32)
+        corners = self._soles.get(support)
+        if corners is None:
+            self._polygon.points = _NO_LINE
+            return
+        T = Ts_world_segment[self._robot.segment_index(support)]
+        p = corners @ T[:3, :3].T + T[:3, 3]
+        self._polygon.points = np.stack([p, np.roll(p, -1, axis=0)], axis=1).astype(np.float32)
+
+    def show_paths(self, motion: Motion, version: int) -> None:
+        """Draw the feet's reference paths of ``motion`` (recomputed when ``version`` changes)."""
+        if version == self._paths_version:
+            return
+        self._paths_version = version
+        n = max(int(motion.duration * PATH_RATE_HZ), 2) + 1
+        Ts = world.reference_poses(self._robot, motion, np.linspace(0.0, motion.duration, n))
+        for foot, handle in self._paths.items():
+            if foot not in self._soles:
+                continue
+            i = self._robot.segment_index(foot)
+            centre = self._soles[foot].mean(axis=0)
+            p = np.einsum("nij,j->ni", Ts[:, i, :3, :3], centre) + Ts[:, i, :3, 3]
+            handle.points = np.stack([p[:-1], p[1:]], axis=1).astype(np.float32)
+
+
+def _sole_corners(robot: Robot) -> dict[str, np.ndarray]:
+    """The four sole corners (4, 3) [m] in each foot's frame, from the foot's collision box."""
+    out = {}
+    for seg in robot.description.segments:
+        if seg.name not in FEET or not seg.boxes:
+            continue
+        box = seg.boxes[0]
+        c, h = np.asarray(box.offset, dtype=float), np.asarray(box.size, dtype=float) / 2.0
+        z = c[2] - h[2]
+        out[seg.name] = np.array(
+            [
+                [c[0] + sx * h[0], c[1] + sy * h[1], z]
+                for sx, sy in ((1, 1), (-1, 1), (-1, -1), (1, -1))
+            ]
+        )
+    return out

@@ -1,0 +1,74 @@
+"""Document panel: new, open (upload JSON), save (download JSON), undo/redo and their hotkeys."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import viser
+
+from studio.panels import PanelContext, notify
+from studio.session import View
+
+
+@dataclass
+class DocumentPanel:
+    """Handles of the document panel."""
+
+    title: viser.GuiMarkdownHandle
+    undo: viser.GuiButtonHandle
+    redo: viser.GuiButtonHandle
+
+    def show(self, view: View) -> None:
+        """Reflect the document's name and the undo/redo availability."""
+        m = view.motion
+        text = f"**{m.name or 'untitled'}** — {m.n_phases + 1} keyframes, {m.duration:.2f} s"
+        if self.title.content != text:
+            self.title.content = text
+        self.undo.disabled = not view.can_undo
+        self.redo.disabled = not view.can_redo
+
+
+def build(ctx: PanelContext) -> DocumentPanel:
+    """Add the document panel to the shared GUI."""
+    gui, s = ctx.server.gui, ctx.session
+    with gui.add_folder("Document"):
+        title = gui.add_markdown("")
+        new = gui.add_button("New")
+        upload = gui.add_upload_button("Open", mime_type="application/json")
+        save = gui.add_button("Save")
+        with gui.add_folder("History", expand_by_default=True):
+            undo = gui.add_button("Undo", hint="Ctrl+Z")
+            redo = gui.add_button("Redo", hint="Ctrl+Shift+Z")
+
+    new.on_click(lambda e: ctx.run(e.client, s.new))
+    undo.on_click(lambda e: ctx.run(e.client, s.undo))
+    redo.on_click(lambda e: ctx.run(e.client, s.redo))
+
+    @save.on_click
+    def _(event: viser.GuiEvent) -> None:
+        _download(ctx, event.client)
+
+    @upload.on_upload
+    def _(event: viser.GuiEvent) -> None:
+        f = upload.value
+        ctx.run(event.client, s.open_bytes, f.content, f.name)
+
+    for label, key, modifier, command in (
+        ("Undo", "Z", "cmd/ctrl", s.undo),
+        ("Redo", "Z", "cmd/ctrl+shift", s.redo),
+        ("Redo ", "Y", "cmd/ctrl", s.redo),
+    ):
+        handle = gui.add_command(label.strip(), hotkey=key, modifier=modifier)
+        handle.on_trigger(lambda e, c=command: ctx.run(e.client, c))
+    save_cmd = gui.add_command("Save", hotkey="S", modifier="cmd/ctrl")
+    save_cmd.on_trigger(lambda e: _download(ctx, e.client))
+    return DocumentPanel(title, undo, redo)
+
+
+def _download(ctx: PanelContext, client: viser.ClientHandle | None) -> None:
+    data = ctx.session.save_bytes()
+    name = (ctx.session.motion.name or "motion").replace("/", "_") + ".json"
+    if client is None:
+        notify(ctx.server, None, "Save", "no client to send the file to")
+        return
+    client.send_file_download(name, data, save_immediately=True)

@@ -1,0 +1,92 @@
+"""Playback panel: play / pause, scrub and speed of the kinematic reference."""
+
+from __future__ import annotations
+
+import threading
+import time
+from collections.abc import Callable
+
+import viser
+
+from studio.panels import PanelContext
+from studio.session import View
+
+SPEEDS = ("0.25×", "0.5×", "1×", "2×")
+
+
+class PlaybackPanel:
+    """The playhead: ``time_s()`` is where the robot is drawn, None when a keyframe is shown."""
+
+    def __init__(self, ctx: PanelContext, wake: Callable[[], None]) -> None:
+        gui = ctx.server.gui
+        self._wake = wake
+        self._lock = threading.Lock()
+        self._playing = False
+        self._scrubbed: float | None = None
+        self._t0_wall = 0.0
+        self._t0 = 0.0
+        self._duration = ctx.session.motion.duration
+        with gui.add_folder("Playback"):
+            self.play = gui.add_button("Play")
+            self.time = gui.add_slider("Time (s)", 0.0, self._duration, 0.01, 0.0)
+            self.speed = gui.add_dropdown("Speed", SPEEDS, initial_value="1×")
+            self.loop = gui.add_checkbox("Loop", True)
+        self.play.on_click(lambda e: self.toggle())
+
+        @self.time.on_update
+        def _(event: viser.GuiEvent) -> None:
+            if event.client is None:
+                return
+            with self._lock:
+                self._playing = False
+                self._scrubbed = float(self.time.value)
+            self._wake()
+
+    @property
+    def playing(self) -> bool:
+        """Whether the playhead is running."""
+        return self._playing
+
+    def toggle(self) -> None:
+        """Play from the playhead (or the start), or pause where it is."""
+        with self._lock:
+            if self._playing:
+                self._scrubbed = self._now()
+                self._playing = False
+            else:
+                start = self._scrubbed or 0.0
+                self._t0, self._t0_wall = (0.0 if start >= self._duration else start), time.time()
+                self._playing = True
+        self._wake()
+
+    def time_s(self) -> float | None:
+        """The playhead time [s] to draw, or None to draw the selected keyframe."""
+        with self._lock:
+            return self._now() if self._playing else self._scrubbed
+
+    def show(self, view: View) -> None:
+        """Adopt a new motion's duration; an edit or selection returns to keyframe display."""
+        with self._lock:
+            if abs(view.motion.duration - self._duration) > 1e-12:
+                self._duration = view.motion.duration
+                self.time.max = self._duration
+            if not self._playing:
+                self._scrubbed = None
+
+    def show_time(self, t: float) -> None:
+        """Move the time slider (a code-made update) and the button label."""
+        self.time.value = round(min(t, self._duration), 2)
+        self.play.label = "Pause" if self._playing else "Play"
+
+    def _now(self) -> float:
+        if not self._playing:
+            return self._scrubbed or 0.0
+        rate = float(self.speed.value.rstrip("×"))
+        t = self._t0 + rate * (time.time() - self._t0_wall)
+        if t >= self._duration:
+            if self.loop.value and self._duration > 0:
+                return t % self._duration
+            self._playing = False
+            self._scrubbed = self._duration
+            return self._duration
+        return t

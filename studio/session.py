@@ -1,0 +1,284 @@
+"""The studio's one shared document: the Motion, the selected keyframe, undo/redo and a lock.
+
+Every browser tab edits the same Session. GUI callbacks (run on viser's thread pool) only call the
+commands below; each command takes the lock, replaces the immutable Motion with an edited copy
+(engine/motion_edit.py), records the previous state for undo, and then tells the listeners (the
+one redraw path in studio/app.py) outside the lock.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+import threading
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from engine import motion_edit as edit
+from engine.errors import MotionError
+from engine.motion import Motion
+from engine.robot import Robot
+from studio import documents, world
+from studio.history import History
+
+log = logging.getLogger(__name__)
+
+POSE_TARGETS = ("left_foot", "right_foot", "left_forearm", "right_forearm", "trunk")
+
+
+@dataclass(frozen=True)
+class DocState:
+    """What undo restores: the motion and the selected keyframe."""
+
+    motion: Motion
+    selected: int
+
+
+@dataclass(frozen=True)
+class View:
+    """A consistent read of the session for drawing (taken under the lock)."""
+
+    motion: Motion
+    selected: int
+    version: int
+    Ts_world_key: np.ndarray  # (K+1, J+1, 4, 4) [m] keyframe world poses
+    ik_notice: str
+    can_undo: bool
+    can_redo: bool
+
+
+class Session:
+    """The shared document and its edit commands (thread-safe)."""
+
+    def __init__(
+        self, robot: Robot, motion: Motion, autosave: documents.Autosaver | None = None
+    ) -> None:
+        self.robot = robot
+        self.mirror_map = edit.MirrorMap.from_robot(robot)
+        self.ik_com = True
+        self.ik_upright = True
+        self._lock = threading.RLock()
+        self._state = DocState(documents.check_for_robot(motion, robot), 0)
+        self._history: History[DocState] = History()
+        self._version = 0
+        self._poses_cache: tuple[int, np.ndarray] | None = None
+        self._clipboard: np.ndarray | None = None
+        self._ik_notice = ""
+        self._solver = None
+        self._listeners: list[Callable[[], None]] = []
+        self._autosave = autosave
+
+    # --- reading ---------------------------------------------------------------------------------
+
+    @property
+    def motion(self) -> Motion:
+        """The current motion (immutable)."""
+        return self._state.motion
+
+    @property
+    def selected(self) -> int:
+        """The selected keyframe index k (0…K)."""
+        return self._state.selected
+
+    @property
+    def version(self) -> int:
+        """Counts changes; a view older than this is stale."""
+        return self._version
+
+    def view(self) -> View:
+        """A consistent snapshot for drawing."""
+        with self._lock:
+            return View(
+                self._state.motion,
+                self._state.selected,
+                self._version,
+                self.keyframe_poses(),
+                self._ik_notice,
+                self._history.can_undo,
+                self._history.can_redo,
+            )
+
+    def keyframe_poses(self) -> np.ndarray:
+        """World poses (K+1, J+1, 4, 4) [m] of every keyframe of the current motion (cached)."""
+        with self._lock:
+            if self._poses_cache is None or self._poses_cache[0] != self._version:
+                Ts = world.keyframe_poses(self.robot, self._state.motion)
+                self._poses_cache = (self._version, Ts)
+            return self._poses_cache[1]
+
+    def segment_pose(self, segment: str, k: int | None = None) -> np.ndarray:
+        """T_world_segment (4, 4) [m] of ``segment`` in keyframe k (default: the selected one)."""
+        k = self.selected if k is None else k
+        return self.keyframe_poses()[k, self.robot.segment_index(segment)].copy()
+
+    def subscribe(self, listener: Callable[[], None]) -> None:
+        """Call ``listener()`` after every change (from the thread that made it)."""
+        self._listeners.append(listener)
+
+    # --- keyframe list ---------------------------------------------------------------------------
+
+    def select(self, k: int) -> None:
+        """Select keyframe k (not an undo step)."""
+        with self._lock:
+            edit._check_key(self.motion, k)
+            if k == self.selected:
+                return
+            self._state = dataclasses.replace(self._state, selected=k)
+            self._ik_notice = ""
+            self._version += 1
+        self._notify()
+
+    def insert_after(self) -> None:
+        """Insert a keyframe after the selected one and select it."""
+        k = self.selected
+        self._commit(lambda m: edit.insert_after(m, k), k + 1)
+
+    def duplicate(self) -> None:
+        """Duplicate the selected keyframe and select the copy."""
+        k = self.selected
+        self._commit(lambda m: edit.duplicate(m, k), k + 1)
+
+    def delete(self) -> None:
+        """Delete the selected keyframe."""
+        k = self.selected
+        self._commit(lambda m: edit.delete(m, k), max(k - 1, 0))
+
+    def move(self, offset: int) -> None:
+        """Move the selected keyframe ``offset`` places (−1 earlier, +1 later)."""
+        k = self.selected
+        to = int(np.clip(k + offset, 0, self.motion.n_phases))
+        self._commit(lambda m: edit.move(m, k, to), to)
+
+    def set_tau(self, phase: int, tau_s: float) -> None:
+        """Set the interval τ [s] of phase ``phase`` (0…K−1)."""
+        self._commit(lambda m: edit.set_tau(m, phase, tau_s), group=("tau", phase))
+
+    def set_support(self, phase: int, segment: str) -> None:
+        """Set the support segment of phase ``phase``."""
+        names = self.robot.segment_names
+        self._commit(lambda m: edit.set_support(m, phase, segment, names))
+
+    # --- pose edits ------------------------------------------------------------------------------
+
+    def set_joint(self, name: str, angle_rad: float) -> None:
+        """Set one joint of the selected keyframe to ``angle_rad`` [rad], clipped to its limits."""
+        j = self.robot.joints.index(name)
+        lo, hi = self.robot.joints.lower[j], self.robot.joints.upper[j]
+        if not np.isfinite(angle_rad):
+            raise MotionError(f"{name}: angle must be finite, got {angle_rad}")
+        value = float(np.clip(angle_rad, lo, hi))
+        k = self.selected
+        self._commit(lambda m: edit.set_angles(m, k, {name: value}), group=("joint", k, name))
+
+    def set_pose(self, q: np.ndarray) -> None:
+        """Replace the selected keyframe's angles with q (J,) [rad] (inside the joint limits)."""
+        k = self.selected
+        limits = (self.robot.joints.lower, self.robot.joints.upper)
+        self._commit(lambda m: edit.set_pose(m, k, q, limits))
+
+    def mirror(self, direction: edit.MirrorDirection) -> None:
+        """Mirror the selected pose: left_to_right, right_to_left or swap."""
+        k = self.selected
+        self._commit(lambda m: edit.mirror(m, k, self.mirror_map, direction))
+
+    def copy_pose(self) -> None:
+        """Copy the selected keyframe's pose to the (shared) clipboard."""
+        with self._lock:
+            self._clipboard = np.array(self.motion.theta[self.selected])
+
+    def paste_pose(self) -> None:
+        """Paste the clipboard's pose into the selected keyframe."""
+        if self._clipboard is None:
+            raise MotionError("nothing copied yet: copy a pose first")
+        self.set_pose(self._clipboard)
+
+    def reset_to_home(self) -> None:
+        """Set the selected keyframe to the robot's home pose."""
+        k = self.selected
+        self._commit(lambda m: edit.reset_to_home(m, k, self.robot.joints.home))
+
+    def pose_segment(self, segment: str, T_world_target: np.ndarray, group: object = None):
+        """Move ``segment`` of the selected keyframe toward T_world_target (4, 4) [m] by IK.
+
+        The phase's support foot is held; an unreachable target stops at the nearest pose found and
+        sets ``ik_notice``. Returns the solver's IKResult.
+        """
+        from studio import posing
+
+        with self._lock:
+            k = self.selected
+            support = world.key_support(self.motion, k)
+            Ts = self.keyframe_poses()[k]
+            if self._solver is None:
+                self._solver = posing.make_solver(self.robot)
+            result = posing.solve(
+                self._solver, self.robot, self.motion.theta[k], Ts, support, segment,
+                T_world_target, com=self.ik_com, upright=self.ik_upright,
+            )  # fmt: skip
+            self._ik_notice = "" if result.reached else result.message
+            self._commit(lambda m: edit.set_pose(m, k, result.q), group=group or ("ik", k, segment))
+            return result
+
+    def end_gesture(self) -> None:
+        """Close the current slider/drag gesture so the next edit is its own undo step."""
+        with self._lock:
+            self._history.break_group()
+
+    # --- history and documents -------------------------------------------------------------------
+
+    def undo(self) -> None:
+        """Restore the state before the last edit."""
+        self._restore(self._history.undo)
+
+    def redo(self) -> None:
+        """Re-apply the last undone edit."""
+        self._restore(self._history.redo)
+
+    def open_bytes(self, data: bytes, name: str = "") -> None:
+        """Open a native JSON document; bad input raises FormatError and changes nothing."""
+        motion = documents.parse(data, self.robot, name)
+        self._commit(lambda m: motion, 0)
+
+    def new(self) -> None:
+        """Start a new document: two home keyframes, one 0.5 s phase on the left foot (undoable)."""
+        self._commit(lambda m: documents.new_motion(self.robot), 0)
+
+    def save_bytes(self) -> bytes:
+        """The current document as native JSON bytes."""
+        return documents.dump(self.motion)
+
+    def flush_autosave(self) -> None:
+        """Write a pending autosave now (at shutdown)."""
+        if self._autosave is not None:
+            self._autosave.flush()
+
+    # --- internals -------------------------------------------------------------------------------
+
+    def _commit(self, change: Callable[[Motion], Motion], selected: int | None = None, group=None):
+        with self._lock:
+            before = self._state
+            motion = change(before.motion)
+            sel = before.selected if selected is None else selected
+            sel = int(np.clip(sel, 0, motion.n_phases))
+            self._history.record(before, group)
+            self._state = DocState(motion, sel)
+            self._version += 1
+            if self._autosave is not None:
+                self._autosave.request(motion)
+        self._notify()
+
+    def _restore(self, pop: Callable[[DocState], DocState | None]) -> None:
+        with self._lock:
+            state = pop(self._state)
+            if state is None:
+                return
+            self._state = state
+            self._ik_notice = ""
+            self._version += 1
+        self._notify()
+
+    def _notify(self) -> None:
+        for listener in list(self._listeners):
+            listener()
