@@ -1,0 +1,249 @@
+"""End-to-end in a real Chromium (Debian's, driven by playwright) against an in-process studio.
+
+The gizmo drag goes through the session's command API (``Session.pose_segment``, what the gizmo
+callback calls): dragging a three.js transform-control handle with a real mouse needs the
+camera's projection of the handle, which a headless software-WebGL page does not expose. Every
+other step is done in the browser: clicks, slider input, hotkeys, downloads, uploads, two tabs.
+"""
+
+from __future__ import annotations
+
+import re
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+CHROMIUM = Path("/usr/bin/chromium")
+ARTIFACTS = Path(__file__).resolve().parents[2] / "test-artifacts"
+CHROMIUM_ARGS = [
+    "--no-sandbox",
+    "--headless",
+    "--disable-gpu",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--no-first-run",
+]
+M = np.diag([1.0, -1.0, 1.0])
+
+pytestmark = [
+    pytest.mark.browser,
+    pytest.mark.skipif(not CHROMIUM.exists(), reason="/usr/bin/chromium missing (`make browser`)"),
+]
+
+
+@pytest.fixture(scope="module")
+def studio(tmp_path_factory):
+    from studio.app import start_studio
+
+    st = start_studio(port=0, demo=True, data_dir=tmp_path_factory.mktemp("data"))
+    yield st
+    st.stop()
+
+
+@pytest.fixture(scope="module")
+def context(tmp_path_factory):
+    sync_api = pytest.importorskip("playwright.sync_api")
+    with sync_api.sync_playwright() as p:
+        ctx = p.chromium.launch_persistent_context(
+            str(tmp_path_factory.mktemp("chromium-profile")),
+            executable_path=str(CHROMIUM),
+            headless=True,
+            args=CHROMIUM_ARGS,
+            viewport={"width": 1400, "height": 1000},
+            accept_downloads=True,
+        )
+        yield ctx
+        ctx.close()
+
+
+def _open(context, studio):
+    page = context.new_page()
+    page.goto(f"http://127.0.0.1:{studio.server.get_port()}/")
+    page.get_by_text("Keyframes").first.wait_for(timeout=30_000)
+    slider_input(page, "left_knee").wait_for(timeout=30_000)
+    return page
+
+
+@pytest.fixture(scope="module")
+def page(context, studio):
+    return _open(context, studio)
+
+
+def wait_until(predicate, timeout_s: float = 10.0, what: str = "condition") -> None:
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        if predicate():
+            return
+        time.sleep(0.05)
+    raise AssertionError(f"timed out waiting for {what}")
+
+
+def slider_input(page, label: str):
+    """The number box beside the slider labelled ``label``."""
+    lab = page.locator("label").filter(has_text=re.compile(f"^{re.escape(label)}$"))
+    slider_id = lab.get_attribute("for")
+    row = page.locator(f'[id="{slider_id}"]').locator("xpath=..")
+    return row.locator("input:not([type=hidden])")
+
+
+def set_slider(page, label: str, value: float) -> None:
+    box = slider_input(page, label)
+    if not box.is_visible():  # a collapsed limb folder (arms, head): open it
+        from studio.panels.joints import limb_of
+
+        page.get_by_text(limb_of(label), exact=True).first.click()
+        box.wait_for(state="visible", timeout=5_000)
+    box.fill(f"{value:g}")
+    box.press("Enter")
+
+
+def click(page, name: str) -> None:
+    page.get_by_role("button", name=name, exact=True).click()
+
+
+def select_keyframe(page, k: int) -> None:
+    page.locator("label", has_text=re.compile("^Keyframe$")).click()
+    page.get_by_role("option", name=re.compile(rf"^#{k} ")).click()
+
+
+def joint(studio, name: str, k: int | None = None) -> float:
+    s = studio.session
+    return float(s.motion.theta[s.selected if k is None else k, s.robot.joints.index(name)])
+
+
+def test_page_loads_with_the_demo_step(page, studio):
+    assert page.get_by_text("forward step 3 cm").first.is_visible()
+    assert page.get_by_text("#0  t=0.00 s  start").count() >= 1
+    assert studio.session.motion.n_phases == 8
+
+
+def test_add_keyframe(page, studio):
+    select_keyframe(page, 2)
+    wait_until(lambda: studio.session.selected == 2, what="selection of keyframe 2")
+    n = studio.session.motion.n_phases
+    click(page, "Insert after")
+    wait_until(lambda: studio.session.motion.n_phases == n + 1, what="a new keyframe")
+    assert studio.session.selected == 3
+    click(page, "Delete")  # back to the demo's 9 keyframes for the steps below
+    wait_until(lambda: studio.session.motion.n_phases == n, what="the deletion")
+
+
+def test_slider_changes_the_servers_motion(page, studio):
+    select_keyframe(page, 1)
+    wait_until(lambda: studio.session.selected == 1, what="selection of keyframe 1")
+    before = studio.session.motion
+    set_slider(page, "right_shoulder_roll", 40)
+    wait_until(lambda: abs(np.degrees(joint(studio, "right_shoulder_roll")) - 40) < 1e-9)
+    changed = np.flatnonzero(np.any(studio.session.motion.theta != before.theta, axis=1))
+    assert changed.tolist() == [1]
+
+
+def test_left_foot_gizmo_drag_then_undo(page, studio):
+    s = studio.session
+    select_keyframe(page, 2)  # phase 2 of the step: the right foot supports, the left swings
+    wait_until(lambda: s.selected == 2, what="selection of keyframe 2")
+    assert s.motion.support[1] == "right_foot"
+    before = s.motion
+    T_left, T_right = s.segment_pose("left_foot"), s.segment_pose("right_foot")
+    target = T_left.copy()
+    target[0, 3] += 0.02
+    # What the gizmo callback does on a drag (see the module docstring): one IK command.
+    result = s.pose_segment("left_foot", target, group=("drag", "left_foot", "test"))
+    s.end_gesture()
+    assert result.reached, result.message
+    np.testing.assert_allclose(s.segment_pose("left_foot")[:3, 3], target[:3, 3], atol=1e-3)
+    np.testing.assert_allclose(s.segment_pose("right_foot")[:3, 3], T_right[:3, 3], atol=1e-3)
+    knee = np.degrees(joint(studio, "left_knee"))
+    assert abs(knee - np.degrees(before.theta[2, s.robot.joints.index("left_knee")])) > 0.1
+    wait_until(
+        lambda: abs(float(slider_input(page, "left_knee").input_value()) - knee) < 0.01,
+        what="the browser's left_knee slider to follow the IK",
+    )
+    click(page, "Undo")
+    wait_until(lambda: s.motion is before, what="undo")
+    np.testing.assert_array_equal(s.motion.theta, before.theta)
+    np.testing.assert_array_equal(s.segment_pose("left_foot"), T_left)
+
+
+def test_undo_and_redo_hotkeys(page, studio):
+    s = studio.session
+    before = s.motion
+    set_slider(page, "left_elbow", 30)
+    wait_until(lambda: s.motion is not before, what="the slider edit")
+    after = s.motion
+    s.end_gesture()
+    page.mouse.click(150, 700)  # leave the number box: focus the 3D view
+    page.keyboard.press("Control+z")
+    wait_until(lambda: s.motion is before, what="Ctrl+Z")
+    page.keyboard.press("Control+Shift+z")
+    wait_until(lambda: s.motion is after, what="Ctrl+Shift+Z")
+
+
+def test_mirror_left_to_right_gives_the_symmetric_pose(page, studio):
+    s = studio.session
+    select_keyframe(page, 3)
+    wait_until(lambda: s.selected == 3, what="selection of keyframe 3")
+    set_slider(page, "left_shoulder_roll", 25)
+    wait_until(lambda: abs(np.degrees(joint(studio, "left_shoulder_roll")) - 25) < 1e-9)
+    assert joint(studio, "head_yaw") == 0.0
+    click(page, "L → R")
+    wait_until(
+        lambda: abs(np.degrees(joint(studio, "right_shoulder_roll")) - 25) < 1e-9, what="mirror"
+    )
+    Ts = s.robot.segment_poses(s.motion.theta[3])  # trunk frame: the mirror plane is y = 0
+    for i, name in enumerate(s.robot.segment_names):
+        if name.startswith("left_"):
+            r = s.robot.segment_index("right_" + name[5:])
+            np.testing.assert_allclose(Ts[r, :3, 3], M @ Ts[i, :3, 3], atol=1e-12)
+            np.testing.assert_allclose(Ts[r, :3, :3], M @ Ts[i, :3, :3] @ M, atol=1e-12)
+
+
+def test_save_and_reopen_round_trip(page, studio, tmp_path):
+    s = studio.session
+    with page.expect_download() as download:
+        click(page, "Save")
+    saved = Path(download.value.path()).read_bytes()
+    assert saved == s.save_bytes()
+    saved_motion = s.motion
+    set_slider(page, "right_knee", 60)
+    wait_until(lambda: s.motion is not saved_motion, what="an edit after saving")
+    path = tmp_path / "reopen.json"
+    path.write_bytes(saved)
+    page.locator("input[type=file]").set_input_files(str(path))
+    wait_until(lambda: s.save_bytes() == saved, what="the re-opened document")
+    np.testing.assert_allclose(s.motion.theta, saved_motion.theta, atol=1e-9)
+    np.testing.assert_array_equal(s.motion.tau, saved_motion.tau)
+    assert s.motion.support == saved_motion.support
+
+
+def test_hostile_upload_shows_a_notice_and_keeps_the_document(page, studio):
+    s = studio.session
+    before, version = s.motion, s.version
+    page.locator("input[type=file]").set_input_files(
+        files=[{"name": "evil.json", "mimeType": "application/json", "buffer": b"{not json"}]
+    )
+    page.get_by_text(re.compile("evil.json: not JSON")).first.wait_for(timeout=10_000)
+    assert s.motion is before and s.version == version
+
+
+def test_second_tab_sees_an_edit_made_in_the_first(page, context, studio):
+    second = _open(context, studio)
+    try:
+        set_slider(page, "left_ankle_roll", 7.5)
+        wait_until(lambda: abs(np.degrees(joint(studio, "left_ankle_roll")) - 7.5) < 1e-9)
+        wait_until(
+            lambda: abs(float(slider_input(second, "left_ankle_roll").input_value()) - 7.5) < 1e-6,
+            what="the second tab's slider",
+        )
+    finally:
+        second.close()
+
+
+def test_screenshot_of_the_editor(page, studio):
+    ARTIFACTS.mkdir(exist_ok=True)
+    path = ARTIFACTS / "studio-editor.png"
+    page.screenshot(path=str(path))
+    assert path.stat().st_size > 10_000
