@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import logging
 import threading
+import time
 from pathlib import Path
 
 import numpy as np
@@ -13,7 +14,7 @@ from engine.motion import Motion, phase_of
 from engine.robot import Robot, load_robot
 from studio import documents, world
 from studio.gizmos import Gizmos
-from studio.overlays import Overlays
+from studio.overlays import PATH_PERIOD_S, Overlays
 from studio.panels import PanelContext, document, ik, joints, keyframes, playback
 from studio.scene import RobotView
 from studio.session import Session
@@ -23,6 +24,7 @@ log = logging.getLogger(__name__)
 LOOPBACK = ("127.0.0.1", "localhost", "::1")
 SUPPORT_COLOR = (60, 170, 90)
 PLAYBACK_FPS = 30.0
+TRACK_RATE_HZ = 60.0  # playback samples the kinematic reference at this rate
 
 
 class Studio:
@@ -33,6 +35,8 @@ class Studio:
         self._dirty = threading.Event()
         self._drawn = threading.Condition()
         self._drawn_version = -1
+        self.frames_drawn = 0
+        self._track: tuple[int, np.ndarray] | None = None  # (version, (N, J+1, 4, 4) [m])
         self._stop = False
         server.scene.add_grid("/floor", width=1.0, height=1.0, cell_size=0.05)
         self.robot_view = RobotView(server, robot)
@@ -78,15 +82,25 @@ class Studio:
             if t is None:
                 Ts, support = v.Ts_world_key[v.selected], world.key_support(v.motion, v.selected)
             else:
-                Ts, support = _pose_at(self.robot, v.motion, t)
+                Ts, support = self._pose_at(v, t)
                 self.playback.show_time(t)
             self.robot_view.show(Ts)
             self.robot_view.highlight((support,), SUPPORT_COLOR)
             self.overlays.show(Ts, support)
         self.server.flush()
         with self._drawn:
+            self.frames_drawn += 1
             self._drawn_version = v.version
             self._drawn.notify_all()
+
+    def _pose_at(self, v, t: float) -> tuple[np.ndarray, str]:
+        """The reference pose (J+1, 4, 4) [m] nearest time t [s] (sampled once per version)."""
+        if self._track is None or self._track[0] != v.version:
+            grid = np.arange(0.0, v.motion.duration + 0.5 / TRACK_RATE_HZ, 1.0 / TRACK_RATE_HZ)
+            self._track = (v.version, world.reference_poses(self.robot, v.motion, grid))
+        track = self._track[1]
+        i = int(np.clip(round(t * TRACK_RATE_HZ), 0, len(track) - 1))
+        return track[i], v.motion.support[int(phase_of(v.motion, np.array([t]))[0])]
 
     def stop(self) -> None:
         """Stop the redraw loop and the server."""
@@ -95,8 +109,16 @@ class Studio:
         self.server.stop()
 
     def _loop(self) -> None:
+        next_frame = time.monotonic()
         while not self._stop:
-            self._dirty.wait(1.0 / PLAYBACK_FPS if self.playback.playing else None)
+            if self.playback.playing:
+                next_frame = max(next_frame + 1.0 / PLAYBACK_FPS, time.monotonic() - 0.1)
+                timeout = max(next_frame - time.monotonic(), 0.0)
+            elif self.overlays.paths_stale(self._drawn_version):
+                timeout = PATH_PERIOD_S  # draw the throttled feet paths once the drag rests
+            else:
+                timeout = None
+            self._dirty.wait(timeout)
             self._dirty.clear()
             if self._stop:
                 return
@@ -104,12 +126,6 @@ class Studio:
                 self.draw()
             except Exception:  # keep the studio alive; the traceback goes to the log
                 log.exception("redraw failed")
-
-
-def _pose_at(robot: Robot, motion: Motion, t: float) -> tuple[np.ndarray, str]:
-    """The reference pose (J+1, 4, 4) [m] at time t [s] and the phase's support."""
-    Ts = world.reference_poses(robot, motion, np.array([t]))[0]
-    return Ts, motion.support[int(phase_of(motion, np.array([t]))[0])]
 
 
 def initial_motion(robot: Robot, motion_path: str | None, demo: bool, autosave: Path) -> Motion:

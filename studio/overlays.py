@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 import viser
 
@@ -14,6 +16,7 @@ COM_COLOR = (230, 60, 40)
 POLYGON_COLOR = (40, 170, 80)
 PATH_COLORS = {"left_foot": (40, 110, 230), "right_foot": (230, 150, 30)}
 PATH_RATE_HZ = 25.0
+PATH_PERIOD_S = 0.25  # s: during a drag the feet paths refresh at most this often
 _NO_LINE = np.zeros((1, 2, 3), dtype=np.float32)
 
 
@@ -38,6 +41,7 @@ class Overlays:
             for foot, c in PATH_COLORS.items()
         }
         self._paths_version = -1
+        self._paths_time = 0.0
         self._soles = _sole_corners(robot)
 
     def show(self, Ts_world_segment: np.ndarray, support: str) -> None:
@@ -56,9 +60,9 @@ class Overlays:
 
     def show_paths(self, motion: Motion, version: int) -> None:
         """Draw the feet's reference paths of ``motion`` (recomputed when ``version`` changes)."""
-        if version == self._paths_version:
+        if not self.paths_stale(version) or time.monotonic() - self._paths_time < PATH_PERIOD_S:
             return
-        self._paths_version = version
+        self._paths_version, self._paths_time = version, time.monotonic()
         n = max(int(motion.duration * PATH_RATE_HZ), 2) + 1
         Ts = world.reference_poses(self._robot, motion, np.linspace(0.0, motion.duration, n))
         for foot, handle in self._paths.items():
@@ -68,6 +72,10 @@ class Overlays:
             centre = self._soles[foot].mean(axis=0)
             p = np.einsum("nij,j->ni", Ts[:, i, :3, :3], centre) + Ts[:, i, :3, 3]
             handle.points = np.stack([p[:-1], p[1:]], axis=1).astype(np.float32)
+
+    def paths_stale(self, version: int) -> bool:
+        """Whether the drawn paths are of an older version than ``version``."""
+        return version != self._paths_version
 
 
 def _sole_corners(robot: Robot) -> dict[str, np.ndarray]:

@@ -42,6 +42,7 @@ class RobotView:
                 self._meshes[seg.name].append(handle)
             self._frames.append(frame)
         self._highlighted: tuple[str, ...] = ()
+        self._last: np.ndarray | None = None
 
     def highlight(self, segments: tuple[str, ...], color: tuple[int, int, int]) -> None:
         """Colour ``segments`` (e.g. the support foot) with ``color``; the others as built."""
@@ -54,10 +55,17 @@ class RobotView:
 
     def show(self, Ts_world_segment: np.ndarray) -> None:
         """Pose every segment: ``Ts_world_segment`` (J+1, 4, 4) in world coordinates [m]."""
+        Ts = np.asarray(Ts_world_segment, dtype=float)
+        last = self._last if self._last is not None else np.full_like(Ts, np.nan)
+        changed = np.flatnonzero(np.any(Ts != last, axis=(1, 2)))  # only send what moved
+        if changed.size == 0:
+            return
+        wxyz = viser.transforms.SO3.from_matrix(Ts[changed, :3, :3]).wxyz  # (n, 4), one batch
         with self._server.atomic():
-            for frame, T in zip(self._frames, Ts_world_segment, strict=True):
-                frame.position = T[:3, 3]
-                frame.wxyz = _wxyz(T[:3, :3])
+            for i, q in zip(changed, wxyz, strict=True):
+                self._frames[i].position = Ts[i, :3, 3]
+                self._frames[i].wxyz = q
+        self._last = Ts.copy()
 
     def show_qpos(self, qpos: np.ndarray) -> None:
         """Pose the robot from a MuJoCo-ordered qpos (7+J,)."""
@@ -65,10 +73,6 @@ class RobotView:
         T0[:3, 3] = qpos[:3]
         T0[:3, :3] = _matrix(qpos[3:7])
         self.show(self._robot.segment_poses(qpos[7:], T0))
-
-
-def _wxyz(R: np.ndarray) -> np.ndarray:
-    return viser.transforms.SO3.from_matrix(R).wxyz
 
 
 def _matrix(wxyz: np.ndarray) -> np.ndarray:
