@@ -64,19 +64,31 @@ def log_so3(R: np.ndarray) -> np.ndarray:
     from the largest column of (R + Rᵀ)/2 − cos θ·I = (1 − cos θ) a aᵀ, its sign from the skew part.
     """
     R = np.asarray(R, dtype=float)
-    vee = 0.5 * np.stack(
-        [R[..., 2, 1] - R[..., 1, 2], R[..., 0, 2] - R[..., 2, 0], R[..., 1, 0] - R[..., 0, 1]],
-        axis=-1,
-    )
-    cos = np.clip(0.5 * (R[..., 0, 0] + R[..., 1, 1] + R[..., 2, 2] - 1.0), -1.0, 1.0)
-    sin = np.linalg.norm(vee, axis=-1)
-    theta = np.arctan2(sin, cos)
-    safe_sin = np.where(sin > 1e-12, sin, 1.0)
-    factor = np.where(sin > 1e-12, theta / safe_sin, 1.0 + theta**2 / 6.0)
-    out = factor[..., None] * vee
-    near_pi = cos < _NEAR_PI_COS
+    out = np.empty(R.shape[:-2] + (3,))
+    np.subtract(R[..., 2, 1], R[..., 1, 2], out=out[..., 0])  # 2 sin θ · a
+    np.subtract(R[..., 0, 2], R[..., 2, 0], out=out[..., 1])
+    np.subtract(R[..., 1, 0], R[..., 0, 1], out=out[..., 2])
+    cos2 = R[..., 0, 0] + R[..., 1, 1] + R[..., 2, 2] - 1.0  # 2 cos θ
+    sin2 = np.sqrt(np.einsum("...i,...i->...", out, out))  # 2 sin θ
+    theta = np.arctan2(sin2, cos2)
+    small = sin2 < 1e-12
+    factor = np.divide(theta, sin2, out=np.full_like(theta, 0.5), where=~small)
+    out *= factor[..., None]
+    near_pi = cos2 < 2.0 * _NEAR_PI_COS
     if np.any(near_pi):
-        out[near_pi] = _log_near_pi(R[near_pi], vee[near_pi], cos[near_pi], theta[near_pi])
+        vee = (
+            0.5
+            * np.stack(
+                [
+                    R[..., 2, 1] - R[..., 1, 2],
+                    R[..., 0, 2] - R[..., 2, 0],
+                    R[..., 1, 0] - R[..., 0, 1],
+                ],
+                axis=-1,
+            )[near_pi]
+        )
+        cos = np.clip(0.5 * cos2[near_pi], -1.0, 1.0)
+        out[near_pi] = _log_near_pi(R[near_pi], vee, cos, theta[near_pi])
     return out
 
 
@@ -89,3 +101,38 @@ def _log_near_pi(R: np.ndarray, vee: np.ndarray, cos: np.ndarray, theta: np.ndar
     axis = axis / np.linalg.norm(axis, axis=-1, keepdims=True)
     sign = np.where(np.einsum("...i,...i->...", axis, vee) < 0.0, -1.0, 1.0)
     return (sign * theta)[:, None] * axis
+
+
+def quaternion_wxyz(R: np.ndarray) -> np.ndarray:
+    """Unit quaternions (..., 4) [w x y z], w ≥ 0, of rotation matrices (..., 3, 3) (Shepperd)."""
+    R = np.asarray(R, dtype=float)
+    tr = R[..., 0, 0] + R[..., 1, 1] + R[..., 2, 2]
+    cand = np.stack([tr, R[..., 0, 0], R[..., 1, 1], R[..., 2, 2]], axis=-1)
+    best = np.argmax(cand, axis=-1)
+    q = np.empty(R.shape[:-2] + (4,))
+    # Each case divides by its own largest component, 4|q_i| ≥ 1, so none is ill-conditioned.
+    w = best == 0
+    q[w] = _quat_case(R[w], 0)
+    for i in (1, 2, 3):
+        m = best == i
+        q[m] = _quat_case(R[m], i)
+    q /= np.linalg.norm(q, axis=-1, keepdims=True)
+    return np.where(q[..., :1] < 0, -q, q)
+
+
+def _quat_case(R: np.ndarray, i: int) -> np.ndarray:
+    """Quaternions (M, 4) from rotations (M, 3, 3) whose component i (0 = w) is the largest."""
+    r = lambda a, b: R[:, a, b]  # noqa: E731
+    if i == 0:
+        s = 2.0 * np.sqrt(np.maximum(1.0 + r(0, 0) + r(1, 1) + r(2, 2), 1e-300))
+        return np.stack(
+            [s / 4, (r(2, 1) - r(1, 2)) / s, (r(0, 2) - r(2, 0)) / s, (r(1, 0) - r(0, 1)) / s], -1
+        )
+    a, b, c = (i - 1, i % 3, (i + 1) % 3)
+    s = 2.0 * np.sqrt(np.maximum(1.0 + r(a, a) - r(b, b) - r(c, c), 1e-300))
+    out = np.empty((R.shape[0], 4))
+    out[:, 0] = (r(c, b) - r(b, c)) / s
+    out[:, 1 + a] = s / 4
+    out[:, 1 + b] = (r(a, b) + r(b, a)) / s
+    out[:, 1 + c] = (r(a, c) + r(c, a)) / s
+    return out
