@@ -26,6 +26,7 @@ class Gizmos:
         self._session = session
         self._on_release = on_release
         self._dragging: str | None = None
+        self.scale = GIZMO_SCALE
         self._gesture = 0
         self.handles: dict[str, viser.TransformControlsHandle] = {}
         for name in POSE_TARGETS:
@@ -34,6 +35,11 @@ class Gizmos:
             )
             h.on_update(self._callback(name))
             self.handles[name] = h
+
+    @property
+    def dragging(self) -> str | None:
+        """The segment whose gizmo is being dragged, if any."""
+        return self._dragging
 
     def show(self, view: View, visible: bool = True) -> None:
         """Put every gizmo (except the one being dragged) on its segment in the selected key."""

@@ -1,9 +1,8 @@
 """End-to-end in a real Chromium (Debian's, driven by playwright) against an in-process studio.
 
-The gizmo drag goes through the session's command API (``Session.pose_segment``, what the gizmo
-callback calls): dragging a three.js transform-control handle with a real mouse needs the
-camera's projection of the handle, which a headless software-WebGL page does not expose. Every
-other step is done in the browser: clicks, slider input, hotkeys, downloads, uploads, two tabs.
+Everything is done in the browser: clicks, slider input, hotkeys, downloads, uploads, two tabs,
+and a real mouse drag of the left foot's gizmo arrow (its screen position is projected from the
+camera the browser reports to the server).
 """
 
 from __future__ import annotations
@@ -141,20 +140,66 @@ def test_slider_changes_the_servers_motion(page, studio):
     assert changed.tolist() == [1]
 
 
+def _screen_point(page, studio, p_world: np.ndarray) -> tuple[float, float]:
+    """Where the world point p_world (3,) [m] appears on the page (CSS pixels).
+
+    The camera is the one the browser reported (viser's OpenCV convention: x right, y down,
+    z forward; ``fov`` vertical), projected onto the canvas's box.
+    """
+    import viser
+
+    (client,) = studio.server.get_clients().values()
+    cam = client.camera
+    R_world_cam = viser.transforms.SO3(np.asarray(cam.wxyz)).as_matrix()
+    p_cam = R_world_cam.T @ (np.asarray(p_world) - np.asarray(cam.position))
+    box = page.locator("canvas").first.bounding_box()
+    f = (box["height"] / 2) / np.tan(cam.fov / 2)
+    return (
+        box["x"] + box["width"] / 2 + f * p_cam[0] / p_cam[2],
+        box["y"] + box["height"] / 2 + f * p_cam[1] / p_cam[2],
+    )
+
+
+def _drag_gizmo_axis(page, studio, name: str, axis: int, distance_m: float) -> None:
+    """Drag gizmo ``name``'s arrow ``axis`` (0 = x) by ``distance_m`` with the real mouse."""
+    g = studio.gizmos.handles[name]
+    import viser
+
+    R = viser.transforms.SO3(np.asarray(g.wxyz)).as_matrix()
+    a = R[:, axis]
+    grab = np.asarray(g.position) + 0.75 * studio.gizmos.scale * a  # on the arrow's shaft
+    u0, v0 = _screen_point(page, studio, grab)
+    u1, v1 = _screen_point(page, studio, grab + distance_m * a)
+    page.mouse.move(u0, v0)
+    page.mouse.down()
+    for s in np.linspace(0.0, 1.0, 11)[1:]:
+        page.mouse.move(u0 + s * (u1 - u0), v0 + s * (v1 - v0))
+        time.sleep(0.03)
+    page.mouse.up()
+
+
 def test_left_foot_gizmo_drag_then_undo(page, studio):
     s = studio.session
     select_keyframe(page, 2)  # phase 2 of the step: the right foot supports, the left swings
     wait_until(lambda: s.selected == 2, what="selection of keyframe 2")
     assert s.motion.support[1] == "right_foot"
+    studio.wait_drawn()
     before = s.motion
     T_left, T_right = s.segment_pose("left_foot"), s.segment_pose("right_foot")
-    target = T_left.copy()
-    target[0, 3] += 0.02
-    # What the gizmo callback does on a drag (see the module docstring): one IK command.
-    result = s.pose_segment("left_foot", target, group=("drag", "left_foot", "test"))
-    s.end_gesture()
-    assert result.reached, result.message
-    np.testing.assert_allclose(s.segment_pose("left_foot")[:3, 3], target[:3, 3], atol=1e-3)
+    target = T_left[:3, 3] + np.array([0.02, 0.0, 0.0])
+    gizmo = studio.gizmos.handles["left_foot"]
+    drags = 0
+    for _ in range(3):  # a real mouse drag lands within a pixel; correct the rest by re-dragging
+        remaining = float(target[0] - np.asarray(gizmo.position)[0])
+        if abs(remaining) < 3e-4:
+            break
+        version = s.version
+        _drag_gizmo_axis(page, studio, "left_foot", 0, remaining)
+        drags += 1
+        wait_until(lambda v=version: s.version > v, what="the drag to reach the server")
+        wait_until(lambda: studio.gizmos.dragging is None, what="the end of the drag")
+    np.testing.assert_allclose(np.asarray(gizmo.position), target, atol=1e-3)
+    np.testing.assert_allclose(s.segment_pose("left_foot")[:3, 3], target, atol=1e-3)
     np.testing.assert_allclose(s.segment_pose("right_foot")[:3, 3], T_right[:3, 3], atol=1e-3)
     knee = np.degrees(joint(studio, "left_knee"))
     assert abs(knee - np.degrees(before.theta[2, s.robot.joints.index("left_knee")])) > 0.1
@@ -162,7 +207,10 @@ def test_left_foot_gizmo_drag_then_undo(page, studio):
         lambda: abs(float(slider_input(page, "left_knee").input_value()) - knee) < 0.01,
         what="the browser's left_knee slider to follow the IK",
     )
-    click(page, "Undo")
+    for _ in range(drags):  # each drag (the first and any correction) is one undo step
+        version = s.version
+        click(page, "Undo")
+        wait_until(lambda v=version: s.version > v, what="undo")
     wait_until(lambda: s.motion is before, what="undo")
     np.testing.assert_array_equal(s.motion.theta, before.theta)
     np.testing.assert_array_equal(s.segment_pose("left_foot"), T_left)
