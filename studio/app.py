@@ -41,12 +41,13 @@ class Studio:
         server.scene.add_grid("/floor", width=1.0, height=1.0, cell_size=0.05)
         self.robot_view = RobotView(server, robot)
         self.overlays = Overlays(server, robot)
-        self.gizmos = Gizmos(server, session, self.request_redraw)
+        self._gizmos_stale = False
+        self.gizmos = Gizmos(server, session, self._gizmo_released)
         server.initial_camera.position = (0.45, -0.55, 0.35)
         server.initial_camera.look_at = (0.0, 0.0, 0.15)
         ctx = PanelContext(server, session, robot)
         doc, keys, pose = document.build(ctx), keyframes.build(ctx), joints.build(ctx)
-        self.ik = ik.build(ctx)
+        self.ik = ik.build(ctx, self._gizmo_released)
         self.playback = playback.PlaybackPanel(ctx, self.request_redraw)
         self.panels = [doc, keys, pose, self.ik, self.playback]
         session.subscribe(self.request_redraw)
@@ -63,6 +64,11 @@ class Studio:
         """Mark the scene and GUI stale; the redraw loop draws the latest state soon."""
         self._dirty.set()
 
+    def _gizmo_released(self) -> None:
+        """A drag ended: put its gizmo back on the achieved pose even if nothing changed."""
+        self._gizmos_stale = True
+        self._dirty.set()
+
     def wait_drawn(self, version: int | None = None, timeout_s: float = 5.0) -> bool:
         """Block until the session's ``version`` (default: the current one) has been drawn."""
         version = self.session.version if version is None else version
@@ -73,10 +79,12 @@ class Studio:
         """The one redraw path: GUI and scene from one consistent view, grouped atomically."""
         v = self.session.view()
         with self.server.atomic():
+            if v.version != self._drawn_version or self._gizmos_stale:
+                self._gizmos_stale = False
+                self.gizmos.show(v, visible=bool(self.ik.show_gizmos.value))
             if v.version != self._drawn_version:
                 for panel in self.panels:
                     panel.show(v)
-                self.gizmos.show(v, visible=bool(self.ik.show_gizmos.value))
                 self.overlays.show_paths(v.motion, v.version)
             t = self.playback.time_s()
             if t is None:

@@ -210,6 +210,11 @@ class Session:
         with self._lock:
             k = self.selected
             support = world.key_support(self.motion, k)
+            if segment == support:
+                raise MotionError(
+                    f"{segment} supports keyframe {k} and is held; to move it, change the "
+                    "phase's support or pose a keyframe where the other foot supports"
+                )
             Ts = self.keyframe_poses()[k]
             if self._solver is None:
                 self._solver = posing.make_solver(self.robot)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import viser
@@ -24,8 +25,8 @@ class IKPanel:
             self.notice.content = text
 
 
-def build(ctx: PanelContext) -> IKPanel:
-    """Add the IK panel to the shared GUI."""
+def build(ctx: PanelContext, wake: Callable[[], None]) -> IKPanel:
+    """Add the IK panel to the shared GUI; ``wake`` asks for a redraw (gizmo visibility)."""
     gui, s = ctx.server.gui, ctx.session
     with gui.add_folder("IK posing"):
         com = gui.add_checkbox("CoM over support", s.ik_com)
@@ -41,4 +42,5 @@ def build(ctx: PanelContext) -> IKPanel:
     def _(event: viser.GuiEvent) -> None:
         s.ik_upright = bool(upright.value)
 
+    show.on_update(lambda _: wake())
     return IKPanel(notice, show)

@@ -99,6 +99,23 @@ def test_unreachable_target_stops_with_a_notice(session):
     assert np.all(q <= session.robot.joints.upper + 1e-9)
 
 
+def test_dragging_the_support_foot_is_refused_and_changes_nothing(session):
+    session.select(2)
+    before = session.motion
+    with pytest.raises(MotionError, match="right_foot supports keyframe 2"):
+        session.pose_segment("right_foot", session.segment_pose("right_foot"))
+    assert session.motion is before
+
+
+def test_hands_and_trunk_follow_their_gizmos(session):
+    session.select(2)
+    for segment in ("trunk", "left_forearm", "right_forearm"):
+        target = session.segment_pose(segment)
+        target[0, 3] += 0.01
+        assert session.pose_segment(segment, target).reached
+        np.testing.assert_allclose(session.segment_pose(segment)[:3, 3], target[:3, 3], atol=1e-3)
+
+
 def test_mirror_left_to_right_gives_the_symmetric_pose(session, robot):
     session.select(3)
     session.set_joint("head_yaw", 0.0)
