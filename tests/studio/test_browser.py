@@ -290,6 +290,18 @@ def test_second_tab_sees_an_edit_made_in_the_first(page, context, studio):
         second.close()
 
 
+def test_play_moves_the_playhead_and_pause_stops_it(page, studio):
+    click(page, "Play")
+    box = slider_input(page, "Time (s)")
+    wait_until(lambda: float(box.input_value() or 0) > 0.2, what="the playhead to advance")
+    assert studio.playback.playing
+    click(page, "Pause")
+    wait_until(lambda: not studio.playback.playing, what="pause")
+    t = studio.playback.time_s()
+    time.sleep(0.3)
+    assert studio.playback.time_s() == t
+
+
 def test_screenshot_of_the_editor(page, studio):
     ARTIFACTS.mkdir(exist_ok=True)
     path = ARTIFACTS / "studio-editor.png"

@@ -184,3 +184,14 @@ def test_autosave_writes_the_latest_motion_atomically(session, tmp_path):
     saved = documents.parse(path.read_bytes(), session.robot)
     np.testing.assert_allclose(saved.theta, session.motion.theta, atol=1e-9)
     assert not list(tmp_path.glob(".autosave.json.*"))  # no temporary left behind
+
+
+def test_serving_without_a_file_reopens_the_autosave(session, robot, tmp_path):
+    from studio.app import initial_motion
+
+    session.set_joint("left_knee", -1.0)
+    session.flush_autosave()
+    reopened = initial_motion(robot, None, False, tmp_path / "autosave.json")
+    np.testing.assert_allclose(reopened.theta, session.motion.theta, atol=1e-9)
+    fresh = initial_motion(robot, None, False, tmp_path / "none.json")
+    np.testing.assert_array_equal(fresh.theta[0], robot.joints.home)
