@@ -81,7 +81,7 @@ class Studio:
         with self.server.atomic():
             if v.version != self._drawn_version or self._gizmos_stale:
                 self._gizmos_stale = False
-                self.gizmos.show(v, visible=bool(self.ik.show_gizmos.value))
+                self.gizmos.show(v)
             if v.version != self._drawn_version:
                 for panel in self.panels:
                     panel.show(v)
@@ -92,6 +92,7 @@ class Studio:
             else:
                 Ts, support = self._pose_at(v, t)
                 self.playback.show_time(t)
+            self.gizmos.set_visible(bool(self.ik.show_gizmos.value) and t is None)
             self.robot_view.show(Ts)
             self.robot_view.highlight((support,), SUPPORT_COLOR)
             self.overlays.show(Ts, support)

@@ -41,12 +41,17 @@ class Gizmos:
         """The segment whose gizmo is being dragged, if any."""
         return self._dragging
 
-    def show(self, view: View, visible: bool = True) -> None:
+    def set_visible(self, visible: bool) -> None:
+        """Show or hide every gizmo (hidden while the playhead, not a keyframe, is drawn)."""
+        for h in self.handles.values():
+            if h.visible != visible:
+                h.visible = visible
+
+    def show(self, view: View) -> None:
         """Put every gizmo (except the one being dragged) on its segment in the selected key."""
         Ts = view.Ts_world_key[view.selected]
         robot = self._session.robot
         for name, h in self.handles.items():
-            h.visible = visible
             if name == self._dragging:
                 continue
             T = Ts[robot.segment_index(name)]

@@ -303,6 +303,10 @@ def test_play_moves_the_playhead_and_pause_stops_it(page, studio):
 
 
 def test_screenshot_of_the_editor(page, studio):
+    select_keyframe(page, 2)  # back from the playhead to a keyframe with its gizmos
+    wait_until(lambda: studio.session.selected == 2, what="selection of keyframe 2")
+    studio.wait_drawn()
+    time.sleep(0.5)  # let the browser render the last frame
     ARTIFACTS.mkdir(exist_ok=True)
     path = ARTIFACTS / "studio-editor.png"
     page.screenshot(path=str(path))
