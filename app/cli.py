@@ -17,6 +17,8 @@ log = logging.getLogger("gaitstudio")
 COMMANDS = [
     "app.commands.models",
     "app.commands.serve",
+    "app.commands.jobs",
+    "app.commands.worker",
 ]
 
 

@@ -1,0 +1,279 @@
+"""`gaitstudio jobs`: submit enhancer runs to the job store, list, show, watch, cancel, fetch."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+from app.output import print_json, print_table
+from engine.errors import EnhanceError, JobError
+from engine.jobs import EventFeed, Job, JobState, JobStore
+from engine.jobs.events import TERMINAL_KINDS
+
+
+def data_dir_parent() -> argparse.ArgumentParser:
+    """A parent parser so ``--data-dir`` also works after the subcommand."""
+    p = argparse.ArgumentParser(add_help=False)
+    p.add_argument(
+        "--data-dir",
+        default=argparse.SUPPRESS,
+        help="data directory (job store); see gaitstudio -h",
+    )
+    return p
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    """Add `jobs` and its subcommands to the command line."""
+    p = sub.add_parser("jobs", help="enhancer jobs: submit, list, show, watch, cancel, result")
+    common = data_dir_parent()
+    jsub = p.add_subparsers(dest="jobs_command", metavar="ACTION")
+    jsub.required = True
+
+    s = jsub.add_parser("submit", parents=[common], help="queue an enhancement of a motion file")
+    s.add_argument("motion", type=Path, help="motion file (gaitstudio's native format)")
+    s.add_argument("--robot", help="robot variant (default: the motion's)")
+    s.add_argument("--method", choices=["lm", "nlcg"], help="enhancer method")
+    s.add_argument("--max-iter", type=int, help="iteration budget")
+    s.add_argument("--time-limit", type=float, help="time budget [s]")
+    s.add_argument("--settings", type=Path, help="JSON file of enhancer settings")
+    s.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="one enhancer setting (VALUE is JSON, else a string); repeatable",
+    )
+    s.add_argument("--name", default="", help="job name (default: the motion's)")
+    s.add_argument("--priority", type=int, default=0, help="higher runs first")
+    s.add_argument("--max-attempts", type=int, default=3, help="tries before it fails")
+    s.add_argument("--wait", action="store_true", help="follow the job until it ends")
+    s.add_argument("--json", action="store_true", help="print the new job as JSON")
+    s.set_defaults(func=cmd_submit)
+
+    ls = jsub.add_parser("list", parents=[common], help="list jobs, newest first")
+    ls.add_argument("--state", action="append", choices=[str(x) for x in JobState])
+    ls.add_argument("--limit", type=int, default=50)
+    ls.add_argument("--json", action="store_true")
+    ls.set_defaults(func=cmd_list)
+
+    sh = jsub.add_parser("show", parents=[common], help="a job's settings, χ history and result")
+    sh.add_argument("id", type=int)
+    sh.add_argument("--json", action="store_true")
+    sh.set_defaults(func=cmd_show)
+
+    w = jsub.add_parser("watch", parents=[common], help="follow a job's χ live until it ends")
+    w.add_argument("id", type=int)
+    w.add_argument("--json", action="store_true", help="one JSON event per line")
+    w.set_defaults(func=cmd_watch)
+
+    c = jsub.add_parser("cancel", parents=[common], help="cancel queued or running jobs")
+    c.add_argument("ids", type=int, nargs="+")
+    c.add_argument("--json", action="store_true")
+    c.set_defaults(func=cmd_cancel)
+
+    r = jsub.add_parser("result", parents=[common], help="write a job's enhanced motion to a file")
+    r.add_argument("id", type=int)
+    r.add_argument("-o", "--output", type=Path, required=True, help="motion file to write")
+    r.add_argument("--best", action="store_true", help="accept the best so far if unfinished")
+    r.set_defaults(func=cmd_result)
+
+
+def _store(args: argparse.Namespace) -> JobStore:
+    return JobStore.open(args.data_dir)
+
+
+def _settings_from_args(args: argparse.Namespace) -> dict[str, Any]:
+    values: dict[str, Any] = {}
+    if args.settings:
+        try:
+            values.update(json.loads(args.settings.read_text()))
+        except OSError as e:
+            raise EnhanceError(f"{args.settings}: cannot read settings: {e.strerror}") from e
+        except json.JSONDecodeError as e:
+            raise EnhanceError(f"{args.settings}: not JSON: {e}") from e
+    for item in args.set:
+        key, sep, raw = item.partition("=")
+        if not sep or not key:
+            raise EnhanceError(f"--set {item!r}: expected KEY=VALUE")
+        try:
+            values[key] = json.loads(raw)
+        except json.JSONDecodeError:
+            values[key] = raw
+    for key in ("method", "max_iter", "time_limit"):
+        if getattr(args, key) is not None:
+            values[key] = getattr(args, key)
+    return values
+
+
+def cmd_submit(args: argparse.Namespace) -> int:
+    """Check the motion, robot and settings; queue the job only if all are valid."""
+    from engine.formats.native import load_motion
+
+    from engine.jobs.submission import prepare
+
+    if not args.motion.is_file():
+        raise JobError(f"{args.motion}: motion file not found")
+    motion, settings = prepare(load_motion(args.motion), _settings_from_args(args), args.robot)
+    with _store(args) as store:
+        job = store.submit(
+            motion,
+            settings,
+            name=args.name or motion.name or args.motion.stem,
+            priority=args.priority,
+            max_attempts=args.max_attempts,
+        )
+        if args.json:
+            print_json(job.summary())
+        else:
+            print(f"job {job.id} queued ({motion.robot}, {job.settings.get('method')})")
+        if args.wait:
+            return _follow(store, job.id, as_json=False, quiet=args.json)
+    return 0
+
+
+def cmd_list(args: argparse.Namespace) -> int:
+    """Print the jobs as a table or JSON."""
+    with _store(args) as store:
+        jobs = store.list(args.state, args.limit)
+        if args.json:
+            print_json([j.summary() for j in jobs])
+            return 0
+        rows = [_row(j) for j in jobs]
+    print_table(["id", "name", "robot", "state", "tries", "best χ", "worker", "age"], rows)
+    return 0
+
+
+def _row(j: Job) -> list[Any]:
+    age = _duration(time.time() - j.created_at)
+    chi = "" if j.best_chi is None else f"{j.best_chi:.5g}"
+    return [
+        j.id,
+        j.name,
+        j.robot,
+        str(j.state),
+        f"{j.attempts}/{j.max_attempts}",
+        chi,
+        j.worker or "",
+        age,
+    ]
+
+
+def _duration(seconds: float) -> str:
+    if seconds < 120:
+        return f"{seconds:.0f}s"
+    if seconds < 7200:
+        return f"{seconds / 60:.0f}m"
+    return f"{seconds / 3600:.1f}h"
+
+
+def cmd_show(args: argparse.Namespace) -> int:
+    """Print one job: its state, settings, χ history and result."""
+    with _store(args) as store:
+        job = store.get(args.id)
+        history = store.history(args.id)
+    if args.json:
+        print_json({**job.summary(), "history": [h.to_dict() for h in history]})
+        return 0
+    print(f"job {job.id} {job.name!r}: {job.state}, attempt {job.attempts}/{job.max_attempts}")
+    print(f"  robot {job.robot}; settings {json.dumps(job.settings)}")
+    if job.error:
+        print(f"  reason: {job.error}")
+    if job.result:
+        r = job.result
+        print(
+            f"  result: {r['status']}: χ {r['chi_initial']:.6g} -> {r['chi_final']:.6g} "
+            f"in {r['iterations']} iterations, {r['simulations']} simulations"
+        )
+    if history:
+        rows = [
+            [
+                h.iteration,
+                h.attempt,
+                f"{h.chi:.6g}",
+                f"{h.grad_norm:.3g}",
+                f"{h.step:.3g}",
+                h.simulations,
+                f"{h.wall_time:.1f}",
+                "yes" if h.fell else "",
+            ]
+            for h in history
+        ]
+        print_table(["iter", "try", "χ", "|∇χ|", "step", "sims", "time [s]", "fell"], rows)
+    return 0
+
+
+def cmd_watch(args: argparse.Namespace) -> int:
+    """Follow a job's events until it ends, printing χ as it falls."""
+    with _store(args) as store:
+        return _follow(store, args.id, as_json=args.json)
+
+
+def _follow(store: JobStore, job_id: int, *, as_json: bool, quiet: bool = False) -> int:
+    job = store.get(job_id)
+    budget = int(job.settings.get("max_iter") or 0)
+    feed = EventFeed(store, job_id)
+    for event in feed.follow():
+        if as_json:
+            print(json.dumps(event.to_dict()), flush=True)
+        elif not quiet:
+            _print_event(event.kind, event.data, budget)
+    job = store.get(job_id)
+    if not as_json and not quiet:
+        print(f"job {job.id} {job.state}" + (f": {job.error}" if job.error else ""))
+    return 0 if job.state == JobState.SUCCEEDED else 1
+
+
+def _print_event(kind: str, data: dict[str, Any], budget: int) -> None:
+    if kind == "iteration":
+        i, width = data["iteration"], 30
+        filled = min(width, round(width * i / budget)) if budget else 0
+        bar = "#" * filled + "." * (width - filled)
+        fell = "  (fell)" if data["fell"] else ""
+        print(
+            f"[{bar}] {i:>4}/{budget}  χ {data['chi']:.6g}  |∇χ| {data['grad_norm']:.3g}"
+            f"  {data['wall_time']:.1f} s{fell}",
+            flush=True,
+        )
+    elif kind not in TERMINAL_KINDS:
+        detail = ", ".join(f"{k} {v}" for k, v in data.items() if v not in (None, ""))
+        print(f"{kind}" + (f": {detail}" if detail else ""), flush=True)
+
+
+def cmd_cancel(args: argparse.Namespace) -> int:
+    """Cancel each job (queued: at once; running: its worker stops between gradient batches)."""
+    out, status = [], 0
+    with _store(args) as store:
+        for job_id in args.ids:
+            try:
+                job = store.cancel(job_id)
+            except JobError as e:
+                print(f"gaitstudio jobs cancel: {e}", file=sys.stderr)
+                status = 2
+                continue
+            out.append(job.summary())
+            if not args.json:
+                word = "cancelled" if job.state == JobState.CANCELLED else "cancel requested"
+                print(f"job {job.id}: {word}")
+    if args.json:
+        print_json(out)
+    return status
+
+
+def cmd_result(args: argparse.Namespace) -> int:
+    """Write the job's enhanced motion (or, with --best, the best so far) to a file."""
+    from engine.formats.native import save_motion
+
+    with _store(args) as store:
+        job = store.get(args.id)
+    if job.state != JobState.SUCCEEDED and not args.best:
+        raise JobError(f"job {job.id} is {job.state}, not succeeded; --best takes the best so far")
+    motion = job.best_motion
+    if motion is None:
+        raise JobError(f"job {job.id} has no motion yet (state {job.state})")
+    save_motion(motion, args.output)
+    print(f"job {job.id}: wrote {args.output}")
+    return 0

@@ -1,0 +1,82 @@
+"""`gaitstudio worker`: run queued enhancer jobs from the job store until stopped."""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import signal
+import threading
+
+log = logging.getLogger(__name__)
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    """Add `worker` to the command line."""
+    from app.commands.jobs import data_dir_parent
+
+    p = sub.add_parser(
+        "worker",
+        parents=[data_dir_parent()],
+        help="run queued enhancer jobs (SIGTERM: hand jobs back, exit)",
+    )
+    p.add_argument("--concurrency", type=int, default=1, help="jobs run at once (default 1)")
+    p.add_argument("--heartbeat", type=float, help="heartbeat interval [s] ($GAITSTUDIO_HEARTBEAT)")
+    p.add_argument(
+        "--stale-after",
+        type=float,
+        help="re-queue running jobs silent this long [s] ($GAITSTUDIO_STALE_AFTER)",
+    )
+    p.add_argument("--poll", type=float, help="idle poll interval [s] ($GAITSTUDIO_POLL)")
+    p.add_argument("--max-jobs", type=int, help="exit after this many jobs")
+    p.add_argument("--exit-when-idle", action="store_true", help="exit once the queue is empty")
+    p.add_argument(
+        "--backend",
+        choices=["local", "ray"],
+        default="local",
+        help="where gradient simulations run (default: here)",
+    )
+    p.add_argument("--address", help="Ray cluster address for --backend ray (default: auto)")
+    p.add_argument("--name", help="worker name in the store (default host:pid)")
+    p.set_defaults(func=cmd_worker)
+
+
+def make_backend(kind: str, address: str | None):
+    """The simulation backend for ``--backend`` (None: the enhancer's local default)."""
+    if kind == "local":
+        return None
+    from engine.distributed.ray_backend import RayBackend
+
+    return RayBackend.connect(address)
+
+
+def cmd_worker(args: argparse.Namespace) -> int:
+    """Run the worker until SIGTERM/SIGINT (or idle/max-jobs)."""
+    from engine.jobs import Worker, WorkerSettings
+    from engine.paths import job_store_path
+
+    settings = WorkerSettings.from_env(
+        concurrency=args.concurrency,
+        heartbeat_interval=args.heartbeat,
+        stale_after=args.stale_after,
+        poll_interval=args.poll,
+        max_jobs=args.max_jobs,
+        exit_when_idle=args.exit_when_idle or None,
+    )
+    worker = Worker(
+        job_store_path(args.data_dir),
+        settings,
+        backend=make_backend(args.backend, args.address),
+        name=args.name,
+    )
+
+    def on_signal(signum: int, _frame: object) -> None:
+        name = signal.Signals(signum).name
+        log.info("worker %s: %s, handing running jobs back", worker.name, name)
+        worker.stop()
+
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGTERM, on_signal)
+        signal.signal(signal.SIGINT, on_signal)
+    n = worker.run()
+    log.info("worker %s: exiting after %d job(s)", worker.name, n)
+    return 0

@@ -1,0 +1,1 @@
+"""Running simulation batches past one machine (optional extras)."""

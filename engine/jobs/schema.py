@@ -1,0 +1,176 @@
+"""The job store's schema: versioned migrations, and opening a file only if it is ours.
+
+The file is stamped with ``PRAGMA application_id`` (``GAIT``) and ``PRAGMA user_version`` (the
+schema version). Opening checks the 100-byte SQLite header before SQLite touches the file, then
+the stamp and the tables, and only then writes (WAL mode, pending migrations). A file that is not
+SQLite, is corrupted, belongs to another program or to a newer gaitstudio is refused with a
+:class:`~engine.errors.JobError` and left byte-for-byte untouched.
+"""
+
+from __future__ import annotations
+
+import logging
+import sqlite3
+from collections.abc import Sequence
+from pathlib import Path
+
+from engine.errors import JobError
+
+log = logging.getLogger(__name__)
+
+APPLICATION_ID = 0x47414954  # b"GAIT"
+SQLITE_MAGIC = b"SQLite format 3\x00"
+BUSY_TIMEOUT_MS = 30_000
+
+# Migration N (1-based) brings a version N-1 file to version N. Append only; never edit one.
+MIGRATIONS: tuple[str, ...] = (
+    """
+    CREATE TABLE jobs (
+        id INTEGER PRIMARY KEY AUTOINCREMENT,
+        name TEXT NOT NULL DEFAULT '',
+        robot TEXT NOT NULL,
+        state TEXT NOT NULL
+            CHECK (state IN ('queued', 'running', 'succeeded', 'failed', 'cancelled')),
+        priority INTEGER NOT NULL DEFAULT 0,
+        motion TEXT NOT NULL,
+        settings TEXT NOT NULL,
+        attempts INTEGER NOT NULL DEFAULT 0,
+        max_attempts INTEGER NOT NULL CHECK (max_attempts >= 1),
+        worker TEXT,
+        heartbeat_at REAL,
+        cancel_requested INTEGER NOT NULL DEFAULT 0,
+        created_at REAL NOT NULL,
+        started_at REAL,
+        finished_at REAL,
+        best_motion TEXT,
+        best_chi REAL,
+        result TEXT,
+        error TEXT
+    );
+    CREATE INDEX jobs_queue ON jobs (state, priority DESC, id);
+    CREATE TABLE iterations (
+        job_id INTEGER NOT NULL REFERENCES jobs (id) ON DELETE CASCADE,
+        iteration INTEGER NOT NULL,
+        attempt INTEGER NOT NULL,
+        chi REAL NOT NULL,
+        grad_norm REAL NOT NULL,
+        step REAL NOT NULL,
+        simulations INTEGER NOT NULL,
+        wall_time REAL NOT NULL,
+        fell INTEGER NOT NULL,
+        at REAL NOT NULL,
+        PRIMARY KEY (job_id, iteration)
+    );
+    CREATE TABLE events (
+        id INTEGER PRIMARY KEY AUTOINCREMENT,
+        job_id INTEGER NOT NULL,
+        kind TEXT NOT NULL,
+        at REAL NOT NULL,
+        data TEXT NOT NULL DEFAULT '{}'
+    );
+    CREATE INDEX events_by_job ON events (job_id, id);
+    """,
+)
+TABLES = frozenset({"jobs", "iterations", "events"})
+
+
+def open_store_db(path: Path, migrations: Sequence[str] = MIGRATIONS) -> sqlite3.Connection:
+    """Open (creating if absent) the job store at ``path``, migrated to ``len(migrations)``."""
+    fresh = not path.exists() or path.stat().st_size == 0
+    if not fresh:
+        _check_header(path, len(migrations))
+    try:
+        conn = sqlite3.connect(
+            path, timeout=BUSY_TIMEOUT_MS / 1000, isolation_level=None, check_same_thread=False
+        )
+    except sqlite3.Error as e:
+        raise JobError(f"{path}: cannot open the job store: {e}") from e
+    try:
+        if not fresh:
+            _check_contents(conn, path)
+        conn.execute(f"PRAGMA busy_timeout = {BUSY_TIMEOUT_MS}")
+        conn.execute("PRAGMA journal_mode = WAL")
+        conn.execute("PRAGMA synchronous = NORMAL")
+        conn.execute("PRAGMA foreign_keys = ON")
+        migrate(conn, migrations)
+    except sqlite3.DatabaseError as e:
+        conn.close()
+        raise JobError(f"{path}: not a usable job store ({e}); the file was left untouched") from e
+    except JobError:
+        conn.close()
+        raise
+    conn.row_factory = sqlite3.Row
+    return conn
+
+
+def migrate(conn: sqlite3.Connection, migrations: Sequence[str] = MIGRATIONS) -> int:
+    """Apply the pending migrations, each in its own transaction; returns the final version."""
+    version = conn.execute("PRAGMA user_version").fetchone()[0]
+    for n in range(version + 1, len(migrations) + 1):
+        log.info("job store: migrating schema %d -> %d", n - 1, n)
+        conn.execute("BEGIN IMMEDIATE")
+        try:
+            current = conn.execute("PRAGMA user_version").fetchone()[0]
+            if current >= n:  # another process migrated meanwhile
+                conn.execute("ROLLBACK")
+                continue
+            for statement in _statements(migrations[n - 1]):
+                conn.execute(statement)
+            conn.execute(f"PRAGMA application_id = {APPLICATION_ID}")
+            conn.execute(f"PRAGMA user_version = {n}")
+            conn.execute("COMMIT")
+        except BaseException:
+            conn.execute("ROLLBACK")
+            raise
+    return conn.execute("PRAGMA user_version").fetchone()[0]
+
+
+def _statements(script: str) -> list[str]:
+    """Split a migration script into statements (no semicolons inside our statements)."""
+    return [s.strip() for s in script.split(";") if s.strip()]
+
+
+def _check_header(path: Path, latest: int) -> None:
+    """Refuse a file whose raw SQLite header is not a gaitstudio job store we can read."""
+    try:
+        with path.open("rb") as f:
+            header = f.read(100)
+    except OSError as e:
+        raise JobError(f"{path}: cannot read the job store: {e.strerror}") from e
+    if len(header) < 100 or not header.startswith(SQLITE_MAGIC):
+        raise JobError(
+            f"{path}: not an SQLite database (corrupted or another kind of file); "
+            "refusing to use it as the job store; the file was left untouched"
+        )
+    user_version = int.from_bytes(header[60:64], "big")
+    application_id = int.from_bytes(header[68:72], "big")
+    if application_id not in (0, APPLICATION_ID):
+        raise JobError(
+            f"{path}: an SQLite database of another application (application_id "
+            f"{application_id:#010x}), not a gaitstudio job store; the file was left untouched"
+        )
+    if application_id == APPLICATION_ID and user_version > latest:
+        raise JobError(
+            f"{path}: job store schema version {user_version} is newer than this gaitstudio "
+            f"understands ({latest}); upgrade gaitstudio; the file was left untouched"
+        )
+
+
+def _check_contents(conn: sqlite3.Connection, path: Path) -> None:
+    """Refuse a readable SQLite file that is not (or no longer) a consistent job store."""
+    app_id = conn.execute("PRAGMA application_id").fetchone()[0]
+    tables = {r[0] for r in conn.execute("SELECT name FROM sqlite_master WHERE type = 'table'")}
+    tables.discard("sqlite_sequence")
+    if app_id == 0 and tables:
+        raise JobError(
+            f"{path}: an SQLite database of another application (tables {sorted(tables)}), "
+            "not a gaitstudio job store; the file was left untouched"
+        )
+    if app_id == APPLICATION_ID and not TABLES <= tables:
+        raise JobError(
+            f"{path}: job store is missing tables {sorted(TABLES - tables)}; "
+            "the file was left untouched"
+        )
+    check = conn.execute("PRAGMA quick_check").fetchone()[0]
+    if check != "ok":
+        raise JobError(f"{path}: job store is corrupted ({check}); the file was left untouched")
