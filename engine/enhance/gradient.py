@@ -1,0 +1,84 @@
+"""Finite-difference gradient and Jacobian with the paper's rule at the edge of D.
+
+.. math::
+    \\frac{\\partial\\chi}{\\partial z_i} \\approx \\frac{\\chi(z + h_i e_i) - \\chi(z)}{h_i}
+
+If z + h_i e_i leaves D (the robot falls) or the bounds, −h_i is used instead; if that also
+falls, the component is dropped for this iteration (its derivative is reported as 0).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from engine.enhance.evaluate import Budget, Evaluator, Point, run_batch
+from engine.enhance.space import DecisionSpace
+
+
+@dataclass(frozen=True, eq=False)
+class FDResult:
+    """A finite-difference derivative at a point.
+
+    Attributes:
+        grad: dχ/dz (n,); 0 where dropped.
+        jac: dr/dz (m, n) or None; columns 0 where dropped.
+        flipped: (n,) components whose forward step fell and used −h.
+        dropped: (n,) components whose steps fell both ways.
+        probes: every evaluated probe point.
+    """
+
+    grad: np.ndarray
+    jac: np.ndarray | None
+    flipped: np.ndarray
+    dropped: np.ndarray
+    probes: tuple[Point, ...]
+
+
+def fd_gradient(
+    evaluate: Evaluator, space: DecisionSpace, point: Point, budget: Budget
+) -> FDResult:
+    """Forward differences of χ (and of the residuals, if any) at ``point``."""
+    n = space.n
+    h = space.fd_step
+    z = point.z
+    sign = np.where(z + h <= space.upper, 1.0, -1.0)
+    probes = run_batch(evaluate, budget, z + np.diag(sign * h), point)
+    used = list(probes)
+    fell = np.array([p.fell for p in probes])
+    room = np.where(sign > 0, z - h >= space.lower, z + h <= space.upper)
+    flip = np.flatnonzero(fell & room)
+    flipped = np.zeros(n, dtype=bool)
+    if flip.size:
+        sign2 = -sign[flip]
+        again = run_batch(evaluate, budget, z + np.eye(n)[flip] * (sign2 * h[flip])[:, None], point)
+        used += again
+        for i, s2, p in zip(flip, sign2, again, strict=True):
+            probes[i] = p
+            sign[i] = s2
+            flipped[i] = not p.fell
+    dropped = np.array([p.fell for p in probes])
+    step = sign * h
+    chi = np.array([p.chi if not p.fell else point.chi for p in probes])
+    grad = np.where(dropped, 0.0, (chi - point.chi) / step)
+    jac = None
+    if point.residuals is not None:
+        r0 = point.residuals
+        cols = [
+            np.zeros_like(r0) if p.fell else (p.residuals - r0) / s
+            for p, s in zip(probes, step, strict=True)
+        ]
+        jac = np.stack(cols, axis=1)
+    return FDResult(grad, jac, flipped, dropped, tuple(used))
+
+
+def central_gradient(
+    evaluate: Evaluator, space: DecisionSpace, point: Point, budget: Budget, scale: float = 1.0
+) -> np.ndarray:
+    """Central differences of χ (n,) with steps ``scale``·h; NaN where a probe fell."""
+    h = space.fd_step * scale
+    eye = np.eye(space.n)
+    pts = run_batch(evaluate, budget, np.vstack([point.z + eye * h, point.z - eye * h]), point)
+    chi = np.array([np.nan if p.fell else p.chi for p in pts])
+    return (chi[: space.n] - chi[space.n :]) / (2.0 * h)

@@ -1,0 +1,68 @@
+"""Levenberg–Marquardt on the residual vector r(z) with Σ r² = χ² (method.md §6.3).
+
+.. math::
+    (J^T J + \\mu \\bar{\\lambda} I)\\, \\delta = -J^T r, \\qquad
+    \\bar{\\lambda} = \\operatorname{tr}(J^T J) / d
+
+J comes from the same batched finite-difference simulations as the gradient. Each iteration
+tries several damping values μ as one batch and keeps the lowest χ that does not fall; μ follows
+the winner (smaller after a success at the smallest, larger when nothing was lower).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from engine.enhance.evaluate import Budget, Evaluator, Point, run_batch
+from engine.enhance.gradient import fd_gradient
+from engine.enhance.nlcg import Step
+from engine.enhance.result import Status
+from engine.enhance.settings import EnhanceSettings
+from engine.enhance.space import DecisionSpace
+
+ROUNDS = 3
+MU_MIN, MU_MAX = 1e-9, 1e9
+
+
+class LevenbergMarquardt:
+    """Batched-damping Levenberg–Marquardt; call ``step(point)`` once per iteration."""
+
+    def __init__(self, evaluate: Evaluator, space: DecisionSpace, settings: EnhanceSettings):
+        self.evaluate, self.space, self.settings = evaluate, space, settings
+        self.mu = max(settings.lm_damping, MU_MIN)
+
+    def step(self, point: Point, budget: Budget) -> Step:
+        """One LM iteration from ``point``: Jacobian, damped Gauss–Newton steps, best of batch."""
+        if point.residuals is None:
+            raise TypeError("the lm method needs an evaluator that returns residuals")
+        fd = fd_gradient(self.evaluate, self.space, point, budget)
+        if np.all(fd.dropped):
+            return Step(None, 0.0, 0.0, Status.ALL_DROPPED)
+        J, r = fd.jac, point.residuals
+        grad = J.T @ r / max(point.chi, 1e-300)
+        blocked = fd.dropped | ~self.space.free_directions(point.z, -grad)
+        N = self.space.tangent(blocked)
+        Jw = J @ N
+        gw = Jw.T @ r
+        gn = float(np.linalg.norm(gw)) / max(point.chi, 1e-300)
+        if gn <= self.settings.gtol:
+            return Step(None, gn, 0.0, Status.GRADIENT_SMALL)
+        A = Jw.T @ Jw
+        lam = max(float(np.trace(A)) / max(A.shape[0], 1), 1e-300)
+        k = self.settings.line_search_points
+        for _ in range(ROUNDS):
+            mus = self.mu * 10.0 ** (np.arange(k) - (k - 1) // 2)
+            zs = [self._trial(point.z, N, A, gw, mu * lam) for mu in mus]
+            pts = run_batch(self.evaluate, budget, np.array(zs), point)
+            ok = [(p.chi, i) for i, p in enumerate(pts) if not p.fell and p.chi < point.chi]
+            if ok:
+                i = min(ok)[1]
+                self.mu = float(np.clip(mus[i] * (0.3 if i == 0 else 1.0), MU_MIN, MU_MAX))
+                best = pts[i]
+                return Step(best, gn, float(np.linalg.norm(best.z - point.z)))
+            self.mu = float(np.clip(mus[-1] * 10.0, MU_MIN, MU_MAX))
+        return Step(None, gn, 0.0, Status.NO_DESCENT)
+
+    def _trial(self, z, N, A, gw, damping) -> np.ndarray:
+        dw = np.linalg.solve(A + damping * np.eye(A.shape[0]), -gw)
+        return self.space.project(z + N @ dw)

@@ -1,0 +1,80 @@
+"""The iteration loop shared by both methods: stopping rules, the trace, events, cancellation."""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from engine.enhance.evaluate import Budget, Evaluator, Point, Stop, run_batch
+from engine.enhance.lm import LevenbergMarquardt
+from engine.enhance.nlcg import ConjugateGradient
+from engine.enhance.result import IterLog, Status
+from engine.enhance.settings import EnhanceSettings
+from engine.enhance.space import DecisionSpace
+
+log = logging.getLogger(__name__)
+
+METHOD_CLASSES = {"lm": LevenbergMarquardt, "nlcg": ConjugateGradient}
+
+
+@dataclass(frozen=True, eq=False)
+class Outcome:
+    """What the loop ends with: the best point, the status, the trace."""
+
+    initial: Point
+    best: Point
+    status: Status
+    trace: tuple[IterLog, ...]
+
+
+def optimise(
+    evaluate: Evaluator,
+    space: DecisionSpace,
+    settings: EnhanceSettings,
+    *,
+    iter_callback: Callable[[IterLog], None] | None = None,
+    should_stop: Callable[[], bool] | None = None,
+    budget: Budget | None = None,
+) -> Outcome:
+    """Minimise χ over the space from z = 0 with settings.method; χ never increases."""
+    budget = budget or Budget(settings.time_limit, should_stop)
+    method = METHOD_CLASSES[settings.method](evaluate, space, settings)
+    trace: list[IterLog] = []
+
+    def emit(it: int, p: Point, gn: float, step: float) -> None:
+        entry = IterLog(
+            it, p.chi, gn, step, evaluate.simulations, budget.elapsed(), space.motion(p.z), p.fell
+        )
+        trace.append(entry)
+        log.info("iteration %d: chi %.6g, |grad| %.3g, %d simulations", it, p.chi, gn,
+                 entry.simulations)  # fmt: skip
+        if iter_callback is not None:
+            iter_callback(entry)
+
+    try:
+        initial = run_batch(evaluate, budget, np.zeros((1, space.n)))[0]
+    except Stop as stop:
+        dummy = Point(np.zeros(space.n), float("nan"), False)
+        return Outcome(dummy, dummy, stop.status, ())
+    emit(0, initial, float("nan"), 0.0)
+    if initial.fell:
+        return Outcome(initial, initial, Status.INITIAL_FALL, tuple(trace))
+    best, status = initial, Status.MAX_ITER
+    try:
+        for it in range(1, settings.max_iter + 1):
+            step = method.step(best, budget)
+            if step.point is None:
+                status = step.status
+                break
+            improvement = (best.chi - step.point.chi) / max(best.chi, 1e-300)
+            best = step.point
+            emit(it, best, step.grad_norm, step.step)
+            if improvement < settings.ftol:
+                status = Status.NO_IMPROVEMENT
+                break
+    except Stop as stop:
+        status = stop.status
+    return Outcome(initial, best, status, tuple(trace))

@@ -1,0 +1,125 @@
+"""The enhancer's settings: typed defaults, validation with clear messages, JSON round-trip."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, fields
+
+from engine.errors import EnhanceError
+
+METHODS = ("lm", "nlcg")
+
+
+@dataclass(frozen=True)
+class EnhanceSettings:
+    """How to enhance a motion (units in the names: rad, s).
+
+    Masks: ``free_keyframes`` are keyframe indices 1…K whose angles may change (None: 1…K−1, the
+    paper's default with the first and last fixed; keyframe 0, the start pose, is always fixed);
+    ``free_joints`` are joint names (None: all); ``free_intervals`` are interval indices 1…K,
+    interval k ending at keyframe k (None: all; ``()`` fixes every τ).
+
+    Scaling: the optimisers work on z = (x − x₀)/s with s = ``scale_theta`` [rad] for angles and
+    ``scale_tau`` [s] for intervals; finite-difference steps are physical (``fd_step_theta`` [rad],
+    ``fd_step_tau`` [s]).
+    """
+
+    method: str = "lm"
+    max_iter: int = 30
+    time_limit: float | None = None
+    fd_step_theta: float = 2e-3
+    fd_step_tau: float = 2e-3
+    scale_theta: float = 0.02
+    scale_tau: float = 0.02
+    free_keyframes: tuple[int, ...] | None = None
+    free_joints: tuple[str, ...] | None = None
+    free_intervals: tuple[int, ...] | None = None
+    tau_min: float = 0.02
+    tau_max: float = 5.0
+    fixed_duration: bool = False
+    gtol: float = 1e-6
+    ftol: float = 1e-4
+    initial_step: float = 1.0
+    line_search_points: int = 4
+    lm_damping: float = 1e-2
+    weights: dict | None = None
+    export_aware: bool = False
+    export_format: str | None = None
+    check_derivatives: bool = False
+    seed: int = 0
+    threads: int | None = None
+
+    def __post_init__(self) -> None:
+        for name in ("free_keyframes", "free_joints", "free_intervals"):
+            v = getattr(self, name)
+            if v is not None and not isinstance(v, tuple):
+                object.__setattr__(self, name, tuple(v))
+
+    def validate(self) -> EnhanceSettings:
+        """Raise EnhanceError naming the bad setting and value; returns self when all is well."""
+        if self.method not in METHODS:
+            raise EnhanceError(f"unknown method {self.method!r}; methods: {list(METHODS)}")
+        if not isinstance(self.max_iter, int) or self.max_iter < 0:
+            raise EnhanceError(f"max_iter must be an integer >= 0, got {self.max_iter!r}")
+        if self.time_limit is not None:
+            _positive("time_limit", self.time_limit)
+        for name in ("fd_step_theta", "fd_step_tau", "scale_theta", "scale_tau", "initial_step"):
+            _positive(name, getattr(self, name))
+        for name in ("gtol", "ftol", "lm_damping"):
+            _non_negative(name, getattr(self, name))
+        _positive("tau_min", self.tau_min)
+        if not self.tau_max > self.tau_min:
+            raise EnhanceError(f"tau_max ({self.tau_max}) must exceed tau_min ({self.tau_min})")
+        if not isinstance(self.line_search_points, int) or self.line_search_points < 1:
+            raise EnhanceError(
+                f"line_search_points must be an integer >= 1, got {self.line_search_points!r}"
+            )
+        if self.threads is not None and (not isinstance(self.threads, int) or self.threads < 1):
+            raise EnhanceError(f"threads must be an integer >= 1 or None, got {self.threads!r}")
+        for name in ("free_keyframes", "free_joints", "free_intervals"):
+            v = getattr(self, name)
+            if v is not None and name != "free_intervals" and len(v) == 0:
+                raise EnhanceError(f"empty mask: {name} is () — nothing of that kind may change")
+        if self.free_keyframes is not None and any(k < 1 for k in self.free_keyframes):
+            raise EnhanceError(
+                f"free_keyframes {list(self.free_keyframes)}: keyframe 0 is the start pose and "
+                "stays fixed; use indices 1…K"
+            )
+        if self.free_intervals is not None and any(k < 1 for k in self.free_intervals):
+            raise EnhanceError(
+                f"free_intervals {list(self.free_intervals)}: intervals are numbered 1…K"
+            )
+        return self
+
+    def to_dict(self) -> dict:
+        """JSON-ready dict (tuples become lists)."""
+        out = {}
+        for f in fields(self):
+            v = getattr(self, f.name)
+            out[f.name] = list(v) if isinstance(v, tuple) else v
+        return out
+
+    @classmethod
+    def from_dict(cls, data: dict) -> EnhanceSettings:
+        """Settings from a dict as written by to_dict; unknown keys are an EnhanceError."""
+        known = {f.name for f in fields(cls)}
+        unknown = sorted(set(data) - known)
+        if unknown:
+            raise EnhanceError(f"unknown enhance setting(s) {unknown}; settings: {sorted(known)}")
+        kw = {k: tuple(v) if isinstance(v, list) else v for k, v in data.items()}
+        return cls(**kw)
+
+    def replace(self, **changes) -> EnhanceSettings:
+        """A copy with some settings changed."""
+        return dataclasses.replace(self, **changes)
+
+
+def _positive(name: str, v) -> None:
+    if not isinstance(v, int | float) or not math.isfinite(v) or v <= 0:
+        raise EnhanceError(f"{name} must be a finite number > 0, got {v!r}")
+
+
+def _non_negative(name: str, v) -> None:
+    if not isinstance(v, int | float) or not math.isfinite(v) or v < 0:
+        raise EnhanceError(f"{name} must be a finite number >= 0, got {v!r}")
