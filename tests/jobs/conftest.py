@@ -1,0 +1,42 @@
+"""Shared fixtures for the job tests: a store in a temporary data directory, a small motion."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from engine.jobs import JobStore
+from engine.motion import Motion
+from engine.robot import load_robot
+
+
+@pytest.fixture(scope="session")
+def robot():
+    """The KHR-1 (21 servos)."""
+    return load_robot("khr1-21")
+
+
+@pytest.fixture
+def home_motion(robot) -> Motion:
+    """Two 0.5 s phases standing in the home pose."""
+    theta = np.tile(robot.joints.home, (3, 1))
+    return Motion(robot.name, robot.joints.names, theta, [0.5, 0.5], ("left_foot",) * 2, name="h")
+
+
+@pytest.fixture
+def store(tmp_path):
+    """A fresh job store in a temporary data directory."""
+    with JobStore.open(tmp_path) as s:
+        yield s
+
+
+def same_motion(a: Motion, b: Motion) -> bool:
+    """Bit-for-bit equal motions (angles, intervals, supports, joints, robot, order)."""
+    return (
+        a.robot == b.robot
+        and a.joints == b.joints
+        and a.support == b.support
+        and a.order == b.order
+        and np.array_equal(a.theta, b.theta)
+        and np.array_equal(a.tau, b.tau)
+    )
