@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import argparse
+import signal
+import sys
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -13,12 +15,21 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--robot", default="khr1-21", help="robot variant")
     p.add_argument("--demo", action="store_true", help="open the demo motion")
     p.add_argument("motion", nargs="?", help="motion file to open")
+    # jobs hook: local enhancer workers live as long as the studio (engine/jobs/local.py)
+    p.add_argument("--workers", type=int, default=1, help="local job workers to start (0: none)")
     p.set_defaults(func=cmd_serve)
 
 
 def cmd_serve(args: argparse.Namespace) -> int:
     """Serve the studio until interrupted."""
+    from engine.jobs.local import start_local_workers
     from studio.app import serve_forever
 
-    serve_forever(args.host, args.port, args.robot)
+    workers = start_local_workers(args.data_dir, args.workers) if args.workers > 0 else None
+    signal.signal(signal.SIGTERM, lambda *_: sys.exit(0))  # so the workers are stopped too
+    try:
+        serve_forever(args.host, args.port, args.robot)
+    finally:
+        if workers is not None:
+            workers.stop()
     return 0
