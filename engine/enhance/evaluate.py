@@ -37,8 +37,15 @@ class Evaluator(Protocol):
     simulations: int
     simulated_steps: int
 
-    def __call__(self, zs: np.ndarray, base: Point | None = None) -> list[Point]:
-        """Evaluate zs (B, n); ``base`` is a nearby evaluated point whose context may be reused."""
+    def __call__(
+        self, zs: np.ndarray, base: Point | None = None, probes: bool = False
+    ) -> list[Point]:
+        """Evaluate zs (B, n).
+
+        ``probes``: the rows are finite-difference probes around ``base`` (an evaluated point
+        whose context, e.g. saved states, may be reused); otherwise they are candidates that may
+        become the next iterate (keep what a later gradient needs).
+        """
         ...
 
 
@@ -72,7 +79,9 @@ class Budget:
             raise Stop(Status.TIME_LIMIT)
 
 
-def run_batch(evaluate: Evaluator, budget: Budget, zs, base: Point | None = None) -> list[Point]:
+def run_batch(
+    evaluate: Evaluator, budget: Budget, zs, base: Point | None = None, probes: bool = False
+) -> list[Point]:
     """Check the budget, then evaluate zs (B, n)."""
     budget.check()
-    return evaluate(np.atleast_2d(np.asarray(zs, dtype=float)), base)
+    return evaluate(np.atleast_2d(np.asarray(zs, dtype=float)), base, probes)

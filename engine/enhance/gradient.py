@@ -44,7 +44,7 @@ def fd_gradient(
     h = space.fd_step
     z = point.z
     sign = np.where(z + h <= space.upper, 1.0, -1.0)
-    probes = run_batch(evaluate, budget, z + np.diag(sign * h), point)
+    probes = run_batch(evaluate, budget, z + np.diag(sign * h), point, probes=True)
     used = list(probes)
     fell = np.array([p.fell for p in probes])
     room = np.where(sign > 0, z - h >= space.lower, z + h <= space.upper)
@@ -52,7 +52,8 @@ def fd_gradient(
     flipped = np.zeros(n, dtype=bool)
     if flip.size:
         sign2 = -sign[flip]
-        again = run_batch(evaluate, budget, z + np.eye(n)[flip] * (sign2 * h[flip])[:, None], point)
+        dz = np.eye(n)[flip] * (sign2 * h[flip])[:, None]
+        again = run_batch(evaluate, budget, z + dz, point, probes=True)
         used += again
         for i, s2, p in zip(flip, sign2, again, strict=True):
             probes[i] = p
@@ -79,6 +80,7 @@ def central_gradient(
     """Central differences of χ (n,) with steps ``scale``·h; NaN where a probe fell."""
     h = space.fd_step * scale
     eye = np.eye(space.n)
-    pts = run_batch(evaluate, budget, np.vstack([point.z + eye * h, point.z - eye * h]), point)
+    zs = np.vstack([point.z + eye * h, point.z - eye * h])
+    pts = run_batch(evaluate, budget, zs, point, probes=True)
     chi = np.array([np.nan if p.fell else p.chi for p in pts])
     return (chi[: space.n] - chi[space.n :]) / (2.0 * h)

@@ -1,0 +1,104 @@
+"""``enhance(robot, motion, settings)``: the enhancer's one entry point (minimize-like API)."""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Callable
+
+import numpy as np
+
+from engine.enhance.backend import Backend
+from engine.enhance.optimise import optimise
+from engine.enhance.problem import SimulationEvaluator
+from engine.enhance.result import EnhanceResult, IterLog
+from engine.enhance.settings import EnhanceSettings
+from engine.enhance.space import build_space
+from engine.errors import EnhanceError
+from engine.motion import Motion
+
+log = logging.getLogger(__name__)
+
+
+def enhance(
+    robot,
+    motion: Motion,
+    settings: EnhanceSettings = EnhanceSettings(),  # noqa: B008 - frozen, immutable default
+    *,
+    iter_callback: Callable[[IterLog], None] | None = None,
+    should_stop: Callable[[], bool] | None = None,
+    backend: Backend | None = None,
+) -> EnhanceResult:
+    """Enhance ``motion`` on ``robot``'s dynamic model; returns the best motion and the trace.
+
+    ``iter_callback(IterLog)`` runs after every iteration (iteration 0 is the initial motion);
+    ``should_stop()`` is polled before every batch of simulations (True: return the best motion
+    so far, status CANCELLED); ``backend`` runs the batches (default: local MuJoCo threads).
+    """
+    settings.validate()
+    if tuple(motion.joints) != tuple(robot.joints.names):
+        raise EnhanceError(
+            f"motion joints {list(motion.joints)} differ from robot {robot.name}'s joints"
+        )
+    space = build_space(motion, robot.joints.lower, robot.joints.upper, settings)
+    if backend is None:
+        from engine.enhance.local import LocalBackend
+
+        backend = LocalBackend(threads=settings.threads)
+    evaluator = SimulationEvaluator(
+        robot,
+        space,
+        backend,
+        make_weights(robot, settings),
+        transform=make_transform(robot, settings),
+    )
+    out = optimise(evaluator, space, settings, iter_callback=iter_callback, should_stop=should_stop)
+    best = evaluator.motion(out.best.z) if out.trace else motion
+    wall = out.trace[-1].wall_time if out.trace else 0.0
+    log.info("enhance: %s, chi %.6g -> %.6g", out.status.value, out.initial.chi, out.best.chi)
+    return EnhanceResult(
+        motion=best,
+        status=out.status,
+        message=out.status.message,
+        chi_initial=float(out.initial.chi),
+        chi_final=float(out.best.chi),
+        iterations=max(len(out.trace) - 1, 0),
+        simulations=evaluator.simulations,
+        wall_time=wall,
+        trace=out.trace,
+        simulated_steps=evaluator.simulated_steps,
+    )
+
+
+def make_weights(robot, settings: EnhanceSettings):
+    """The norm's weights W from settings.weights: {"position", "orientation", "groups"}."""
+    from engine.norm import Weights
+
+    spec = dict(settings.weights or {})
+    unknown = sorted(set(spec) - {"position", "orientation", "groups"})
+    if unknown:
+        raise EnhanceError(f"unknown weights key(s) {unknown}; keys: position, orientation, groups")
+    w = Weights.uniform(
+        robot.segment_names, spec.get("position", 1.0), spec.get("orientation", 0.1)
+    )
+    for group, (pos, ori) in dict(spec.get("groups", {})).items():
+        try:
+            w = w.group(group, float(pos), float(ori))
+        except ValueError as e:
+            raise EnhanceError(f"weights: {e}") from e
+    if not np.any(w.w > 0):
+        raise EnhanceError("weights are all zero: chi would be 0 for every motion")
+    return w
+
+
+def make_transform(robot, settings: EnhanceSettings):
+    """Motion → motion simulated: the export quantisation if settings.export_aware, else None."""
+    if not settings.export_aware:
+        return None
+    from engine.formats.khr1 import quantise_motion
+
+    fmt = settings.export_format
+
+    def transform(m: Motion) -> Motion:
+        return quantise_motion(m, robot, fmt)
+
+    return transform
