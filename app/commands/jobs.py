@@ -35,7 +35,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
     s = jsub.add_parser("submit", parents=[common], help="queue an enhancement of a motion file")
     s.add_argument("motion", type=Path, help="motion file (gaitstudio's native format)")
-    s.add_argument("--robot", help="robot variant (default: the motion's)")
+    s.add_argument("--robot", help="robot variant the motion must be for (default: its own)")
     s.add_argument("--method", choices=["lm", "nlcg"], help="enhancer method")
     s.add_argument("--max-iter", type=int, help="iteration budget")
     s.add_argument("--time-limit", type=float, help="time budget [s]")
@@ -111,13 +111,12 @@ def _settings_from_args(args: argparse.Namespace) -> dict[str, Any]:
 
 def cmd_submit(args: argparse.Namespace) -> int:
     """Check the motion, robot and settings; queue the job only if all are valid."""
-    from engine.formats.native import load_motion
-
-    from engine.jobs.submission import prepare
+    from engine.jobs.submission import load_checked_motion, prepare
 
     if not args.motion.is_file():
         raise JobError(f"{args.motion}: motion file not found")
-    motion, settings = prepare(load_motion(args.motion), _settings_from_args(args), args.robot)
+    motion = load_checked_motion(args.motion, args.robot)
+    motion, settings = prepare(motion, _settings_from_args(args))
     with _store(args) as store:
         job = store.submit(
             motion,
@@ -127,7 +126,7 @@ def cmd_submit(args: argparse.Namespace) -> int:
             max_attempts=args.max_attempts,
         )
         if args.json:
-            print_json(job.summary())
+            print_json(job.summary(), sys.stdout)
         else:
             print(f"job {job.id} queued ({motion.robot}, {job.settings.get('method')})")
         if args.wait:
@@ -140,10 +139,12 @@ def cmd_list(args: argparse.Namespace) -> int:
     with _store(args) as store:
         jobs = store.list(args.state, args.limit)
         if args.json:
-            print_json([j.summary() for j in jobs])
+            print_json([j.summary() for j in jobs], sys.stdout)
             return 0
         rows = [_row(j) for j in jobs]
-    print_table(["id", "name", "robot", "state", "tries", "best χ", "worker", "age"], rows)
+    print_table(
+        ["id", "name", "robot", "state", "tries", "best χ", "worker", "age"], rows, sys.stdout
+    )
     return 0
 
 
@@ -176,7 +177,7 @@ def cmd_show(args: argparse.Namespace) -> int:
         job = store.get(args.id)
         history = store.history(args.id)
     if args.json:
-        print_json({**job.summary(), "history": [h.to_dict() for h in history]})
+        print_json({**job.summary(), "history": [h.to_dict() for h in history]}, sys.stdout)
         return 0
     print(f"job {job.id} {job.name!r}: {job.state}, attempt {job.attempts}/{job.max_attempts}")
     print(f"  robot {job.robot}; settings {json.dumps(job.settings)}")
@@ -202,7 +203,8 @@ def cmd_show(args: argparse.Namespace) -> int:
             ]
             for h in history
         ]
-        print_table(["iter", "try", "χ", "|∇χ|", "step", "sims", "time [s]", "fell"], rows)
+        heads = ["iter", "try", "χ", "|∇χ|", "step", "sims", "time [s]", "fell"]
+        print_table(heads, rows, sys.stdout)
     return 0
 
 
@@ -259,7 +261,7 @@ def cmd_cancel(args: argparse.Namespace) -> int:
                 word = "cancelled" if job.state == JobState.CANCELLED else "cancel requested"
                 print(f"job {job.id}: {word}")
     if args.json:
-        print_json(out)
+        print_json(out, sys.stdout)
     return status
 
 
