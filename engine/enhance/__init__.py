@@ -5,15 +5,8 @@ Levenberg–Marquardt least-squares method (``lm``) on x = (Θ, τ) with batched
 gradients and prefix reuse, inside the set D of motions in which the robot does not fall.
 """
 
+from engine.enhance.driver import enhance
 from engine.enhance.result import EnhanceResult, IterLog, Status
 from engine.enhance.settings import EnhanceSettings
 
 __all__ = ["EnhanceResult", "EnhanceSettings", "IterLog", "Status", "enhance"]
-
-
-def __getattr__(name: str):
-    if name == "enhance":
-        from engine.enhance.driver import enhance
-
-        return enhance
-    raise AttributeError(name)

@@ -23,12 +23,15 @@ class PrefixStart:
 
     Attributes:
         phase: k (1…K): the first phase the variant changes.
-        data: the dynamic model's saved state and the nominal's samples before it (opaque to the
-            enhancer; plain numpy arrays and numbers, so it pickles).
+        step: the physics step s the state belongs to (time s·dt ≤ t_{k−1}).
+        state: the full physics state (mjSTATE_FULLPHYSICS) after s steps.
+        chi2_prefix: Σ r² of the nominal's residual samples 0…s−1 (the unchanged prefix).
     """
 
     phase: int
-    data: object
+    step: int
+    state: np.ndarray
+    chi2_prefix: float
 
 
 @dataclass(frozen=True, eq=False)
@@ -53,8 +56,10 @@ class SimOutcome:
     Attributes:
         chi: χ of the whole motion (prefix included).
         fell: whether the robot fell; fall_time: when [s] (None if not).
-        residuals: (m,) weighted residuals of the whole motion, Σ r² = χ².
+        residuals: weighted residuals of samples first_sample… (the simulated part); with the
+            nominal's samples 0…first_sample−1 in front, Σ r² = χ².
         steps: physics steps actually simulated (fewer with a prefix start).
+        first_sample: index of the first sample in residuals (the prefix start's step, or 0).
         saved: PrefixStart per phase 1…K if save_states was asked (else empty).
     """
 
@@ -64,6 +69,7 @@ class SimOutcome:
     residuals: np.ndarray
     steps: int
     saved: tuple[PrefixStart, ...] = ()
+    first_sample: int = 0
 
 
 class Backend(Protocol):

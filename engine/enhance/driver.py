@@ -96,9 +96,9 @@ def make_transform(robot, settings: EnhanceSettings):
         return None
     from engine.formats.khr1 import quantise_motion
 
-    fmt = settings.export_format
+    fmt = settings.export_format or "hth-csv"
 
     def transform(m: Motion) -> Motion:
-        return quantise_motion(m, robot, fmt)
+        return quantise_motion(m, robot, fmt)[0]
 
     return transform

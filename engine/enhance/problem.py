@@ -64,12 +64,15 @@ class SimulationEvaluator:
         outs = self.backend.simulate(self.robot, requests, self.weights)
         self.simulations += len(outs)
         self.simulated_steps += sum(o.steps for o in outs)
-        return [
-            Point(
-                z.copy(), np.inf if o.fell else o.chi, o.fell, self._aligned(o.residuals), o.saved
-            )
-            for z, o in zip(zs, outs, strict=True)
-        ]
+        width = 6 * len(self.robot.segment_names)  # residuals per sample
+        points = []
+        for z, o in zip(zs, outs, strict=True):
+            r = np.ravel(o.residuals)
+            if o.first_sample:  # the unchanged prefix is the nominal's
+                r = np.concatenate([base.residuals[: o.first_sample * width], r])
+            chi = np.inf if o.fell else o.chi
+            points.append(Point(z.copy(), chi, o.fell, self._aligned(r), o.saved))
+        return points
 
     def _aligned(self, r: np.ndarray) -> np.ndarray:
         """Residuals cut or zero-padded to the first evaluation's length m.
