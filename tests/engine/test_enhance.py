@@ -1,0 +1,154 @@
+"""The enhancer on the real MuJoCo model: small problems (0.9 s motions, few free variables)."""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+
+import numpy as np
+import pytest
+
+from engine.enhance import EnhanceSettings, Status, enhance
+from engine.enhance.backend import SimRequest
+from engine.enhance.evaluate import Budget
+from engine.enhance.gradient import central_gradient, fd_gradient
+from engine.enhance.local import LocalBackend
+from engine.enhance.problem import SimulationEvaluator
+from engine.enhance.space import build_space
+from engine.errors import EnhanceError
+from engine.motion import Motion
+from engine.norm import Weights
+from engine.robot import load_robot
+
+ARM, KNEE = "left_shoulder_pitch", "left_knee"
+
+
+@pytest.fixture(scope="module")
+def robot():
+    return load_robot("khr1-21")
+
+
+@pytest.fixture(scope="module")
+def weak(robot):
+    """The same robot with servo gains at 30 %: it lags behind every target."""
+    mj = copy.deepcopy(robot.mj_model)
+    mj.actuator_gainprm[:, 0] *= 0.3
+    mj.actuator_biasprm[:, 1] *= 0.3
+    return dataclasses.replace(robot, mj_model=mj)
+
+
+def arm_motion(robot) -> Motion:
+    """Three 0.3 s phases: raise the left arm and bend the left knee a little, then home."""
+    names = robot.joints.names
+    th = np.tile(robot.joints.home, (4, 1))
+    th[1, names.index(ARM)] += 0.8
+    th[2, names.index(ARM)] += 0.3
+    th[1:3, names.index(KNEE)] += 0.2
+    return Motion(robot.name, names, th, [0.3, 0.3, 0.3], ("left_foot",) * 3)
+
+
+SMALL = dict(free_keyframes=(1, 2), free_joints=(ARM, KNEE), threads=2)
+
+
+@pytest.mark.parametrize("method", ["lm", "nlcg"])
+def test_both_methods_improve_a_motion_the_weak_servos_miss(weak, method):
+    m = arm_motion(weak)
+    seen = []
+    s = EnhanceSettings(method=method, max_iter=4, free_intervals=(), **SMALL)
+    res = enhance(weak, m, s, iter_callback=seen.append)
+    chis = [t.chi for t in res.trace]
+    assert [t.iteration for t in seen] == list(range(len(chis)))
+    assert all(b < a for a, b in zip(chis, chis[1:], strict=False))  # χ strictly falls
+    assert res.chi_final < 0.9 * res.chi_initial
+    assert res.chi_final == chis[-1] and res.motion.theta.shape == m.theta.shape
+    np.testing.assert_array_equal(res.motion.theta[[0, 3]], m.theta[[0, 3]])  # ends fixed
+    np.testing.assert_array_equal(res.motion.tau, m.tau)  # intervals were fixed
+    # the reported χ is the simulation's χ of the returned motion
+    again = LocalBackend(2).simulate(weak, [SimRequest(res.motion)], Weights.default(weak))[0]
+    assert again.chi == pytest.approx(res.chi_final, rel=1e-12)
+    assert seen[-1].simulations == res.simulations and not any(t.fell for t in seen)
+
+
+def _evaluator(robot, m, reuse, **kw):
+    s = EnhanceSettings(**{**SMALL, **kw}).validate()
+    space = build_space(m, robot.joints.lower, robot.joints.upper, s)
+    ev = SimulationEvaluator(robot, space, LocalBackend(2), Weights.default(robot), reuse)
+    return space, ev
+
+
+def test_prefix_reuse_equals_full_simulation(robot):
+    m = arm_motion(robot)
+    results = {}
+    for reuse in (True, False):
+        space, ev = _evaluator(robot, m, reuse)  # angles and all three intervals free
+        p = ev(np.zeros((1, space.n)))[0]
+        fd = fd_gradient(ev, space, p, Budget(None))
+        results[reuse] = (np.array([q.chi for q in fd.probes]), fd.jac, ev.simulated_steps)
+    chi_r, jac_r, steps_r = results[True]
+    chi_f, jac_f, steps_f = results[False]
+    np.testing.assert_allclose(chi_r, chi_f, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(jac_r, jac_f, rtol=0, atol=1e-6)
+    assert steps_r < 0.85 * steps_f  # later keyframes skip their unchanged prefix
+
+
+def test_gradient_matches_central_difference(robot):
+    space, ev = _evaluator(robot, arm_motion(robot), True)
+    p = ev(np.zeros((1, space.n)))[0]
+    fd = fd_gradient(ev, space, p, Budget(None))
+    central = central_gradient(ev, space, p, Budget(None))
+    assert np.linalg.norm(fd.grad - central) < 0.05 * np.linalg.norm(central)
+    chain = fd.jac.T @ p.residuals / p.chi  # ∇χ = Jᵀ r / χ, to first order in the FD step
+    assert np.linalg.norm(chain - fd.grad) < 0.05 * np.linalg.norm(fd.grad)
+
+
+def test_chunked_backend_is_bit_identical(robot):
+    """A backend that splits the batch into chunks (as a distributed one does) changes nothing."""
+    m = arm_motion(robot)
+    local = LocalBackend(2)
+    w = Weights.default(robot)
+    base = local.simulate(robot, [SimRequest(m, save_states=True)], w)[0]
+    variants = []
+    for k in (1, 2, 3):
+        th = np.array(m.theta)
+        th[k, robot.joints.names.index(ARM)] += 0.01
+        variants.append(SimRequest(dataclasses.replace(m, theta=th), base.saved[k - 1]))
+    whole = local.simulate(robot, variants, w)
+    chunks = [o for v in variants for o in LocalBackend(1).simulate(robot, [v], w)]
+    for a, b in zip(whole, chunks, strict=True):
+        assert a.chi == b.chi and np.array_equal(a.residuals, b.residuals)
+
+
+def test_cancellation_returns_the_best_motion_so_far(weak):
+    polls = {"n": 0}
+
+    def should_stop():
+        polls["n"] += 1
+        return polls["n"] > 4
+
+    s = EnhanceSettings(method="lm", max_iter=20, free_intervals=(), **SMALL)
+    res = enhance(weak, arm_motion(weak), s, should_stop=should_stop)
+    assert res.status is Status.CANCELLED
+    assert res.iterations >= 1 and res.chi_final < res.chi_initial
+    assert res.chi_final == min(t.chi for t in res.trace)
+    np.testing.assert_array_equal(res.motion.theta, res.trace[-1].motion.theta)
+
+
+def test_a_motion_that_falls_is_reported_not_enhanced(robot):
+    names = robot.joints.names
+    th = np.tile(robot.joints.home, (3, 1))
+    for j in ("left_ankle_pitch", "right_ankle_pitch"):
+        th[1, names.index(j)] = robot.joints.lower[names.index(j)]  # throw the robot over
+    m = Motion(robot.name, names, th, [0.1, 0.8], ("left_foot",) * 2)
+    res = enhance(robot, m, EnhanceSettings(max_iter=2, **SMALL))
+    assert res.status is Status.INITIAL_FALL and res.trace[0].fell
+    assert res.simulations == 1 and np.array_equal(res.motion.theta, m.theta)
+
+
+def test_enhance_rejects_bad_input(robot):
+    m = arm_motion(robot)
+    with pytest.raises(EnhanceError, match="unknown method"):
+        enhance(robot, m, EnhanceSettings(method="newton"))
+    with pytest.raises(EnhanceError, match="free_joints \\['nose'\\] unknown"):
+        enhance(robot, m, EnhanceSettings(free_joints=("nose",)))
+    with pytest.raises(EnhanceError, match="unknown weights key"):
+        enhance(robot, m, EnhanceSettings(weights={"pos": 1.0}, max_iter=0))
