@@ -1,0 +1,21 @@
+"""The dynamic model Ψ_Dyn: motions simulated in batched MuJoCo rollouts, falls, χ, prefixes."""
+
+from engine.dynamics.evaluate import simulate_norm
+from engine.dynamics.model import DynamicModel
+from engine.dynamics.prefix import Nominal
+from engine.dynamics.rollout import Rollout, poses_from_pq
+from engine.dynamics.settings import FallCriteria, SimSettings
+from engine.dynamics.simulate import Evaluation, record_nominal, simulate
+
+__all__ = [
+    "DynamicModel",
+    "Evaluation",
+    "FallCriteria",
+    "Nominal",
+    "Rollout",
+    "SimSettings",
+    "poses_from_pq",
+    "record_nominal",
+    "simulate",
+    "simulate_norm",
+]

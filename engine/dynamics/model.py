@@ -1,0 +1,129 @@
+"""The dynamic model Ψ_Dyn's fixed parts: the MuJoCo model, its batch, initial states, controls.
+
+The robot starts at rest in keyframe 0: joints at Θ_0, the trunk placed by
+``engine.kinematics.placement.initial_trunk_pose`` so the support sole is level on the floor,
+zero velocity, the servo targets at Θ_0. The servo targets at physics step m (applied during
+[m·dt, (m+1)·dt)) are the board's interpolation θ(m·dt) (``engine.motion.interpolate``).
+"""
+
+from __future__ import annotations
+
+import logging
+import threading
+from functools import cached_property
+
+import mujoco
+import numpy as np
+from mujoco.batch import Batch
+
+from engine.dynamics.falls import FloorGeometry
+from engine.dynamics.settings import SimSettings
+from engine.errors import MotionError, SimulationError
+from engine.motion import Motion, interpolate
+
+log = logging.getLogger(__name__)
+
+STATE_SPEC = mujoco.mjtState.mjSTATE_INTEGRATION  # full physics + warmstart + inputs
+
+
+class DynamicModel:
+    """One robot's simulation model with its settings; holds the reusable MuJoCo batches.
+
+    Thread-safe: calls that use a batch hold the model's lock (one batch run at a time; each run
+    already uses all cores).
+    """
+
+    def __init__(self, robot, settings: SimSettings | None = None) -> None:
+        self.robot = robot
+        self.settings = settings or SimSettings()
+        self.mj_model: mujoco.MjModel = robot.mj_model
+        self.timestep = float(self.mj_model.opt.timestep)
+        ratio = self.settings.sample_dt / self.timestep
+        if abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
+            raise SimulationError(
+                f"sample_dt {self.settings.sample_dt} s is not a multiple of the model's "
+                f"timestep {self.timestep} s"
+            )
+        self.lock = threading.Lock()
+        self._batches: dict[int, Batch] = {}
+
+    @cached_property
+    def geometry(self) -> FloorGeometry:
+        """The collision boxes used by fall and contact detection."""
+        return FloorGeometry.of(self.robot)
+
+    @cached_property
+    def nstate(self) -> int:
+        """Length of one saved state row (mjSTATE_INTEGRATION)."""
+        return int(mujoco.mj_stateSize(self.mj_model, STATE_SPEC))
+
+    def batch(self, nsim: int) -> Batch:
+        """A cached MuJoCo batch of ``nsim`` simulations on the configured threads."""
+        if nsim not in self._batches:
+            self._batches[nsim] = Batch(self.mj_model, nsim, self.settings.nthread)
+        return self._batches[nsim]
+
+    def check_motion(self, motion: Motion) -> None:
+        """Raise MotionError unless ``motion`` is for this robot's joints, finite."""
+        if tuple(motion.joints) != tuple(self.robot.joints.names):
+            raise MotionError(
+                f"motion {motion.name!r} joints {list(motion.joints)} differ from robot "
+                f"{self.robot.name}'s {list(self.robot.joints.names)}"
+            )
+        if not (np.all(np.isfinite(motion.theta)) and np.all(np.isfinite(motion.tau))):
+            raise MotionError(f"motion {motion.name!r} has non-finite angles or intervals")
+        if np.any(motion.tau <= 0):
+            k = int(np.argmax(motion.tau <= 0))
+            raise MotionError(f"motion {motion.name!r}: tau[{k}] = {motion.tau[k]} s must be > 0")
+
+    def initial_trunk_pose(self, motion: Motion) -> np.ndarray:
+        """T_world_trunk (4, 4) [m] of the robot at rest in keyframe 0 on its first support."""
+        from engine.kinematics.placement import initial_trunk_pose
+
+        return initial_trunk_pose(self.robot, motion.theta[0], motion.support[0])
+
+    def initial_state(self, motion: Motion) -> np.ndarray:
+        """The state row (nstate,) of the robot at rest in keyframe 0, soles on the floor."""
+        self.check_motion(motion)
+        T = self.initial_trunk_pose(motion)
+        data = mujoco.MjData(self.mj_model)
+        data.qpos[:3] = T[:3, 3]
+        mujoco.mju_mat2Quat(data.qpos[3:7], T[:3, :3].reshape(9))
+        data.qpos[self.robot.mj_qpos_adr] = motion.theta[0]
+        data.ctrl[self.robot.mj_actuator_ids] = motion.theta[0]
+        row = np.empty(self.nstate)
+        mujoco.mj_getState(self.mj_model, data, row, STATE_SPEC)
+        return row
+
+    def controls(self, motion: Motion, nstep: int) -> np.ndarray:
+        """Servo targets (nstep, nu) [rad] for physics steps 0…nstep−1, in actuator order."""
+        q = interpolate(motion, np.arange(nstep) * self.timestep)  # (nstep, J)
+        ctrl = np.empty((nstep, self.mj_model.nu))
+        ctrl[:, self.robot.mj_actuator_ids] = q
+        return ctrl
+
+    def steps_of(self, times: np.ndarray) -> np.ndarray:
+        """Physics step index (N,) of each sample time (N,) [s]; they must lie on the step grid."""
+        t = np.asarray(times, dtype=float)
+        if t.ndim != 1 or t.shape[0] < 1 or not np.all(np.isfinite(t)):
+            raise SimulationError(f"sample times must be a finite (N,) array, got {t.shape}")
+        steps = np.round(t / self.timestep).astype(np.int64)
+        off = np.abs(steps * self.timestep - t)
+        if np.any(off > 1e-9) or np.any(np.diff(steps) <= 0) or steps[0] < 0:
+            i = int(np.argmax(off > 1e-9)) if np.any(off > 1e-9) else 0
+            raise SimulationError(
+                f"sample times must be increasing, >= 0 and multiples of the timestep "
+                f"{self.timestep} s; t[{i}] = {t[i]!r}"
+            )
+        return steps
+
+    def sample_times(self, duration: float) -> np.ndarray:
+        """The default grid (N,) [s]: 0, sample_dt, …, and the end time rounded to a step."""
+        if not (np.isfinite(duration) and duration > 0):
+            raise SimulationError(f"duration must be > 0 s, got {duration!r}")
+        n = round(self.settings.sample_dt / self.timestep)
+        last = round(duration / self.timestep)
+        steps = np.arange(0, last + 1, n)
+        if steps[-1] != last:
+            steps = np.append(steps, last)
+        return steps * self.timestep

@@ -1,0 +1,224 @@
+"""Ψ_Dyn (method.md §3): simulate motions in MuJoCo, as poses, or reduced to χ per simulation.
+
+Entry points (all batched: one call simulates one motion or many variants on all cores):
+
+- ``simulate(model, motions, times)`` → ``Rollout`` (poses on the grid, falls, sole contacts);
+- ``simulate_norm(model, motions, reference)`` → ``Evaluation`` (χ, falls, optional residuals)
+  without keeping the poses of more than one chunk;
+- ``record_nominal(model, motion, times)`` → (``Rollout``, ``Nominal``) whose saved states let
+  ``prefix=nominal`` start variants late (``engine.dynamics.prefix``), identically.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Iterator, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from engine.dynamics import prefix as prefix_mod
+from engine.dynamics.falls import reason_text
+from engine.dynamics.model import DynamicModel
+from engine.dynamics.prefix import Nominal
+from engine.dynamics.rollout import Rollout
+from engine.dynamics.runner import ChunkResult, run
+from engine.errors import SimulationError
+from engine.motion import Motion
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True, eq=False)
+class Evaluation:
+    """χ of B simulations against one reference.
+
+    Attributes:
+        chi: χ per simulation (B,) [√s·weighted units] (a fallen robot's poses are held at the
+            fall, so χ stays finite: check ``fell``).
+        fell: (B,); fall_time: (B,) [s], nan if not fallen; fall_reason: (B,) text.
+        residuals: (B, R) residual vectors with Σ r² = χ², or None if not asked for.
+        final_Ts_world_segment: segment poses at the last sample (B, J+1, 4, 4) [m].
+        steps: physics steps simulated per simulation (B,) (fewer with prefix reuse).
+    """
+
+    chi: np.ndarray
+    fell: np.ndarray
+    fall_time: np.ndarray
+    fall_reason: tuple[str, ...]
+    residuals: np.ndarray | None
+    final_Ts_world_segment: np.ndarray
+    steps: np.ndarray
+
+
+def _as_list(motions: Motion | Sequence[Motion]) -> list[Motion]:
+    out = [motions] if isinstance(motions, Motion) else list(motions)
+    if not out:
+        raise SimulationError("no motions to simulate")
+    return out
+
+
+def _grid(model: DynamicModel, motions: list[Motion], times) -> np.ndarray:
+    if times is None:
+        return model.sample_times(max(m.duration for m in motions))
+    return np.asarray(times, dtype=float)
+
+
+def _prepare(model, ms, M, prefix: Nominal | None):
+    """Initial rows, start steps, trunk heights, controls and copy flags of one chunk."""
+    ctrl = np.stack([model.controls(m, M) for m in ms])
+    rows = np.empty((len(ms), model.nstate))
+    start = np.zeros(len(ms), np.int64)
+    h0 = np.empty(len(ms))
+    copy = np.zeros(len(ms), bool)
+    for i, m in enumerate(ms):
+        model.check_motion(m)
+        p = prefix_mod.plan(model, prefix, m, ctrl[i]) if prefix is not None else None
+        if p is not None and (p.copy or p.step > 0):
+            copy[i], start[i], h0[i] = p.copy, p.step, prefix.trunk_height0
+            if p.row is not None:
+                rows[i] = p.row
+            continue
+        rows[i] = model.initial_state(m)
+        h0[i] = model.initial_trunk_pose(m)[2, 3]
+    return ctrl, rows, start, h0, copy
+
+
+def _chunks(
+    model: DynamicModel,
+    motions: list[Motion],
+    times: np.ndarray,
+    prefix: Nominal | None = None,
+    save: bool = False,
+) -> Iterator[tuple[int, ChunkResult]]:
+    """Simulate ``motions`` chunk by chunk; yield (first index, filled chunk result)."""
+    steps = model.steps_of(times)
+    if prefix is not None and not np.array_equal(prefix.sample_steps, steps):
+        raise SimulationError("prefix reuse needs the nominal's sample grid")
+    M = int(steps[-1]) + 1
+    n = model.settings.chunk
+    for lo in range(0, len(motions), n):
+        ms = motions[lo : lo + n]
+        ctrl, rows, start, h0, copy = _prepare(model, ms, M, prefix)
+        bounds = np.concatenate([prefix_mod.keyframe_boundaries(model, m) for m in ms])
+        sel = np.flatnonzero(~copy)
+        full = _empty_like_chunk(model, len(ms), len(steps))
+        if sel.size:
+            part = run(
+                model,
+                rows[sel],
+                start[sel],
+                ctrl[sel],
+                steps,
+                h0[sel],
+                bounds,
+                np.full(sel.size, save),
+            )
+            _scatter(full, part, sel)
+        if prefix is not None:
+            _fill_from_nominal(full, prefix, steps, start, copy)
+        yield lo, full
+
+
+def _empty_like_chunk(model: DynamicModel, B: int, N: int) -> ChunkResult:
+    nb = len(model.robot.segment_names)
+    return ChunkResult(
+        positions=np.full((B, N, nb, 3), np.nan),
+        quaternions=np.full((B, N, nb, 4), np.nan),
+        contact=np.zeros((B, N, len(model.geometry.sole_names)), bool),
+        fall_sample=np.full(B, -1),
+        reason=np.zeros(B, int),
+        steps=np.zeros(B, np.int64),
+    )
+
+
+def _scatter(full: ChunkResult, part: ChunkResult, sel: np.ndarray) -> None:
+    for name in ("positions", "quaternions", "contact", "fall_sample", "reason", "steps"):
+        getattr(full, name)[sel] = getattr(part, name)
+    full.saved = {int(sel[i]): rows for i, rows in part.saved.items()}
+
+
+def _fill_from_nominal(full: ChunkResult, nom: Nominal, steps, start, copy) -> None:
+    """Samples before a late start (or all of them, for a copy) are the nominal's."""
+    for i in np.flatnonzero(copy | (start > 0)):
+        before = steps < start[i] if not copy[i] else np.ones(steps.shape, bool)
+        full.positions[i, before] = nom.positions[before]
+        full.quaternions[i, before] = nom.quaternions[before]
+        full.contact[i, before] = nom.contact[before]
+        if copy[i]:
+            full.fall_sample[i], full.reason[i] = nom.fall_sample, nom.reason
+
+
+def _fall_fields(model: DynamicModel, times: np.ndarray, res: ChunkResult):
+    fell = res.fall_sample >= 0
+    fall_time = np.where(fell, times[np.maximum(res.fall_sample, 0)], np.nan)
+    reasons = tuple(
+        reason_text(model.geometry, int(c)) if f else ""
+        for c, f in zip(res.reason, fell, strict=True)
+    )
+    return fell, fall_time, reasons
+
+
+def _to_rollout(model: DynamicModel, times: np.ndarray, res: ChunkResult) -> Rollout:
+    fell, fall_time, reasons = _fall_fields(model, times, res)
+    g = model.geometry
+    return Rollout(
+        times.copy(),
+        res.positions,
+        res.quaternions,
+        fell,
+        fall_time,
+        reasons,
+        res.contact,
+        g.sole_names,
+        g.segment_names,
+        res.steps,
+    )
+
+
+def simulate(
+    model: DynamicModel,
+    motions: Motion | Sequence[Motion],
+    times: np.ndarray | None = None,
+    prefix: Nominal | None = None,
+) -> Rollout:
+    """Simulate B motions on the grid ``times`` (N,) [s] (default ``model.sample_times``).
+
+    ``prefix``: a nominal (``record_nominal``) on the same grid; each motion then starts from
+    the nominal's latest saved state before its servo targets first differ (exact).
+    """
+    ms = _as_list(motions)
+    t = _grid(model, ms, times)
+    parts = [res for _, res in _chunks(model, ms, t, prefix)]
+    res = parts[0] if len(parts) == 1 else _concat(parts)
+    return _to_rollout(model, t, res)
+
+
+def _concat(parts: list[ChunkResult]) -> ChunkResult:
+    names = ("positions", "quaternions", "contact", "fall_sample", "reason", "steps")
+    return ChunkResult(*[np.concatenate([getattr(p, n) for p in parts]) for n in names])
+
+
+def record_nominal(
+    model: DynamicModel, motion: Motion, times: np.ndarray | None = None
+) -> tuple[Rollout, Nominal]:
+    """Simulate ``motion`` once, keeping its states for prefix reuse: (rollout, nominal)."""
+    t = _grid(model, [motion], times)
+    ((_, res),) = list(_chunks(model, [motion], t, save=True))
+    saved = res.saved[0]
+    keys = np.array(sorted(saved), np.int64)
+    nominal = Nominal(
+        motion=motion,
+        times=t.copy(),
+        sample_steps=model.steps_of(t),
+        ctrl=model.controls(motion, int(model.steps_of(t)[-1]) + 1),
+        saved_steps=keys,
+        saved_rows=np.stack([saved[int(k)] for k in keys]),
+        positions=res.positions[0].copy(),
+        quaternions=res.quaternions[0].copy(),
+        contact=res.contact[0].copy(),
+        fall_sample=int(res.fall_sample[0]),
+        reason=int(res.reason[0]),
+        trunk_height0=float(model.initial_trunk_pose(motion)[2, 3]),
+    )
+    return _to_rollout(model, t, res), nominal
