@@ -112,7 +112,8 @@ def _run(
 
     def on_iteration(it: Any) -> None:
         number = done + int(it.iteration)
-        if resumed and number <= done:
+        if resumed and number <= done:  # the χ of the stored best motion, evaluated again
+            store.note(job.id, "resumed", iteration=done, chi=float(it.chi), stored=history[-1].chi)
             return
         rec = IterationRecord(
             iteration=number,

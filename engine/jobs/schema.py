@@ -10,7 +10,10 @@ SQLite, is corrupted, belongs to another program or to a newer gaitstudio is ref
 from __future__ import annotations
 
 import logging
+import os
 import sqlite3
+import threading
+from collections import Counter
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -74,10 +77,36 @@ MIGRATIONS: tuple[str, ...] = (
 TABLES = frozenset({"jobs", "iterations", "events"})
 
 
+# Store files this process holds open, by real path. The raw header check must not run while
+# one is open: closing *any* descriptor of a file drops all of this process's POSIX locks on it,
+# so SQLite's WAL presence lock would vanish and another process could reset the WAL under us.
+_OPEN: Counter[str] = Counter()
+_OPEN_LOCK = threading.Lock()
+
+
 def open_store_db(path: Path, migrations: Sequence[str] = MIGRATIONS) -> sqlite3.Connection:
-    """Open (creating if absent) the job store at ``path``, migrated to ``len(migrations)``."""
+    """Open (creating if absent) the job store at ``path``, migrated to ``len(migrations)``;
+    pair with :func:`close_store_db`."""
+    with _OPEN_LOCK:
+        key = os.path.realpath(path)
+        conn = _open(path, migrations, checked=_OPEN[key] > 0)
+        _OPEN[key] += 1
+    return conn
+
+
+def close_store_db(conn: sqlite3.Connection, path: Path) -> None:
+    """Close a connection made by :func:`open_store_db`."""
+    with _OPEN_LOCK:
+        conn.close()
+        key = os.path.realpath(path)
+        _OPEN[key] -= 1
+        if _OPEN[key] <= 0:
+            del _OPEN[key]
+
+
+def _open(path: Path, migrations: Sequence[str], checked: bool) -> sqlite3.Connection:
     fresh = not path.exists() or path.stat().st_size == 0
-    if not fresh:
+    if not fresh and not checked:
         _check_header(path, len(migrations))
     try:
         conn = sqlite3.connect(
@@ -86,7 +115,7 @@ def open_store_db(path: Path, migrations: Sequence[str] = MIGRATIONS) -> sqlite3
     except sqlite3.Error as e:
         raise JobError(f"{path}: cannot open the job store: {e}") from e
     try:
-        if not fresh:
+        if not fresh and not checked:
             _check_contents(conn, path)
         conn.execute(f"PRAGMA busy_timeout = {BUSY_TIMEOUT_MS}")
         conn.execute("PRAGMA journal_mode = WAL")
@@ -105,12 +134,12 @@ def open_store_db(path: Path, migrations: Sequence[str] = MIGRATIONS) -> sqlite3
 
 def migrate(conn: sqlite3.Connection, migrations: Sequence[str] = MIGRATIONS) -> int:
     """Apply the pending migrations, each in its own transaction; returns the final version."""
-    version = conn.execute("PRAGMA user_version").fetchone()[0]
+    version = conn.execute("PRAGMA user_version").fetchall()[0][0]
     for n in range(version + 1, len(migrations) + 1):
         log.info("job store: migrating schema %d -> %d", n - 1, n)
         conn.execute("BEGIN IMMEDIATE")
         try:
-            current = conn.execute("PRAGMA user_version").fetchone()[0]
+            current = conn.execute("PRAGMA user_version").fetchall()[0][0]
             if current >= n:  # another process migrated meanwhile
                 conn.execute("ROLLBACK")
                 continue
@@ -122,7 +151,7 @@ def migrate(conn: sqlite3.Connection, migrations: Sequence[str] = MIGRATIONS) ->
         except BaseException:
             conn.execute("ROLLBACK")
             raise
-    return conn.execute("PRAGMA user_version").fetchone()[0]
+    return conn.execute("PRAGMA user_version").fetchall()[0][0]
 
 
 def _statements(script: str) -> list[str]:
@@ -158,7 +187,7 @@ def _check_header(path: Path, latest: int) -> None:
 
 def _check_contents(conn: sqlite3.Connection, path: Path) -> None:
     """Refuse a readable SQLite file that is not (or no longer) a consistent job store."""
-    app_id = conn.execute("PRAGMA application_id").fetchone()[0]
+    app_id = conn.execute("PRAGMA application_id").fetchall()[0][0]
     tables = {r[0] for r in conn.execute("SELECT name FROM sqlite_master WHERE type = 'table'")}
     tables.discard("sqlite_sequence")
     if app_id == 0 and tables:
@@ -171,6 +200,6 @@ def _check_contents(conn: sqlite3.Connection, path: Path) -> None:
             f"{path}: job store is missing tables {sorted(TABLES - tables)}; "
             "the file was left untouched"
         )
-    check = conn.execute("PRAGMA quick_check").fetchone()[0]
+    check = conn.execute("PRAGMA quick_check").fetchall()[0][0]
     if check != "ok":
         raise JobError(f"{path}: job store is corrupted ({check}); the file was left untouched")

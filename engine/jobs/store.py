@@ -23,7 +23,7 @@ from typing import Any
 from engine.errors import JobError
 from engine.jobs.codec import motion_to_json
 from engine.jobs.model import Claim, IterationRecord, Job, JobEvent, JobState
-from engine.jobs.schema import MIGRATIONS, open_store_db
+from engine.jobs.schema import MIGRATIONS, close_store_db, open_store_db
 from engine.motion import Motion
 from engine.paths import job_store_path
 
@@ -39,6 +39,7 @@ class JobStore:
         self.path = Path(path)
         self._conn = open_store_db(self.path, migrations)
         self._lock = threading.RLock()
+        self._closed = False
 
     @classmethod
     def open(cls, data_dir: str | os.PathLike | None = None) -> JobStore:
@@ -48,7 +49,9 @@ class JobStore:
     def close(self) -> None:
         """Close the connection."""
         with self._lock:
-            self._conn.close()
+            if not self._closed:
+                self._closed = True
+                close_store_db(self._conn, self.path)
 
     def __enter__(self) -> JobStore:
         return self
@@ -177,23 +180,29 @@ class JobStore:
         """Changes whenever any connection commits (``PRAGMA data_version`` for the others',
         ``total_changes`` for this one's): a change check that reads no table."""
         with self._lock:
-            version = self._conn.execute("PRAGMA data_version").fetchone()[0]
+            version = self._conn.execute("PRAGMA data_version").fetchall()[0][0]
             return int(version), self._conn.total_changes
 
     def last_event_id(self) -> int:
         """The newest event's id (0 if none): a cursor that skips the past."""
         return int(self._read("SELECT COALESCE(MAX(id), 0) FROM events")[0][0])
 
+    def note(self, job_id: int, kind: str, **data: Any) -> None:
+        """Append an informational event (e.g. 'resumed') to a job's stream."""
+        with self._tx() as c:
+            self._event(c, int(job_id), kind, **data)
+
     # ---- worker side ------------------------------------------------------------------------
 
     def claim(self, worker: str) -> tuple[Job, Claim] | None:
         """Atomically take the next queued job (highest priority, then oldest) for ``worker``."""
         with self._tx() as c:
-            row = c.execute(
+            rows = c.execute(
                 "SELECT id FROM jobs WHERE state = 'queued' ORDER BY priority DESC, id LIMIT 1"
-            ).fetchone()
-            if row is None:
+            ).fetchall()  # fetchall: a half-read statement would pin an old read snapshot
+            if not rows:
                 return None
+            row = rows[0]
             now = time.time()
             c.execute(
                 "UPDATE jobs SET state = 'running', worker = ?, attempts = attempts + 1,"
@@ -201,7 +210,7 @@ class JobStore:
                 (worker, now, now, row["id"]),
             )
             job = Job.from_row(
-                c.execute("SELECT * FROM jobs WHERE id = ?", (row["id"],)).fetchone()
+                c.execute("SELECT * FROM jobs WHERE id = ?", (row["id"],)).fetchall()[0]
             )
             self._event(c, job.id, "started", worker=worker, attempt=job.attempts)
         return job, Claim(job.id, worker, job.attempts)

@@ -30,6 +30,9 @@ TINY = {
     "threads": 1,
 }
 
+# Long enough to be caught running (~0.7 s per iteration): keyframe 1 and τ free, no early stop.
+LONG = {**TINY, "free_joints": None, "free_intervals": None, "gtol": 0.0, "ftol": 0.0}
+
 
 def arm_motion(robot) -> Motion:
     """Standing, both arms swung out fast (0.25 s) and back: the servos lag, so χ > 0 [rad]."""

@@ -10,6 +10,7 @@ import pytest
 from engine.jobs import EventFeed, JobState, JobStore
 from engine.jobs.local import start_local_workers
 from tests.jobs.procs import (
+    LONG,
     TINY,
     all_terminal,
     arm_motion,
@@ -61,7 +62,7 @@ def test_two_workers_run_ten_jobs_each_exactly_once(tmp_path, robot):
 
 def test_sigkilled_worker_job_is_finished_by_the_other(tmp_path, robot):
     with JobStore.open(tmp_path) as store:
-        job_id = store.submit(arm_motion(robot), {**TINY, "max_iter": 4}).id
+        job_id = store.submit(arm_motion(robot), {**LONG, "max_iter": 5}).id
         victim = start_worker(tmp_path)
         _wait_iteration(store, job_id, 1, timeout=120)
         victim.send_signal(signal.SIGKILL)
@@ -83,12 +84,14 @@ def test_sigkilled_worker_job_is_finished_by_the_other(tmp_path, robot):
         requeued = [e for e in store.events(job_id=job_id) if e.kind == "requeued"]
         assert len(requeued) == 1 and "stopped heartbeating" in requeued[0].data["reason"]
         assert job.result["chi_initial"] == history[0].chi
-        assert job.result["iterations"] == history[-1].iteration
+        assert job.result["iterations"] == history[-1].iteration == 5
+        resumed = [e.data for e in store.events(job_id=job_id) if e.kind == "resumed"]
+        assert len(resumed) == 1 and resumed[0]["chi"] == resumed[0]["stored"]  # same best motion
 
 
 def test_cancel_stops_a_running_job_and_keeps_its_best_motion(tmp_path, robot):
     with JobStore.open(tmp_path) as store:
-        job_id = store.submit(arm_motion(robot), {**TINY, "max_iter": 50}).id
+        job_id = store.submit(arm_motion(robot), {**LONG, "max_iter": 50}).id
         worker = start_worker(tmp_path)
         try:
             _wait_iteration(store, job_id, 1, timeout=120)
@@ -118,7 +121,7 @@ def test_cancelled_queued_job_never_runs(tmp_path, robot):
 
 def test_restarting_local_workers_keeps_every_job_and_history(tmp_path, robot):
     with JobStore.open(tmp_path) as store:
-        ids = [store.submit(arm_motion(robot), {**TINY, "max_iter": 3}).id for _ in range(2)]
+        ids = [store.submit(arm_motion(robot), {**LONG, "max_iter": 3}).id for _ in range(2)]
         workers = start_local_workers(tmp_path, 1)
         _wait_iteration(store, ids[0], 1, timeout=120)
         workers.stop()  # SIGTERM: the running job goes back to the queue
