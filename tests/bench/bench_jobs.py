@@ -1,0 +1,131 @@
+"""Job overhead: an enhancement run as a job versus the same run called directly (goal ≤ 1.05).
+
+Measured in one run on the same motion and settings, alternating, best of ``REPEATS``:
+
+- direct: ``enhance(robot, motion, settings)`` in this process (the baseline);
+- job, warm worker process: ``gaitstudio worker`` already running (it has done one warm-up job),
+  timed from ``submit`` until the job's terminal event reaches this process's event feed;
+- job, in-process worker: the same through :class:`engine.jobs.Worker` in this process (store,
+  heartbeats, per-iteration history and best motion, no process boundary).
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import os
+import platform
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from engine.enhance import EnhanceSettings, enhance
+from engine.jobs import EventFeed, JobState, JobStore, Worker, WorkerSettings
+from engine.jobs.events import TERMINAL_KINDS
+from engine.motion import Motion
+from engine.robot import load_robot
+
+log = logging.getLogger(__name__)
+
+REPEATS = 2
+SETTINGS = {"method": "lm", "max_iter": 12, "free_keyframes": [1], "gtol": 0.0, "ftol": 0.0}
+WARMUP = {**SETTINGS, "max_iter": 1, "free_joints": ["left_shoulder_roll"], "free_intervals": []}
+
+
+def bench_motion(robot) -> Motion:
+    """Standing, arms swung out and back with a knee dip: 2 phases of 0.4 s."""
+    theta = np.tile(robot.joints.home, (3, 1))
+    for name, angle in (("left_shoulder_roll", 1.2), ("right_shoulder_roll", 1.2)):
+        theta[1, robot.joints.index(name)] = angle
+    return Motion(robot.name, robot.joints.names, theta, [0.4, 0.4], ("left_foot",) * 2, name="b")
+
+
+def _direct(robot, motion: Motion) -> tuple[float, float]:
+    t0 = time.perf_counter()
+    res = enhance(robot, motion, EnhanceSettings.from_dict(SETTINGS))
+    return time.perf_counter() - t0, res.chi_final
+
+
+def _wait_terminal(store: JobStore, job_id: int, timeout: float = 900.0) -> None:
+    feed = EventFeed(store, job_id)
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if any(e.kind in TERMINAL_KINDS for e in feed.wait(1.0)):
+            return
+    raise RuntimeError(f"job {job_id} did not end within {timeout} s")
+
+
+def _as_job(store: JobStore, motion: Motion) -> tuple[float, float]:
+    t0 = time.perf_counter()
+    job = store.submit(motion, SETTINGS)
+    _wait_terminal(store, job.id)
+    wall = time.perf_counter() - t0
+    done = store.get(job.id)
+    if done.state != JobState.SUCCEEDED:
+        raise RuntimeError(f"bench job {job.id} {done.state}: {done.error}")
+    return wall, done.result["chi_final"]
+
+
+def _in_process(store_path: Path, motion: Motion) -> tuple[float, float]:
+    with JobStore(store_path) as store:
+        t0 = time.perf_counter()
+        job = store.submit(motion, SETTINGS)
+        Worker(store_path, WorkerSettings(exit_when_idle=True)).run()
+        wall = time.perf_counter() - t0
+        return wall, store.get(job.id).result["chi_final"]
+
+
+def main(results_dir: Path) -> None:
+    """Run the comparison; write results/bench_jobs.{md,json} and print the table."""
+    robot = load_robot("khr1-21")
+    motion = bench_motion(robot)
+    data = Path(tempfile.mkdtemp(prefix="gs-bench-jobs-"))
+    times: dict[str, list[float]] = {"direct": [], "job_process": [], "job_in_process": []}
+    chis: dict[str, float] = {}
+    env = {**os.environ, "GAITSTUDIO_POLL": "0.1"}
+    cmd = [sys.executable, "-m", "app", "--data-dir", str(data / "proc"), "worker"]
+    (data / "proc").mkdir()
+    with JobStore.open(data / "proc") as store:
+        worker = subprocess.Popen(
+            cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL
+        )
+        try:
+            _wait_terminal(store, store.submit(motion, WARMUP).id)  # imports and robot loaded
+            _direct(robot, motion)  # warm this process the same way
+            for _ in range(REPEATS):
+                for key, run in (
+                    ("direct", lambda: _direct(robot, motion)),
+                    ("job_process", lambda: _as_job(store, motion)),
+                    ("job_in_process", lambda: _in_process(data / "inproc.sqlite3", motion)),
+                ):
+                    wall, chis[key] = run()
+                    times[key].append(wall)
+                    log.info("%s: %.2f s (chi %.6g)", key, wall, chis[key])
+        finally:
+            worker.send_signal(signal.SIGTERM)
+            worker.wait(60)
+    _report(results_dir, times, chis)
+
+
+def _report(results_dir: Path, times: dict[str, list[float]], chis: dict[str, float]) -> None:
+    base = min(times["direct"])
+    rows = [(k, min(v), min(v) / base, chis[k]) for k, v in times.items()]
+    lines = [
+        "# Job overhead (goal: job / direct <= 1.05)",
+        "",
+        f"{platform.node()}, {os.cpu_count()} CPUs; best of {REPEATS}; settings {SETTINGS}",
+        "",
+        "| run | wall [s] | ratio to direct | chi final |",
+        "|---|---|---|---|",
+        *(f"| {k} | {w:.2f} | {r:.3f} | {c:.6g} |" for k, w, r, c in rows),
+    ]
+    text = "\n".join(lines) + "\n"
+    (results_dir / "bench_jobs.md").write_text(text)
+    payload = {"times_s": times, "ratios": {k: r for k, _, r, _ in rows}, "chi_final": chis}
+    (results_dir / "bench_jobs.json").write_text(json.dumps(payload, indent=2) + "\n")
+    print(text)
