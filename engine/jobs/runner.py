@@ -22,6 +22,9 @@ from engine.jobs.store import JobStore
 
 log = logging.getLogger(__name__)
 
+# Enhancer outcomes that mean the job could not do its work (the others are a finished run).
+FAILED_STATUSES = frozenset({"initial_fall"})
+
 _ROBOTS: dict[str, Any] = {}
 _ROBOTS_LOCK = threading.Lock()
 
@@ -172,7 +175,11 @@ def _conclude(
         "attempt": claim.attempt,
     }
     state = JobState.CANCELLED if cancelled else JobState.SUCCEEDED
-    store.finish(claim, state, result=result, best_motion_json=motion_to_json(res.motion))
+    error = None
+    if result["status"] in FAILED_STATUSES and not cancelled:
+        state, error = JobState.FAILED, str(res.message)
+    best = motion_to_json(res.motion)
+    store.finish(claim, state, result=result, best_motion_json=best, error=error)
     log.info("job %d %s: chi %s -> %s", claim.job_id, state, result["chi_initial"], res.chi_final)
     return state
 

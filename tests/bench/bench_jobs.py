@@ -32,7 +32,7 @@ from engine.robot import load_robot
 
 log = logging.getLogger(__name__)
 
-REPEATS = 2
+REPEATS = 3
 SETTINGS = {"method": "lm", "max_iter": 12, "free_keyframes": [1], "gtol": 0.0, "ftol": 0.0}
 WARMUP = {**SETTINGS, "max_iter": 1, "free_joints": ["left_shoulder_roll"], "free_intervals": []}
 

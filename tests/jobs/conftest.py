@@ -8,6 +8,7 @@ import pytest
 from engine.jobs import JobStore
 from engine.motion import Motion
 from engine.robot import load_robot
+from tests.jobs.procs import kill_started
 
 
 @pytest.fixture(scope="session")
@@ -21,6 +22,13 @@ def home_motion(robot) -> Motion:
     """Two 0.5 s phases standing in the home pose."""
     theta = np.tile(robot.joints.home, (3, 1))
     return Motion(robot.name, robot.joints.names, theta, [0.5, 0.5], ("left_foot",) * 2, name="h")
+
+
+@pytest.fixture(autouse=True)
+def _no_leftover_processes():
+    """Whatever a test started (workers, serve and its workers) is gone when it ends."""
+    yield
+    kill_started()
 
 
 @pytest.fixture

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import signal
 import subprocess
 import sys
 import time
@@ -12,6 +13,8 @@ import numpy as np
 
 from engine.jobs import JobStore
 from engine.motion import Motion
+
+STARTED: list[subprocess.Popen] = []  # processes started by the running test
 
 # Short intervals so a dead worker is noticed within a couple of seconds [s].
 FAST_ENV = {
@@ -49,7 +52,34 @@ def start_worker(data_dir: Path, *args: str, log_name: str = "worker") -> subpro
     env = {**os.environ, **FAST_ENV}
     log = (data_dir / f"{log_name}-{time.monotonic_ns()}.log").open("wb")
     cmd = [sys.executable, "-m", "app", "--data-dir", str(data_dir), "worker", *args]
-    return subprocess.Popen(cmd, env=env, stdout=log, stderr=subprocess.STDOUT)
+    return _spawn(cmd, env, log)
+
+
+def _spawn(cmd: list[str], env: dict, log) -> subprocess.Popen:
+    """Start ``cmd`` in its own process group (it and its children), remembered for cleanup."""
+    proc = subprocess.Popen(
+        cmd, env=env, stdout=log, stderr=subprocess.STDOUT, start_new_session=True
+    )
+    STARTED.append(proc)
+    return proc
+
+
+def kill_started() -> None:
+    """SIGKILL the process group of every process a test started that is still running."""
+    while STARTED:
+        proc = STARTED.pop()
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+
+
+def start_serve(data_dir: Path) -> subprocess.Popen:
+    """Start `gaitstudio serve --workers 1` (studio on a free loopback port) on ``data_dir``."""
+    env = {**os.environ, **FAST_ENV}
+    log = (data_dir / f"worker-serve-{time.monotonic_ns()}.log").open("wb")
+    cmd = [sys.executable, "-m", "app", "--data-dir", str(data_dir), "serve", "--port", "0",
+           "--workers", "1"]  # fmt: skip
+    return _spawn(cmd, env, log)
 
 
 def wait_for(predicate, timeout: float, what: str, interval: float = 0.05):

@@ -5,16 +5,17 @@ from __future__ import annotations
 import json
 import signal
 
+import numpy as np
 import pytest
 
 from engine.jobs import EventFeed, JobState, JobStore
-from engine.jobs.local import start_local_workers
 from tests.jobs.procs import (
     LONG,
     TINY,
     all_terminal,
     arm_motion,
     gaitstudio,
+    start_serve,
     start_worker,
     wait_for,
     worker_logs,
@@ -119,20 +120,24 @@ def test_cancelled_queued_job_never_runs(tmp_path, robot):
         assert store.get(kept).state == JobState.SUCCEEDED
 
 
-def test_restarting_local_workers_keeps_every_job_and_history(tmp_path, robot):
+def _stop(proc) -> None:
+    proc.send_signal(signal.SIGTERM)
+    assert proc.wait(60) == 0
+
+
+def test_stopping_and_restarting_serve_keeps_every_job_and_history(tmp_path, robot):
     with JobStore.open(tmp_path) as store:
         ids = [store.submit(arm_motion(robot), {**LONG, "max_iter": 3}).id for _ in range(2)]
-        workers = start_local_workers(tmp_path, 1)
+        serve = start_serve(tmp_path)  # `gaitstudio serve --workers 1`
         _wait_iteration(store, ids[0], 1, timeout=120)
-        workers.stop()  # SIGTERM: the running job goes back to the queue
+        _stop(serve)  # SIGTERM: its worker hands the running job back to the queue
+        assert not [j for j in store.list() if j.state == JobState.RUNNING]
         before = {i: [h.to_dict() for h in store.history(i)] for i in ids}
-        assert store.get(ids[0]).state in (JobState.QUEUED, JobState.SUCCEEDED)
-    workers = start_local_workers(tmp_path, 1)
-    try:
-        with JobStore.open(tmp_path) as store:
+        serve = start_serve(tmp_path)
+        try:
             wait_for(lambda: all_terminal(store, ids), 180, "both jobs to end after the restart")
-    finally:
-        workers.stop()
+        finally:
+            _stop(serve)
     for job_id in ids:
         out = gaitstudio(tmp_path, "jobs", "show", str(job_id), "--json")
         shown = json.loads(out.stdout)
@@ -140,3 +145,33 @@ def test_restarting_local_workers_keeps_every_job_and_history(tmp_path, robot):
         chis = [h["chi"] for h in shown["history"]]
         assert [h["iteration"] for h in shown["history"]] == list(range(len(chis)))
         assert shown["history"][: len(before[job_id])] == before[job_id]
+
+
+def test_submit_wait_watch_show_and_result_through_the_command_line(tmp_path, robot):
+    from engine.formats.native import load_motion, save_motion
+
+    motion_file = tmp_path / "arms.json"
+    save_motion(arm_motion(robot), motion_file)
+    worker = start_worker(tmp_path)
+    try:
+        sets = [a for k, v in TINY.items() for a in ("--set", f"{k}={json.dumps(v)}")]
+        out = gaitstudio(tmp_path, "jobs", "submit", str(motion_file), *sets, "--wait")
+    finally:
+        worker.terminate()
+        worker.wait(30)
+    assert out.returncode == 0, out.stderr + worker_logs(tmp_path)
+    assert "queued" in out.stdout and "χ" in out.stdout and "[###" in out.stdout
+    assert out.stdout.rstrip().endswith("succeeded")
+    watched = gaitstudio(tmp_path, "jobs", "watch", "1", "--json")
+    kinds = [json.loads(line)["kind"] for line in watched.stdout.splitlines()]
+    assert watched.returncode == 0 and kinds[0] == "submitted" and kinds[-1] == "succeeded"
+    assert kinds.count("iteration") >= 2
+    shown = gaitstudio(tmp_path, "jobs", "show", "1")
+    assert shown.returncode == 0 and "succeeded" in shown.stdout and "iter" in shown.stdout
+    result = gaitstudio(tmp_path, "jobs", "result", "1", "-o", str(tmp_path / "out.json"))
+    assert result.returncode == 0, result.stderr
+    with JobStore.open(tmp_path) as store:
+        best = store.get(1).best_motion
+    written = load_motion(tmp_path / "out.json")
+    assert np.allclose(written.theta, best.theta, rtol=0, atol=1e-11)
+    assert not np.array_equal(best.theta, arm_motion(robot).theta)  # it was enhanced
