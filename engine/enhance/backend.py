@@ -1,80 +1,80 @@
-"""The executor of simulation batches: a plain, serialisable batch in, one outcome per motion out.
+"""The executor of simulation batches: a plain, serialisable batch in, one Evaluation out.
 
-A batch is a list of ``SimRequest`` (a motion, optionally the saved state of a nominal simulation
-to start from, and whether to keep states for later prefix starts). A backend must return, for
-every request, exactly what one local simulation of it returns — so a distributed backend that
-splits the list into chunks and simulates them elsewhere gives identical results, bit for bit.
+A ``SimBatch`` is a list of motions, the fixed reference Γ_Kin they are scored against, the
+norm's weights, the dynamic model's settings and optionally a ``Nominal`` (a simulated motion
+with saved states) to start the variants from (prefix reuse). Every part is a frozen dataclass
+of numpy arrays, so it pickles. A backend must return what ``engine.dynamics.simulate_norm``
+returns for the batch on this machine — each simulation is independent and deterministic, so a
+distributed backend may split ``motions`` into chunks (``SimBatch.split``), simulate them
+elsewhere and join the parts with ``concat_evaluations``: the result is identical, bit for bit.
 """
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Protocol
 
 import numpy as np
 
+from engine.dynamics import Evaluation, Nominal, SimSettings
+from engine.kinematics.reference import Reference
 from engine.motion import Motion
+from engine.norm import Weights
 
 
 @dataclass(frozen=True, eq=False)
-class PrefixStart:
-    """A nominal simulation's saved state at t_{k−1}, to start a variant changed from phase k on.
+class SimBatch:
+    """B simulations to run and score.
 
     Attributes:
-        phase: k (1…K): the first phase the variant changes.
-        step: the physics step s the state belongs to (time s·dt ≤ t_{k−1}).
-        state: the full physics state (mjSTATE_FULLPHYSICS) after s steps.
-        chi2_prefix: Σ r² of the nominal's residual samples 0…s−1 (the unchanged prefix).
+        motions: the B motions (variants of one motion, same robot).
+        reference: the fixed Γ_Kin they are scored against (times (N,) [s], poses).
+        weights: W of the norm χ.
+        sim: the dynamic model's settings (sample grid, fall criteria, threads).
+        prefix: a nominal on ``reference.times`` to start the variants from, or None.
+        with_residuals: also return each residual vector (Σ r² = χ²).
     """
 
-    phase: int
-    step: int
-    state: np.ndarray
-    chi2_prefix: float
+    motions: tuple[Motion, ...]
+    reference: Reference
+    weights: Weights
+    sim: SimSettings
+    prefix: Nominal | None = None
+    with_residuals: bool = True
 
-
-@dataclass(frozen=True, eq=False)
-class SimRequest:
-    """One simulation to run.
-
-    Attributes:
-        motion: the motion to simulate.
-        start: the nominal's saved state to start from (None: from rest at t = 0).
-        save_states: keep the states at t_0 … t_{K−1} so later variants can start there.
-    """
-
-    motion: Motion
-    start: PrefixStart | None = None
-    save_states: bool = False
-
-
-@dataclass(frozen=True, eq=False)
-class SimOutcome:
-    """What one simulation gives the enhancer.
-
-    Attributes:
-        chi: χ of the whole motion (prefix included).
-        fell: whether the robot fell; fall_time: when [s] (None if not).
-        residuals: weighted residuals of samples first_sample… (the simulated part); with the
-            nominal's samples 0…first_sample−1 in front, Σ r² = χ².
-        steps: physics steps actually simulated (fewer with a prefix start).
-        first_sample: index of the first sample in residuals (the prefix start's step, or 0).
-        saved: PrefixStart per phase 1…K if save_states was asked (else empty).
-    """
-
-    chi: float
-    fell: bool
-    fall_time: float | None
-    residuals: np.ndarray
-    steps: int
-    saved: tuple[PrefixStart, ...] = ()
-    first_sample: int = 0
+    def split(self, size: int) -> list[SimBatch]:
+        """The batch in chunks of at most ``size`` motions (same reference, weights, prefix)."""
+        n = len(self.motions)
+        return [
+            dataclasses.replace(self, motions=self.motions[i : i + size]) for i in range(0, n, size)
+        ]
 
 
 class Backend(Protocol):
-    """Runs a batch of simulations of one robot with the norm's weights."""
+    """Runs batches of simulations of one robot."""
 
-    def simulate(self, robot, requests: Sequence[SimRequest], weights) -> list[SimOutcome]:
-        """One outcome per request, in order; identical to simulating each alone, locally."""
+    def evaluate(self, robot, batch: SimBatch) -> Evaluation:
+        """χ, falls and residuals of every motion of ``batch``, in order (simulate_norm's)."""
         ...
+
+    def record_nominal(self, robot, motion: Motion, times: np.ndarray, sim: SimSettings):
+        """Simulate ``motion`` once on ``times`` (N,) [s] keeping its states: (Rollout, Nominal)."""
+        ...
+
+
+def concat_evaluations(parts: Sequence[Evaluation]) -> Evaluation:
+    """One Evaluation of the parts' simulations, in order (the inverse of SimBatch.split)."""
+    if len(parts) == 1:
+        return parts[0]
+    res = [p.residuals for p in parts]
+    return Evaluation(
+        chi=np.concatenate([p.chi for p in parts]),
+        fell=np.concatenate([p.fell for p in parts]),
+        fall_time=np.concatenate([p.fall_time for p in parts]),
+        fall_reason=tuple(r for p in parts for r in p.fall_reason),
+        residuals=None if any(r is None for r in res) else np.concatenate(res),
+        final_Ts_world_segment=np.concatenate([p.final_Ts_world_segment for p in parts]),
+        steps=np.concatenate([p.steps for p in parts]),
+    )

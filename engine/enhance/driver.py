@@ -13,7 +13,7 @@ from engine.enhance.problem import SimulationEvaluator
 from engine.enhance.result import EnhanceResult, IterLog
 from engine.enhance.settings import EnhanceSettings
 from engine.enhance.space import build_space
-from engine.errors import EnhanceError
+from engine.errors import EnhanceError, StudioError
 from engine.motion import Motion
 
 log = logging.getLogger(__name__)
@@ -43,14 +43,11 @@ def enhance(
     if backend is None:
         from engine.enhance.local import LocalBackend
 
-        backend = LocalBackend(threads=settings.threads)
-    evaluator = SimulationEvaluator(
-        robot,
-        space,
-        backend,
-        make_weights(robot, settings),
-        transform=make_transform(robot, settings),
-    )
+        backend = LocalBackend()
+    sim, reference = make_reference(robot, motion, settings)
+    weights = make_weights(robot, settings)
+    transform = make_transform(robot, settings)
+    evaluator = SimulationEvaluator(robot, space, backend, reference, weights, sim, True, transform)
     out = optimise(evaluator, space, settings, iter_callback=iter_callback, should_stop=should_stop)
     best = evaluator.motion(out.best.z) if out.trace else motion
     wall = out.trace[-1].wall_time if out.trace else 0.0
@@ -67,6 +64,19 @@ def enhance(
         trace=out.trace,
         simulated_steps=evaluator.simulated_steps,
     )
+
+
+def make_reference(robot, motion: Motion, settings: EnhanceSettings):
+    """(SimSettings, Γ_Kin of the authored motion on 0…T + settle_time) for the enhancer."""
+    from engine.dynamics import DynamicModel, SimSettings
+    from engine.kinematics.reference import kinematic_reference
+
+    try:
+        sim = SimSettings(sample_dt=settings.sample_dt, nthread=settings.threads or 0)
+        times = DynamicModel(robot, sim).sample_times(motion.duration + settings.settle_time)
+    except StudioError as e:
+        raise EnhanceError(f"sample_dt {settings.sample_dt} s: {e}") from e
+    return sim, kinematic_reference(robot, motion, times)
 
 
 def make_weights(robot, settings: EnhanceSettings):

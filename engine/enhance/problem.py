@@ -1,27 +1,19 @@
 """The enhancer's evaluator on the dynamic model: scaled vectors → motions → batched simulations.
 
-Finite-difference probes of a component of phase k start from the nominal's saved state at
-t_{k−1} (prefix reuse, method.md §6.2); candidates keep their states for the next gradient.
+Every motion is scored against one fixed reference: Γ_Kin of the motion as authored, on the grid
+0…T₀ + settle_time (the reference holds the final pose after T₀), so the robot must reach and
+keep what was drawn. Finite-difference probes start from the current iterate's saved states
+(prefix reuse, method.md §6.2); the iterate is recorded once, when its first gradient is needed.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from engine.enhance.backend import Backend, SimRequest
+from engine.enhance.backend import Backend, SimBatch
 from engine.enhance.evaluate import Point
 from engine.enhance.space import DecisionSpace
 from engine.motion import Motion
-
-
-def first_changed_phase(a: Motion, b: Motion) -> int:
-    """The first phase k (1…K) whose keyframe or interval differs between a and b (K+1: none)."""
-    K = a.n_phases
-    rows = np.flatnonzero(np.any(a.theta[1:] != b.theta[1:], axis=1))
-    taus = np.flatnonzero(a.tau != b.tau)
-    k_theta = int(rows[0]) + 1 if rows.size else K + 1
-    k_tau = int(taus[0]) + 1 if taus.size else K + 1
-    return min(k_theta, k_tau)
 
 
 class SimulationEvaluator:
@@ -32,16 +24,19 @@ class SimulationEvaluator:
         robot,
         space: DecisionSpace,
         backend: Backend,
+        reference,
         weights,
+        sim,
         prefix_reuse: bool = True,
         transform=None,
     ) -> None:
-        self.robot, self.space, self.backend, self.weights = robot, space, backend, weights
+        self.robot, self.space, self.backend = robot, space, backend
+        self.reference, self.weights, self.sim = reference, weights, sim
         self.prefix_reuse = prefix_reuse
         self.transform = transform  # motion → motion actually simulated (export quantisation)
         self.simulations = 0
         self.simulated_steps = 0
-        self.n_residuals: int | None = None
+        self._nominal: tuple[bytes, object] | None = None
 
     def motion(self, z: np.ndarray) -> Motion:
         """The motion simulated for z (n,)."""
@@ -50,41 +45,46 @@ class SimulationEvaluator:
 
     def __call__(self, zs: np.ndarray, base: Point | None = None, probes: bool = False):
         """Simulate the motions of zs (B, n) as one batch; see Evaluator."""
-        motions = [self.motion(z) for z in zs]
-        starts = [None] * len(motions)
-        if probes and self.prefix_reuse and base is not None and base.context:
-            nominal = self.motion(base.z)
-            for i, m in enumerate(motions):
-                k = first_changed_phase(nominal, m)
-                if 2 <= k <= m.n_phases:
-                    starts[i] = base.context[k - 1]
-        requests = [
-            SimRequest(m, s, save_states=not probes) for m, s in zip(motions, starts, strict=True)
+        if not probes and len(zs) == 1 and self.prefix_reuse:
+            return [self._recorded(zs[0])]  # a lone candidate: keep its states right away
+        prefix = None
+        if probes and self.prefix_reuse and base is not None:
+            prefix = self.nominal(base.z)
+        batch = SimBatch(
+            tuple(self.motion(z) for z in zs), self.reference, self.weights, self.sim, prefix
+        )
+        ev = self.backend.evaluate(self.robot, batch)
+        self.simulations += len(zs)
+        self.simulated_steps += int(np.sum(ev.steps))
+        return [
+            Point(z.copy(), np.inf if f else float(c), bool(f), r)
+            for z, c, f, r in zip(zs, ev.chi, ev.fell, ev.residuals, strict=True)
         ]
-        outs = self.backend.simulate(self.robot, requests, self.weights)
-        self.simulations += len(outs)
-        self.simulated_steps += sum(o.steps for o in outs)
-        width = 6 * len(self.robot.segment_names)  # residuals per sample
-        points = []
-        for z, o in zip(zs, outs, strict=True):
-            r = np.ravel(o.residuals)
-            if o.first_sample:  # the unchanged prefix is the nominal's
-                r = np.concatenate([base.residuals[: o.first_sample * width], r])
-            chi = np.inf if o.fell else o.chi
-            points.append(Point(z.copy(), chi, o.fell, self._aligned(r), o.saved))
-        return points
 
-    def _aligned(self, r: np.ndarray) -> np.ndarray:
-        """Residuals cut or zero-padded to the first evaluation's length m.
+    def _recorded(self, z: np.ndarray) -> Point:
+        """Simulate z alone with its states kept; scored exactly as simulate_norm scores it."""
+        from engine.dynamics import poses_from_pq
+        from engine.norm.chi import residuals
 
-        With free intervals the sample count follows T; the Jacobian compares samples by index.
-        """
-        r = np.asarray(r, dtype=float).ravel()
-        if self.n_residuals is None:
-            self.n_residuals = r.shape[0]
-        m = self.n_residuals
-        if r.shape[0] == m:
-            return r
-        out = np.zeros(m)
-        out[: min(m, r.shape[0])] = r[:m]
-        return out
+        rollout, nom = self._record(z)
+        Ts = poses_from_pq(rollout.positions, rollout.quaternions)
+        r = residuals(self.reference.Ts_world_segment, Ts, self.reference.times, self.weights)[0]
+        fell = bool(rollout.fell[0])
+        chi = np.inf if fell else float(np.sqrt(np.sum(r[None] * r[None], axis=1))[0])
+        return Point(np.array(z, dtype=float), chi, fell, r)
+
+    def _record(self, z: np.ndarray):
+        rollout, nom = self.backend.record_nominal(
+            self.robot, self.motion(z), self.reference.times, self.sim
+        )
+        self.simulations += 1
+        self.simulated_steps += int(np.sum(rollout.steps))
+        self._nominal = (np.asarray(z, dtype=float).tobytes(), nom)
+        return rollout, nom
+
+    def nominal(self, z: np.ndarray):
+        """The Nominal (saved states) of z, simulated once and cached for the latest z."""
+        key = np.asarray(z, dtype=float).tobytes()
+        if self._nominal is None or self._nominal[0] != key:
+            self._record(z)
+        return self._nominal[1]

@@ -23,6 +23,10 @@ class EnhanceSettings:
     Scaling: the optimisers work on z = (x − x₀)/s with s = ``scale_theta`` [rad] for angles and
     ``scale_tau`` [s] for intervals; finite-difference steps are physical (``fd_step_theta`` [rad],
     ``fd_step_tau`` [s]).
+
+    Norm: every motion is scored against Γ_Kin of the motion as authored on the grid 0…T₀ +
+    ``settle_time`` [s] every ``sample_dt`` [s]; ``weights`` is {"position": 1/m, "orientation":
+    1/rad, "groups": {group: [position, orientation]}} (default 1 and 0.1, the paper's).
     """
 
     method: str = "lm"
@@ -49,6 +53,8 @@ class EnhanceSettings:
     check_derivatives: bool = False
     seed: int = 0
     threads: int | None = None
+    settle_time: float = 0.2
+    sample_dt: float = 0.01
 
     def __post_init__(self) -> None:
         for name in ("free_keyframes", "free_joints", "free_intervals"):
@@ -69,6 +75,8 @@ class EnhanceSettings:
         for name in ("gtol", "ftol", "lm_damping"):
             _non_negative(name, getattr(self, name))
         _positive("tau_min", self.tau_min)
+        _positive("sample_dt", self.sample_dt)
+        _non_negative("settle_time", self.settle_time)
         if not self.tau_max > self.tau_min:
             raise EnhanceError(f"tau_max ({self.tau_max}) must exceed tau_min ({self.tau_min})")
         if not isinstance(self.line_search_points, int) or self.line_search_points < 1:

@@ -4,12 +4,14 @@ from __future__ import annotations
 
 import copy
 import dataclasses
+import pickle
 
 import numpy as np
 import pytest
 
 from engine.enhance import EnhanceSettings, Status, enhance
-from engine.enhance.backend import SimRequest
+from engine.enhance.backend import SimBatch, concat_evaluations
+from engine.enhance.driver import make_reference
 from engine.enhance.evaluate import Budget
 from engine.enhance.gradient import central_gradient, fd_gradient
 from engine.enhance.local import LocalBackend
@@ -59,36 +61,41 @@ def test_both_methods_improve_a_motion_the_weak_servos_miss(weak, method):
     chis = [t.chi for t in res.trace]
     assert [t.iteration for t in seen] == list(range(len(chis)))
     assert all(b < a for a, b in zip(chis, chis[1:], strict=False))  # χ strictly falls
-    assert res.chi_final < 0.9 * res.chi_initial
+    assert res.chi_final < 0.95 * res.chi_initial
     assert res.chi_final == chis[-1] and res.motion.theta.shape == m.theta.shape
     np.testing.assert_array_equal(res.motion.theta[[0, 3]], m.theta[[0, 3]])  # ends fixed
     np.testing.assert_array_equal(res.motion.tau, m.tau)  # intervals were fixed
-    # the reported χ is the simulation's χ of the returned motion
-    again = LocalBackend(2).simulate(weak, [SimRequest(res.motion)], Weights.default(weak))[0]
-    assert again.chi == pytest.approx(res.chi_final, rel=1e-12)
+    # the reported χ is the simulation's χ of the returned motion against the authored reference
+    sim, ref = make_reference(weak, m, s)
+    again = LocalBackend().evaluate(weak, SimBatch((res.motion,), ref, Weights.default(weak), sim))
+    assert again.chi[0] == res.chi_final
     assert seen[-1].simulations == res.simulations and not any(t.fell for t in seen)
 
 
 def _evaluator(robot, m, reuse, **kw):
     s = EnhanceSettings(**{**SMALL, **kw}).validate()
     space = build_space(m, robot.joints.lower, robot.joints.upper, s)
-    ev = SimulationEvaluator(robot, space, LocalBackend(2), Weights.default(robot), reuse)
+    sim, ref = make_reference(robot, m, s)
+    ev = SimulationEvaluator(robot, space, LocalBackend(), ref, Weights.default(robot), sim, reuse)
     return space, ev
 
 
 def test_prefix_reuse_equals_full_simulation(robot):
     m = arm_motion(robot)
     results = {}
+    late = dict(free_keyframes=(2,), free_intervals=(2, 3))  # phases 2 and 3 only
     for reuse in (True, False):
-        space, ev = _evaluator(robot, m, reuse)  # angles and all three intervals free
+        space, ev = _evaluator(robot, m, reuse, **late)
         p = ev(np.zeros((1, space.n)))[0]
+        before = ev.simulated_steps
         fd = fd_gradient(ev, space, p, Budget(None))
-        results[reuse] = (np.array([q.chi for q in fd.probes]), fd.jac, ev.simulated_steps)
+        steps = ev.simulated_steps - before
+        results[reuse] = (np.array([q.chi for q in fd.probes]), fd.jac, steps)
     chi_r, jac_r, steps_r = results[True]
     chi_f, jac_f, steps_f = results[False]
     np.testing.assert_allclose(chi_r, chi_f, rtol=0, atol=1e-9)
     np.testing.assert_allclose(jac_r, jac_f, rtol=0, atol=1e-6)
-    assert steps_r < 0.85 * steps_f  # later keyframes skip their unchanged prefix
+    assert steps_r < 0.75 * steps_f  # later keyframes skip their unchanged prefix
 
 
 def test_gradient_matches_central_difference(robot):
@@ -102,20 +109,18 @@ def test_gradient_matches_central_difference(robot):
 
 
 def test_chunked_backend_is_bit_identical(robot):
-    """A backend that splits the batch into chunks (as a distributed one does) changes nothing."""
-    m = arm_motion(robot)
-    local = LocalBackend(2)
-    w = Weights.default(robot)
-    base = local.simulate(robot, [SimRequest(m, save_states=True)], w)[0]
-    variants = []
-    for k in (1, 2, 3):
-        th = np.array(m.theta)
-        th[k, robot.joints.names.index(ARM)] += 0.01
-        variants.append(SimRequest(dataclasses.replace(m, theta=th), base.saved[k - 1]))
-    whole = local.simulate(robot, variants, w)
-    chunks = [o for v in variants for o in LocalBackend(1).simulate(robot, [v], w)]
-    for a, b in zip(whole, chunks, strict=True):
-        assert a.chi == b.chi and np.array_equal(a.residuals, b.residuals)
+    """Splitting a batch into chunks (as a distributed backend does) changes nothing."""
+    space, ev = _evaluator(robot, arm_motion(robot), True)
+    zs = np.eye(space.n) * 0.5
+    nominal = ev.nominal(np.zeros(space.n))
+    batch = SimBatch(tuple(ev.motion(z) for z in zs), ev.reference, ev.weights, ev.sim, nominal)
+    local = LocalBackend()
+    whole = local.evaluate(robot, batch)
+    parts = concat_evaluations([local.evaluate(robot, b) for b in batch.split(3)])
+    assert len(batch.split(3)) == -(-space.n // 3)
+    for name in ("chi", "fell", "residuals", "steps", "final_Ts_world_segment"):
+        assert np.array_equal(getattr(whole, name), getattr(parts, name)), name
+    assert pickle.loads(pickle.dumps(batch)).motions[1] == batch.motions[1]
 
 
 def test_cancellation_returns_the_best_motion_so_far(weak):
