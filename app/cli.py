@@ -15,6 +15,7 @@ log = logging.getLogger("gaitstudio")
 
 # Subcommand modules, each with `register(subparsers)` that sets `func(args) -> int` as default.
 COMMANDS = [
+    "app.commands.enhance",
     "app.commands.models",
     "app.commands.motion",
     "app.commands.serve",

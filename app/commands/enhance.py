@@ -59,8 +59,9 @@ class Progress:
             self.log.flush()
         if not self.quiet:
             rate = entry.simulations / max(entry.wall_time, 1e-9)
+            gn = "-" if entry.iteration == 0 else f"{entry.grad_norm:.3g}"
             print(
-                f"iter {entry.iteration:3d}  chi {entry.chi:.6g}  |grad| {entry.grad_norm:.3g}"
+                f"iter {entry.iteration:3d}  chi {entry.chi:.6g}  |grad| {gn:>9}"
                 f"  sims {entry.simulations:6d}  {rate:7.1f} sims/s  {entry.wall_time:7.1f} s",
                 flush=True,
             )
@@ -81,6 +82,8 @@ def cmd_enhance(args: argparse.Namespace) -> int:
     settings = settings_from_args(args)
     motion = load_motion(args.motion)
     robot = load_robot(motion.robot)
+    if Path(args.output).resolve() == Path(args.motion).resolve():
+        raise EnhanceError(f"-o {args.output} would overwrite the input motion; choose another")
     stop = {"flag": False}
 
     def on_sigint(signum, frame):
@@ -98,8 +101,10 @@ def cmd_enhance(args: argparse.Namespace) -> int:
     finally:
         signal.signal(signal.SIGINT, previous)
         progress.close()
-    save_motion(result.motion, args.output)
-    _summary(result, foot_errors(robot, motion), foot_errors(robot, result.motion), args.output)
+    save_motion(result.motion, args.output, robot)
+    before = foot_errors(robot, motion, motion, settings)
+    after = foot_errors(robot, result.motion, motion, settings)
+    _summary(result, before, after, args.output)
     return 130 if result.status is Status.CANCELLED else 0
 
 
@@ -114,7 +119,8 @@ def _summary(result: EnhanceResult, before: dict, after: dict, output: str) -> N
         a = after[foot]
         out.write(
             f"{foot} final error: position {1000 * b['position_m']:.2f} mm -> "
-            f"{1000 * a['position_m']:.2f} mm, yaw {b['yaw_deg']:.2f} deg -> {a['yaw_deg']:.2f} deg"
+            f"{1000 * a['position_m']:.2f} mm (x {1000 * b['dx']:+.2f} -> {1000 * a['dx']:+.2f} mm)"
+            f", yaw {b['yaw_deg']:+.2f} -> {a['yaw_deg']:+.2f} deg"
             f"{'  (falls)' if a['fell'] else ''}\n"
         )
     out.write(

@@ -49,7 +49,7 @@ def optimise(
             it, p.chi, gn, step, evaluate.simulations, budget.elapsed(), space.motion(p.z), p.fell
         )
         trace.append(entry)
-        log.info("iteration %d: chi %.6g, |grad| %.3g, %d simulations", it, p.chi, gn,
+        log.debug("iteration %d: chi %.6g, |grad| %.3g, %d simulations", it, p.chi, gn,
                  entry.simulations)  # fmt: skip
         if iter_callback is not None:
             iter_callback(entry)
