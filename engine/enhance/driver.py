@@ -63,6 +63,7 @@ def enhance(
         wall_time=wall,
         trace=out.trace,
         simulated_steps=evaluator.simulated_steps,
+        derivative_error=out.derivative_error,
     )
 
 

@@ -9,6 +9,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from engine.enhance.evaluate import Budget, Evaluator, Point, Stop, run_batch
+from engine.enhance.gradient import central_gradient, fd_gradient
 from engine.enhance.lm import LevenbergMarquardt
 from engine.enhance.nlcg import ConjugateGradient
 from engine.enhance.result import IterLog, Status
@@ -28,6 +29,7 @@ class Outcome:
     best: Point
     status: Status
     trace: tuple[IterLog, ...]
+    derivative_error: float | None = None
 
 
 def optimise(
@@ -62,8 +64,10 @@ def optimise(
     emit(0, initial, float("nan"), 0.0)
     if initial.fell:
         return Outcome(initial, initial, Status.INITIAL_FALL, tuple(trace))
-    best, status = initial, Status.MAX_ITER
+    best, status, check = initial, Status.MAX_ITER, None
     try:
+        if settings.check_derivatives:
+            check = derivative_error(evaluate, space, initial, budget)
         for it in range(1, settings.max_iter + 1):
             step = method.step(best, budget)
             if step.point is None:
@@ -77,4 +81,15 @@ def optimise(
                 break
     except Stop as stop:
         status = stop.status
-    return Outcome(initial, best, status, tuple(trace))
+    return Outcome(initial, best, status, tuple(trace), check)
+
+
+def derivative_error(evaluate: Evaluator, space: DecisionSpace, point: Point, budget) -> float:
+    """‖g_forward − g_central‖ / ‖g_central‖ at ``point`` (the check_derivatives setting)."""
+    fd = fd_gradient(evaluate, space, point, budget)
+    central = central_gradient(evaluate, space, point, budget)
+    ok = np.isfinite(central) & ~fd.dropped
+    err = float(np.linalg.norm((fd.grad - central)[ok]) / max(np.linalg.norm(central[ok]), 1e-300))
+    level = logging.WARNING if err > 0.1 else logging.INFO
+    log.log(level, "derivative check: forward vs central differences differ by %.1f %%", 100 * err)
+    return err

@@ -94,6 +94,7 @@ class EnhanceResult:
     wall_time: float
     trace: tuple[IterLog, ...]
     simulated_steps: int = 0
+    derivative_error: float | None = None
 
     def to_dict(self) -> dict:
         """JSON-ready summary (trace without motions)."""
@@ -106,5 +107,6 @@ class EnhanceResult:
             "simulations": self.simulations,
             "simulated_steps": self.simulated_steps,
             "wall_time": self.wall_time,
+            "derivative_error": self.derivative_error,
             "trace": [t.to_dict() for t in self.trace],
         }

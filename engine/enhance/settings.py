@@ -27,6 +27,12 @@ class EnhanceSettings:
     Norm: every motion is scored against Γ_Kin of the motion as authored on the grid 0…T₀ +
     ``settle_time`` [s] every ``sample_dt`` [s]; ``weights`` is {"position": 1/m, "orientation":
     1/rad, "groups": {group: [position, orientation]}} (default 1 and 0.1, the paper's).
+
+    ``export_aware``: simulate the motion as the board will play it after export to
+    ``export_format`` (default ``hth-csv``): whole degrees, the board's intervals; needs
+    ``fd_step_theta`` of at least one degree. ``check_derivatives``: compare forward with central
+    differences at the start (reported as EnhanceResult.derivative_error). ``seed`` is recorded
+    for reproducibility; both methods are deterministic for a fixed machine.
     """
 
     method: str = "lm"
@@ -85,6 +91,11 @@ class EnhanceSettings:
             )
         if self.threads is not None and (not isinstance(self.threads, int) or self.threads < 1):
             raise EnhanceError(f"threads must be an integer >= 1 or None, got {self.threads!r}")
+        if self.export_aware and self.fd_step_theta < math.radians(1.0) - 1e-12:
+            raise EnhanceError(
+                f"export_aware needs fd_step_theta >= 1 degree ({math.radians(1.0):.5f} rad): the "
+                f"board stores whole degrees, got {self.fd_step_theta!r} rad"
+            )
         for name in ("free_keyframes", "free_joints", "free_intervals"):
             v = getattr(self, name)
             if v is not None and name != "free_intervals" and len(v) == 0:

@@ -157,3 +157,19 @@ def test_enhance_rejects_bad_input(robot):
         enhance(robot, m, EnhanceSettings(free_joints=("nose",)))
     with pytest.raises(EnhanceError, match="unknown weights key"):
         enhance(robot, m, EnhanceSettings(weights={"pos": 1.0}, max_iter=0))
+
+
+def test_export_aware_enhancement_returns_what_the_board_plays(robot):
+    from engine.formats.khr1 import quantise_motion
+
+    m = arm_motion(robot)
+    s = EnhanceSettings(max_iter=2, export_aware=True, fd_step_theta=np.radians(1.0),
+                        free_intervals=(), check_derivatives=True, **SMALL)  # fmt: skip
+    res = enhance(robot, m, s)
+    assert res.chi_final < res.chi_initial
+    played = quantise_motion(res.motion, robot, "hth-csv")[0]
+    np.testing.assert_array_equal(played.theta, res.motion.theta)  # already as exported
+    np.testing.assert_array_equal(played.tau, res.motion.tau)
+    assert res.derivative_error is not None and res.derivative_error < 0.3
+    with pytest.raises(EnhanceError, match="export_aware needs fd_step_theta >= 1 degree"):
+        EnhanceSettings(export_aware=True).validate()
