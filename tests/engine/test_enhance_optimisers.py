@@ -44,7 +44,7 @@ class ClosedForm:
         r3 = m.tau - np.array([0.4, 0.6, 0.5])
         return np.concatenate([r1.ravel(), r2, r3])
 
-    def __call__(self, zs, base=None):
+    def __call__(self, zs, base=None, probes=False):
         self.simulations += len(zs)
         out = []
         for z in zs:
