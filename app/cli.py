@@ -18,6 +18,7 @@ COMMANDS = [
     "app.commands.models",
     "app.commands.motion",
     "app.commands.serve",
+    "app.commands.simulate",
 ]
 
 
