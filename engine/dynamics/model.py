@@ -64,7 +64,12 @@ class DynamicModel:
         return self._batches[nsim]
 
     def check_motion(self, motion: Motion) -> None:
-        """Raise MotionError unless ``motion`` is for this robot's joints, finite."""
+        """Raise MotionError unless ``motion`` is for this robot and its joints, finite."""
+        if motion.robot != self.robot.name:
+            raise MotionError(
+                f"motion {motion.name!r} is for robot {motion.robot!r}, the model is "
+                f"{self.robot.name!r}"
+            )
         if tuple(motion.joints) != tuple(self.robot.joints.names):
             raise MotionError(
                 f"motion {motion.name!r} joints {list(motion.joints)} differ from robot "

@@ -161,6 +161,8 @@ def test_bad_input_is_refused_with_clear_errors(robot, model):
         simulate(model, good, np.array([0.0, 0.0031]))
     with pytest.raises(SimulationError, match="no motions"):
         simulate(model, [])
+    with pytest.raises(MotionError, match="for robot 'khr1'"):
+        simulate(model, dataclasses.replace(good, robot="khr1"))
     wrong = dataclasses.replace(good, joints=tuple(reversed(good.joints)))
     with pytest.raises(MotionError, match="joints"):
         simulate(model, wrong)
