@@ -81,7 +81,8 @@ def plan(model: DynamicModel, nominal: Nominal, motion: Motion, ctrl: np.ndarray
         return PrefixPlan(0, None, False)
     differs = np.any(ctrl != nominal.ctrl, axis=1)
     m_star = int(np.argmax(differs)) if differs.any() else ctrl.shape[0]
-    if nominal.fall_sample >= 0 and m_star > nominal.sample_steps[nominal.fall_sample]:
+    fell_before = nominal.fall_sample >= 0 and m_star > nominal.sample_steps[nominal.fall_sample]
+    if fell_before and model.settings.stop_on_fall:  # identical up to the fall, then held
         return PrefixPlan(m_star, None, True)
     if m_star >= ctrl.shape[0]:
         return PrefixPlan(m_star, None, True)

@@ -120,7 +120,7 @@ def _edges_loop(model, batch, out, start, ctrl, sample_steps, trunk_height0, bou
         if model.settings.stop_on_fall:
             alive[act[out.fall_sample[act] >= 0]] = False
         for sim in act:
-            if int(sim) in out.saved and alive[sim] and out.fall_sample[sim] < 0:
+            if int(sim) in out.saved and alive[sim]:
                 out.saved[int(sim)][int(b)] = batch.state[sim].copy()
 
 

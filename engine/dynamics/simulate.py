@@ -145,7 +145,8 @@ def _fill_from_nominal(full: ChunkResult, nom: Nominal, steps, start, copy) -> N
         full.positions[i, before] = nom.positions[before]
         full.quaternions[i, before] = nom.quaternions[before]
         full.contact[i, before] = nom.contact[before]
-        if copy[i]:
+        fell_before = nom.fall_sample >= 0 and steps[nom.fall_sample] < start[i]
+        if copy[i] or fell_before:
             full.fall_sample[i], full.reason[i] = nom.fall_sample, nom.reason
 
 
