@@ -12,10 +12,13 @@ from __future__ import annotations
 import logging
 from dataclasses import dataclass, field
 
+import mujoco
+import mujoco.batch
 import numpy as np
 
 from engine.dynamics.falls import check_samples
 from engine.dynamics.model import DynamicModel
+from engine.errors import SimulationError
 
 log = logging.getLogger(__name__)
 
@@ -106,9 +109,12 @@ def _edges_loop(model, batch, out, start, ctrl, sample_steps, trunk_height0, bou
         if act.size == 0:
             continue
         warn0 = batch.warning[act, :, 0].copy()
-        rec = batch.rollout(
-            int(b - a), ctrl[act, a:b], record=("xpos", "xquat"), ids=act.astype(np.int32)
-        )
+        try:
+            rec = batch.rollout(
+                int(b - a), ctrl[act, a:b], record=("xpos", "xquat"), ids=act.astype(np.int32)
+            )
+        except mujoco.batch.SimulationError as e:  # mju_error inside MuJoCo, not a fall
+            raise SimulationError(f"MuJoCo failed between steps {a} and {b}: {e}") from e
         out.steps[act] += b - a
         unstable = np.any(batch.warning[act, :, 0] > warn0, axis=1)
         idx = np.flatnonzero((sample_steps >= a) & (sample_steps < b))

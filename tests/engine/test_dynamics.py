@@ -179,3 +179,19 @@ def test_bad_input_is_refused_with_clear_errors(robot, model):
         SimSettings(block_steps=0)
     with pytest.raises(SimulationError, match="max_tilt_deg"):
         FallCriteria(max_tilt_deg=-1)
+
+
+def test_a_diverging_simulation_is_reported_as_a_fall_not_an_exception(robot):
+    import copy
+
+    stiff = copy.copy(robot.mj_model)  # absurd servo gains, no torque limit, no damping
+    stiff.actuator_gainprm[:, 0] *= 1e6
+    stiff.actuator_biasprm[:, 1] *= 1e6
+    stiff.actuator_forcelimited[:] = 0
+    stiff.dof_damping[:] = 0
+    model = DynamicModel(dataclasses.replace(robot, mj_model=stiff))
+    home = robot.joints.home
+    theta = np.array([home, np.clip(home + 0.3, robot.joints.lower, robot.joints.upper)])
+    r = simulate(model, motion_of(robot, theta, [0.5]))
+    assert r.fell[0] and r.fall_reason[0] == "simulation unstable" and r.fall_time[0] < 0.1
+    assert np.all(np.isfinite(r.positions))
