@@ -16,6 +16,9 @@ log = logging.getLogger("gaitstudio")
 # Subcommand modules, each with `register(subparsers)` that sets `func(args) -> int` as default.
 COMMANDS = [
     "app.commands.models",
+    "app.commands.export",
+    "app.commands.import_",
+    "app.commands.upload",
     "app.commands.serve",
 ]
 

@@ -122,15 +122,17 @@ class ChannelMap:
         new_home = list(self.home_servo_deg)
         for c in np.flatnonzero(self.used):
             v, where = home[c], f"{source}: channel {c + 1} ({self.joint_of_channel(c + 1)})"
-            if not math.isfinite(v) or v != round(v) or not SERVO_MIN_DEG <= v <= SERVO_MAX_DEG:
-                raise FormatError(
-                    f"{where}: home {v:g} is not a whole degree in {SERVO_MIN_DEG}…{SERVO_MAX_DEG}"
-                )
+            if not math.isfinite(v) or v != round(v):
+                raise FormatError(f"{where}: home {v:g} is not a whole degree")
             t = int(v - factory[c])
             if not TRIM_MIN_DEG <= t <= TRIM_MAX_DEG:
                 raise FormatError(
                     f"{where}: home {v:g}° is {t:+d}° from the factory home {factory[c]:g}°, "
                     f"outside the board's trim range {TRIM_MIN_DEG}…{TRIM_MAX_DEG:+d}°"
+                )
+            if not SERVO_MIN_DEG <= v <= SERVO_MAX_DEG:
+                raise FormatError(
+                    f"{where}: home {v:g}° is outside {SERVO_MIN_DEG}…{SERVO_MAX_DEG}°"
                 )
             trims[c], new_home[c] = t, float(v)
         return replace(self, home_servo_deg=tuple(new_home), trim_deg=tuple(trims))

@@ -23,12 +23,14 @@ def write_atomic(files: dict[Path, bytes]) -> list[Path]:
             path = Path(path)
             if not path.parent.is_dir():
                 raise FormatError(f"{path}: directory {path.parent} does not exist")
+            mode = path.stat().st_mode & 0o777 if path.is_file() else 0o644
             fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
             temps.append((Path(tmp), path))
             with os.fdopen(fd, "wb") as f:
                 f.write(data)
                 f.flush()
                 os.fsync(f.fileno())
+            os.chmod(tmp, mode)
         for tmp, path in temps:
             os.replace(tmp, path)
     except OSError as e:

@@ -1,0 +1,74 @@
+"""`gaitstudio export`: write a motion in a KHR-1 board format and report what quantisation did."""
+
+from __future__ import annotations
+
+import argparse
+
+from app.output import print_json, print_table
+from engine.formats.khr1.exchange import FORMATS, export_motion
+from engine.formats.khr1.quantise import QuantiseReport
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    """Add `export` to the command line."""
+    p = sub.add_parser(
+        "export",
+        help="write a motion as HTH CSV, HTH3 .RCB or an RCB-1 upload stream",
+        description="Quantise a motion exactly as the KHR-1 board stores it (whole degrees or "
+        "RCB-3 units, speed codes by the board's timing profile) and write it. Prints the timing "
+        "error quantisation introduced per keyframe. Nothing is written if anything fails.",
+    )
+    p.add_argument("motion", help="native motion file (.json)")
+    p.add_argument("--format", "-f", required=True, choices=FORMATS, help="board format")
+    p.add_argument("-o", "--output", required=True, help="output file")
+    p.add_argument("--home", help="home file (TOML) of your trimmed robot; factory home if omitted")
+    p.add_argument("--profile", help="timing profile: shipped name or TOML file (board default)")
+    p.add_argument("--slot", type=int, default=0, help="RCB-1 motion slot 0…39 (rcb1-upload)")
+    p.add_argument("--split", action="store_true", help="hth-csv: split > 100 poses into files")
+    p.add_argument("--json", action="store_true", help="print the report as JSON")
+    p.set_defaults(func=cmd_export)
+
+
+def cmd_export(args: argparse.Namespace) -> int:
+    """Export one motion; print the files and the per-keyframe timing error."""
+    from engine.formats.native import load_motion
+    from engine.robot import load_robot
+
+    motion = load_motion(args.motion)
+    robot = load_robot(motion.robot)
+    files, report = export_motion(
+        motion, robot, args.format, args.output, args.home, args.profile, args.slot, args.split
+    )
+    if args.json:
+        print_json({**report.summary(), "files": [str(f) for f in files]})
+        return 0
+    print_report(report, motion.tau)
+    for f in files:
+        print(f"wrote {f}")
+    return 0
+
+
+def print_report(report: QuantiseReport, tau_asked) -> None:
+    """The per-keyframe table: code, τ asked and played [s], timing error [ms], angle error."""
+    s = report.summary()
+    rows = [
+        [
+            k["keyframe"],
+            f"{float(tau_asked[k['keyframe'] - 1]):.4f}",
+            k["code"],
+            f"{k['tau_played_s']:.4f}",
+            f"{1000 * k['tau_error_s']:+.1f}",
+            f"{k['largest_move_deg']:.1f}",
+            f"{k['max_angle_error_deg']:.3f}",
+        ]
+        for k in s["keyframes"]
+    ]
+    heads = ["key", "tau s", "code", "played s", "error ms", "move deg", "max angle err deg"]
+    print_table(heads, rows)
+    total = sum(float(t) for t in tau_asked)
+    played = sum(k["tau_played_s"] for k in s["keyframes"])
+    print(
+        f"{report.fmt} ({report.profile} profile): worst timing error "
+        f"{1000 * s['max_tau_error_s']:.1f} ms, duration {total:.3f} s -> {played:.3f} s; "
+        f"worst angle error {s['max_angle_error_deg']:.3f} deg"
+    )

@@ -1,0 +1,82 @@
+"""quantise_motion: the motion exactly as the board plays it, and the errors it reports."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from engine.errors import FormatError
+from engine.formats.khr1 import channel_map, load_profile, quantise_motion
+from engine.motion import CUBIC, Motion
+from tests.formats.conftest import sway_motion, two_pose_motion
+
+
+@pytest.mark.parametrize("variant", ["khr1", "khr1_21"])
+def test_rcb1_angles_become_whole_servo_degrees(request, variant):
+    robot = request.getfixturevalue(variant)
+    motion = sway_motion(robot, 5)
+    played, report = quantise_motion(motion, robot, "hth-csv")
+    servo = channel_map(robot).to_servo(played.theta)[:, channel_map(robot).used]
+    np.testing.assert_allclose(servo, np.round(servo), atol=1e-9)
+    assert report.max_angle_error_deg <= 0.5 + 1e-9
+    np.testing.assert_allclose(report.angle_error, played.theta - motion.theta)
+
+
+def test_rcb3_angle_error_is_within_half_a_unit(khr1):
+    _, report = quantise_motion(sway_motion(khr1, 5), khr1, "rcb3")
+    assert 0 < report.max_angle_error_deg <= 0.5 * 90 / 256 + 1e-9
+
+
+def test_intervals_are_the_profile_durations_and_errors_are_reported(khr1):
+    motion = sway_motion(khr1, 6)
+    prof = load_profile("rcb1")
+    played, report = quantise_motion(motion, khr1, "hth-csv", prof)
+    servo = channel_map(khr1).to_servo(played.theta)[:, channel_map(khr1).used]
+    moves = np.abs(np.diff(servo, axis=0)).max(axis=1)
+    for k in range(motion.n_phases):
+        code = report.poses.codes[k + 1]
+        assert played.tau[k] == pytest.approx(prof.duration(code, moves[k]))
+        best = np.min(np.abs(prof.durations(moves[k]) - motion.tau[k]))
+        assert abs(report.tau_error[k]) == pytest.approx(best)
+    np.testing.assert_allclose(report.tau_error, played.tau - motion.tau)
+    assert report.poses.codes[0] == prof.start_code
+    assert len(report.summary()["keyframes"]) == motion.n_phases
+
+
+def test_quantising_twice_changes_nothing(khr1_21):
+    played, _ = quantise_motion(sway_motion(khr1_21, 6, seed=3), khr1_21, "rcb3")
+    again, report = quantise_motion(played, khr1_21, "rcb3")
+    np.testing.assert_allclose(again.theta, played.theta, atol=1e-12)
+    np.testing.assert_allclose(again.tau, played.tau, atol=1e-12)
+    assert report.max_tau_error_s < 1e-12
+
+
+def test_the_board_plays_linearly_and_keeps_support(khr1):
+    m = two_pose_motion(khr1, 0.3)
+    cubic = Motion(m.robot, m.joints, m.theta, m.tau, m.support, order=CUBIC)
+    played, _ = quantise_motion(cubic, khr1, "rcb1-upload")
+    assert played.order == 1 and played.support == m.support
+    assert played.meta["as_exported"] == "rcb1-upload"
+
+
+def test_a_servo_beyond_0_to_180_is_refused_naming_keyframe_and_joint(khr1):
+    m = two_pose_motion(khr1, 0.3)
+    theta = m.theta.copy()
+    theta[1, khr1.joints.index("left_shoulder_pitch")] = np.radians(-10)  # servo 5 − 10 = −5°
+    bad = Motion(m.robot, m.joints, theta, m.tau, m.support)
+    with pytest.raises(FormatError, match="keyframe 1, joint left_shoulder_pitch .channel 1."):
+        quantise_motion(bad, khr1, "hth-csv")
+
+
+def test_nan_and_wrong_variant_are_refused(khr1, khr1_21):
+    m = two_pose_motion(khr1, 0.3)
+    theta = m.theta.copy()
+    theta[0, 2] = np.nan
+    with pytest.raises(FormatError, match="keyframe 0"):
+        quantise_motion(Motion(m.robot, m.joints, theta, m.tau, m.support), khr1, "hth-csv")
+    with pytest.raises(FormatError, match="missing joints"):
+        quantise_motion(two_pose_motion(khr1_21, 0.3), khr1, "hth-csv")
+    with pytest.raises(FormatError, match="needs an rcb1 profile"):
+        quantise_motion(m, khr1, "hth-csv", "rcb3")
+    with pytest.raises(FormatError, match="unknown KHR-1 format"):
+        quantise_motion(m, khr1, "vsq")
