@@ -86,6 +86,8 @@ def parse_rcb3(text: str, cmap, prof, source: str) -> tuple[BoardPoses, str]:
     start = ini.integer(ge, "Start", -1, n_items - 1)
     if start < 0:
         raise FormatError(f"{source}: line {ge.line_of('Start')}: Start=-1: no start item")
+    for i in range(n_items):
+        ini.section(f"Item{i}")  # every announced item must be there (truncated files fail here)
     chain = _chain(ini, n_items, n_links, start, source)
     values, codes = [], []
     for i in chain:
