@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 
 from app.output import print_json, print_table
 from engine.formats.khr1.exchange import FORMATS, export_motion
@@ -40,7 +41,7 @@ def cmd_export(args: argparse.Namespace) -> int:
         motion, robot, args.format, args.output, args.home, args.profile, args.slot, args.split
     )
     if args.json:
-        print_json({**report.summary(), "files": [str(f) for f in files]})
+        print_json({**report.summary(), "files": [str(f) for f in files]}, out=sys.stdout)
         return 0
     print_report(report, motion.tau)
     for f in files:
@@ -64,7 +65,7 @@ def print_report(report: QuantiseReport, tau_asked) -> None:
         for k in s["keyframes"]
     ]
     heads = ["key", "tau s", "code", "played s", "error ms", "move deg", "max angle err deg"]
-    print_table(heads, rows)
+    print_table(heads, rows, out=sys.stdout)
     total = sum(float(t) for t in tau_asked)
     played = sum(k["tau_played_s"] for k in s["keyframes"])
     print(

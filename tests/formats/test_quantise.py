@@ -22,9 +22,29 @@ def test_rcb1_angles_become_whole_servo_degrees(request, variant):
     np.testing.assert_allclose(report.angle_error, played.theta - motion.theta)
 
 
-def test_rcb3_angle_error_is_within_half_a_unit(khr1):
-    _, report = quantise_motion(sway_motion(khr1, 5), khr1, "rcb3")
-    assert 0 < report.max_angle_error_deg <= 0.5 * 90 / 256 + 1e-9
+def test_rcb3_angle_error_is_within_half_a_unit_away_from_the_limits(khr1):
+    motion = sway_motion(khr1, 5)
+    _, report = quantise_motion(motion, khr1, "rcb3")
+    lo, hi = khr1.joints.lower, khr1.joints.upper
+    inside = (motion.theta > lo + 0.01) & (motion.theta < hi - 0.01)
+    err = np.degrees(np.abs(report.angle_error))
+    assert 0 < err[inside].max() <= 0.5 * 90 / 256 + 1e-9
+    assert err.max() <= 90 / 256 + 1e-9
+
+
+@pytest.mark.parametrize("fmt", ["hth-csv", "rcb3"])
+def test_a_joint_at_its_limit_stays_inside_it_after_quantisation(khr1_21, fmt):
+    m = two_pose_motion(khr1_21, 0.2)
+    theta = m.theta.copy()
+    j = khr1_21.joints.index("right_hip_roll")  # limits −11…30°: −11° is not a whole RCB-3 unit
+    theta[1, j] = khr1_21.joints.lower[j]
+    theta[0, j] = khr1_21.joints.lower[j] + np.radians(0.3)
+    played, report = quantise_motion(
+        Motion(m.robot, m.joints, theta, m.tau, m.support), khr1_21, fmt
+    )
+    assert np.all(played.theta >= khr1_21.joints.lower - 1e-12)
+    assert np.all(played.theta <= khr1_21.joints.upper + 1e-12)
+    assert report.max_angle_error_deg <= (1.0 if fmt == "hth-csv" else 90 / 256) + 1e-9
 
 
 def test_intervals_are_the_profile_durations_and_errors_are_reported(khr1):

@@ -39,7 +39,7 @@ def test_round_trip_within_quantisation_and_byte_identical_reexport(request, var
     played, _ = quantise_motion(motion, robot, "rcb3")
     np.testing.assert_allclose(back.theta, played.theta, atol=1e-12)
     np.testing.assert_allclose(back.tau, played.tau, atol=1e-12)
-    assert np.degrees(np.abs(back.theta - motion.theta)).max() <= 0.5 * 90 / 256 + 1e-9
+    assert np.degrees(np.abs(back.theta - motion.theta)).max() <= 90 / 256 + 1e-9  # one unit
     again, _ = write_rcb3(back, robot, tmp_path / "b.RCB")
     assert again[0].read_bytes() == files[0].read_bytes()
 

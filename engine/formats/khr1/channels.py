@@ -43,6 +43,7 @@ class ChannelMap:
         home_deg: model angle of the home pose per joint (J,) [deg].
         home_servo_deg: home servo position per channel (24,) [deg]; NaN on unused channels.
         trim_deg: per-channel trim (24,) [deg] of this home against the factory home.
+        limits_deg: the model's joint range (J, 2) [deg], lower and upper.
     """
 
     robot: str
@@ -52,6 +53,7 @@ class ChannelMap:
     home_deg: tuple[float, ...]
     home_servo_deg: tuple[float, ...]
     trim_deg: tuple[int, ...]
+    limits_deg: tuple[tuple[float, float], ...] = ()
 
     def __post_init__(self) -> None:
         n = len(self.joints)
@@ -153,6 +155,7 @@ def channel_map(robot, home: str | Path | None = None) -> ChannelMap:
         home_deg=tuple(float(j.home_deg) for j in joints),
         home_servo_deg=tuple(home_servo),
         trim_deg=(0,) * N_CHANNELS,
+        limits_deg=tuple((float(j.limits_deg[0]), float(j.limits_deg[1])) for j in joints),
     )
     return cmap if home is None else load_home(home, cmap)
 

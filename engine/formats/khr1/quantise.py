@@ -157,7 +157,24 @@ def to_board_values(theta: np.ndarray, cmap: ChannelMap, prof: TimingProfile) ->
         scale = np.array(prof.units_per_90deg)
         units = RCB3_CENTRE + np.floor((servo - 90.0) * scale / 90.0 + 0.5)
         out = np.where(cmap.used, units, RCB3_UNUSED)
-    return out.astype(np.int64)
+    return _inside_limits(out.astype(np.int64), cmap, prof)
+
+
+def _inside_limits(values: np.ndarray, cmap: ChannelMap, prof: TimingProfile) -> np.ndarray:
+    """Board values (N, 24) moved one unit inward where rounding crossed a joint limit.
+
+    A joint at its limit must stay playable by the model; the value one unit inside is the
+    nearest the board can store that keeps it there (error ≤ one unit instead of half).
+    """
+    if not cmap.limits_deg:
+        return values
+    lim = np.array(cmap.limits_deg)
+    sign = np.array(cmap.signs)
+    q = np.degrees(cmap.from_servo(servo_of_values(values, cmap, prof)))
+    step = sign * ((q < lim[:, 0] - 1e-9).astype(int) - (q > lim[:, 1] + 1e-9).astype(int))
+    out = values.copy()
+    out[:, cmap.columns] += step
+    return out
 
 
 def servo_of_values(values: np.ndarray, cmap: ChannelMap, prof: TimingProfile) -> np.ndarray:
