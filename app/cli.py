@@ -18,6 +18,9 @@ COMMANDS = [
     "app.commands.enhance",
     "app.commands.models",
     "app.commands.motion",
+    "app.commands.export",
+    "app.commands.import_",
+    "app.commands.upload",
     "app.commands.serve",
     "app.commands.simulate",
 ]
