@@ -7,6 +7,13 @@ of numpy arrays, so it pickles. A backend must return what ``engine.dynamics.sim
 returns for the batch on this machine — each simulation is independent and deterministic, so a
 distributed backend may split ``motions`` into chunks (``SimBatch.split``), simulate them
 elsewhere and join the parts with ``concat_evaluations``: the result is identical, bit for bit.
+A distributed ``evaluate`` is then, in outline::
+
+    parts = [remote(lambda b: LocalBackend(threads=1).evaluate(robot, b), b)
+             for b in batch.split(24)]
+    return concat_evaluations(gather(parts))
+
+and ``record_nominal`` (one simulation per iteration) may simply run locally.
 """
 
 from __future__ import annotations

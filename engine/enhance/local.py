@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
 from engine.dynamics import DynamicModel, SimSettings, record_nominal, simulate_norm
@@ -10,13 +12,20 @@ from engine.motion import Motion
 
 
 class LocalBackend:
-    """MuJoCo's native multi-threaded batched rollout (``engine.dynamics``), GIL released."""
+    """MuJoCo's native multi-threaded batched rollout (``engine.dynamics``), GIL released.
 
-    def __init__(self) -> None:
+    ``threads`` overrides the batch's ``sim.nthread`` (e.g. 1 inside a distributed worker that
+    runs one chunk per core); results do not depend on it.
+    """
+
+    def __init__(self, threads: int | None = None) -> None:
+        self.threads = threads
         self._models: dict[tuple[int, SimSettings], DynamicModel] = {}
 
     def model(self, robot, sim: SimSettings) -> DynamicModel:
-        """The cached dynamic model of ``robot`` with settings ``sim``."""
+        """The cached dynamic model of ``robot`` with settings ``sim`` (threads overridden)."""
+        if self.threads is not None:
+            sim = dataclasses.replace(sim, nthread=self.threads)
         key = (id(robot.mj_model), sim)
         if key not in self._models:
             self._models[key] = DynamicModel(robot, sim)

@@ -116,7 +116,8 @@ def test_chunked_backend_is_bit_identical(robot):
     batch = SimBatch(tuple(ev.motion(z) for z in zs), ev.reference, ev.weights, ev.sim, nominal)
     local = LocalBackend()
     whole = local.evaluate(robot, batch)
-    parts = concat_evaluations([local.evaluate(robot, b) for b in batch.split(3)])
+    one_thread = LocalBackend(threads=1)  # as a worker running one chunk per core would
+    parts = concat_evaluations([one_thread.evaluate(robot, b) for b in batch.split(3)])
     assert len(batch.split(3)) == -(-space.n // 3)
     for name in ("chi", "fell", "residuals", "steps", "final_Ts_world_segment"):
         assert np.array_equal(getattr(whole, name), getattr(parts, name)), name
@@ -173,3 +174,10 @@ def test_export_aware_enhancement_returns_what_the_board_plays(robot):
     assert res.derivative_error is not None and res.derivative_error < 0.3
     with pytest.raises(EnhanceError, match="export_aware needs fd_step_theta >= 1 degree"):
         EnhanceSettings(export_aware=True).validate()
+
+
+def test_enhancement_is_deterministic(weak):
+    s = EnhanceSettings(method="lm", max_iter=2, free_intervals=(), **SMALL)
+    a, b = (enhance(weak, arm_motion(weak), s) for _ in range(2))
+    assert [t.chi for t in a.trace] == [t.chi for t in b.trace]
+    np.testing.assert_array_equal(a.motion.theta, b.motion.theta)
