@@ -44,11 +44,12 @@ def optimise(
     """Minimise χ over the space from z = 0 with settings.method; χ never increases."""
     budget = budget or Budget(settings.time_limit, should_stop)
     method = METHOD_CLASSES[settings.method](evaluate, space, settings)
+    motion_of = getattr(evaluate, "motion", space.motion)  # what is simulated (export-aware)
     trace: list[IterLog] = []
 
     def emit(it: int, p: Point, gn: float, step: float) -> None:
         entry = IterLog(
-            it, p.chi, gn, step, evaluate.simulations, budget.elapsed(), space.motion(p.z), p.fell
+            it, p.chi, gn, step, evaluate.simulations, budget.elapsed(), motion_of(p.z), p.fell
         )
         trace.append(entry)
         log.debug("iteration %d: chi %.6g, |grad| %.3g, %d simulations", it, p.chi, gn,
