@@ -182,3 +182,41 @@ def test_enhancement_is_deterministic(weak):
     a, b = (enhance(weak, arm_motion(weak), s) for _ in range(2))
     assert [t.chi for t in a.trace] == [t.chi for t in b.trace]
     np.testing.assert_array_equal(a.motion.theta, b.motion.theta)
+
+
+def test_a_probe_that_falls_is_flipped_on_the_real_model(robot):
+    """At the edge of D (found by bisection) the forward probe falls and −h is used instead."""
+    names = robot.joints.names
+    L, R = names.index("left_ankle_pitch"), names.index("right_ankle_pitch")
+
+    def motion(a):
+        th = np.tile(robot.joints.home, (3, 1))
+        th[1, R] = robot.joints.upper[R]
+        th[1, L] = robot.joints.home[L] + a
+        return Motion(robot.name, names, th, [0.1, 0.8], ("left_foot",) * 2)
+
+    s = EnhanceSettings(free_keyframes=(1,), free_joints=("left_ankle_pitch",), free_intervals=())
+    sim, ref = make_reference(robot, motion(0.0), s)
+    backend, w = LocalBackend(), Weights.default(robot)
+
+    def falls(amps):
+        batch = SimBatch(tuple(motion(a) for a in amps), ref, w, sim)
+        return backend.evaluate(robot, batch).fell
+
+    amps = np.linspace(0.0, robot.joints.upper[L] - robot.joints.home[L], 12)
+    f = falls(amps)
+    i = next(i for i in range(1, len(amps)) if f[i] and not f[i - 1] and amps[i - 1] > 0)
+    lo, hi = amps[i - 1], amps[i]  # stands at lo, falls at hi
+    while hi - lo > 2.5e-4:
+        grid = np.linspace(lo, hi, 8)
+        g = falls(grid)
+        j = int(np.argmax(g))
+        lo, hi = grid[j - 1], grid[j]
+    space = build_space(motion(lo), robot.joints.lower, robot.joints.upper, s.validate())
+    ev = SimulationEvaluator(robot, space, backend, ref, w, sim)
+    p = ev(np.zeros((1, 1)))[0]
+    assert not p.fell
+    fd = fd_gradient(ev, space, p, Budget(None))
+    assert fd.flipped.tolist() == [True] and not fd.dropped.any()
+    back = ev(-space.fd_step[None])[0]  # the −h probe, simulated on its own
+    assert fd.grad[0] == pytest.approx((back.chi - p.chi) / -space.fd_step[0], rel=1e-12)
