@@ -23,6 +23,16 @@ class EnhanceSettings:
     Scaling: the optimisers work on z = (x − x₀)/s with s = ``scale_theta`` [rad] for angles and
     ``scale_tau`` [s] for intervals; finite-difference steps are physical (``fd_step_theta`` [rad],
     ``fd_step_tau`` [s]).
+
+    Norm: every motion is scored against Γ_Kin of the motion as authored on the grid 0…T₀ +
+    ``settle_time`` [s] every ``sample_dt`` [s]; ``weights`` is {"position": 1/m, "orientation":
+    1/rad, "groups": {group: [position, orientation]}} (default 1 and 0.1, the paper's).
+
+    ``export_aware``: simulate the motion as the board will play it after export to
+    ``export_format`` (default ``hth-csv``): whole degrees, the board's intervals; needs
+    ``fd_step_theta`` of at least one degree. ``check_derivatives``: compare forward with central
+    differences at the start (reported as EnhanceResult.derivative_error). ``seed`` is recorded
+    for reproducibility; both methods are deterministic for a fixed machine.
     """
 
     method: str = "lm"
@@ -49,6 +59,8 @@ class EnhanceSettings:
     check_derivatives: bool = False
     seed: int = 0
     threads: int | None = None
+    settle_time: float = 0.2
+    sample_dt: float = 0.01
 
     def __post_init__(self) -> None:
         for name in ("free_keyframes", "free_joints", "free_intervals"):
@@ -69,6 +81,8 @@ class EnhanceSettings:
         for name in ("gtol", "ftol", "lm_damping"):
             _non_negative(name, getattr(self, name))
         _positive("tau_min", self.tau_min)
+        _positive("sample_dt", self.sample_dt)
+        _non_negative("settle_time", self.settle_time)
         if not self.tau_max > self.tau_min:
             raise EnhanceError(f"tau_max ({self.tau_max}) must exceed tau_min ({self.tau_min})")
         if not isinstance(self.line_search_points, int) or self.line_search_points < 1:
@@ -77,6 +91,11 @@ class EnhanceSettings:
             )
         if self.threads is not None and (not isinstance(self.threads, int) or self.threads < 1):
             raise EnhanceError(f"threads must be an integer >= 1 or None, got {self.threads!r}")
+        if self.export_aware and self.fd_step_theta < math.radians(1.0) - 1e-12:
+            raise EnhanceError(
+                f"export_aware needs fd_step_theta >= 1 degree ({math.radians(1.0):.5f} rad): the "
+                f"board stores whole degrees, got {self.fd_step_theta!r} rad"
+            )
         for name in ("free_keyframes", "free_joints", "free_intervals"):
             v = getattr(self, name)
             if v is not None and name != "free_intervals" and len(v) == 0:

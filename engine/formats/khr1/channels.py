@@ -43,6 +43,7 @@ class ChannelMap:
         home_deg: model angle of the home pose per joint (J,) [deg].
         home_servo_deg: home servo position per channel (24,) [deg]; NaN on unused channels.
         trim_deg: per-channel trim (24,) [deg] of this home against the factory home.
+        limits_deg: the model's joint range (J, 2) [deg], lower and upper.
     """
 
     robot: str
@@ -52,6 +53,7 @@ class ChannelMap:
     home_deg: tuple[float, ...]
     home_servo_deg: tuple[float, ...]
     trim_deg: tuple[int, ...]
+    limits_deg: tuple[tuple[float, float], ...] = ()
 
     def __post_init__(self) -> None:
         n = len(self.joints)
@@ -122,15 +124,17 @@ class ChannelMap:
         new_home = list(self.home_servo_deg)
         for c in np.flatnonzero(self.used):
             v, where = home[c], f"{source}: channel {c + 1} ({self.joint_of_channel(c + 1)})"
-            if not math.isfinite(v) or v != round(v) or not SERVO_MIN_DEG <= v <= SERVO_MAX_DEG:
-                raise FormatError(
-                    f"{where}: home {v:g} is not a whole degree in {SERVO_MIN_DEG}…{SERVO_MAX_DEG}"
-                )
+            if not math.isfinite(v) or v != round(v):
+                raise FormatError(f"{where}: home {v:g} is not a whole degree")
             t = int(v - factory[c])
             if not TRIM_MIN_DEG <= t <= TRIM_MAX_DEG:
                 raise FormatError(
                     f"{where}: home {v:g}° is {t:+d}° from the factory home {factory[c]:g}°, "
                     f"outside the board's trim range {TRIM_MIN_DEG}…{TRIM_MAX_DEG:+d}°"
+                )
+            if not SERVO_MIN_DEG <= v <= SERVO_MAX_DEG:
+                raise FormatError(
+                    f"{where}: home {v:g}° is outside {SERVO_MIN_DEG}…{SERVO_MAX_DEG}°"
                 )
             trims[c], new_home[c] = t, float(v)
         return replace(self, home_servo_deg=tuple(new_home), trim_deg=tuple(trims))
@@ -151,6 +155,7 @@ def channel_map(robot, home: str | Path | None = None) -> ChannelMap:
         home_deg=tuple(float(j.home_deg) for j in joints),
         home_servo_deg=tuple(home_servo),
         trim_deg=(0,) * N_CHANNELS,
+        limits_deg=tuple((float(j.limits_deg[0]), float(j.limits_deg[1])) for j in joints),
     )
     return cmap if home is None else load_home(home, cmap)
 
