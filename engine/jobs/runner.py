@@ -18,6 +18,7 @@ from typing import Any
 from engine.errors import StudioError
 from engine.jobs.codec import finite_or_none, motion_to_json
 from engine.jobs.model import Claim, IterationRecord, Job, JobState
+from engine.jobs.resume import enhance_from
 from engine.jobs.store import JobStore
 
 log = logging.getLogger(__name__)
@@ -103,7 +104,6 @@ def _run(
     settings = EnhanceSettings.from_dict(job.settings)
     resumed = bool(history) and job.best_motion_json is not None
     done = history[-1].iteration if resumed else 0
-    motion = job.best_motion if resumed else job.motion
     if resumed:
         left = settings.max_iter - done
         if left <= 0:  # the previous attempt died between its last iteration and finishing
@@ -136,14 +136,11 @@ def _run(
         return beat.lost.is_set() or shutdown.is_set() or store.cancel_requested(claim)
 
     robot = cached_robot(job.robot)
-    res = enhance(
-        robot,
-        motion,
-        settings,
-        iter_callback=on_iteration,
-        should_stop=should_stop,
-        backend=backend,
-    )
+    hooks = {"iter_callback": on_iteration, "should_stop": should_stop, "backend": backend}
+    if resumed:  # start at the best motion, still scored against the motion that was drawn
+        res = enhance_from(robot, job.motion, job.best_motion, settings, **hooks)
+    else:
+        res = enhance(robot, job.motion, settings, **hooks)
     return _conclude(store, claim, history, res, beat, shutdown)
 
 

@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from tests.jobs.procs import arm_motion, wait_for
+from tests.jobs.procs import TINY, arm_motion, start_worker, wait_for, worker_logs
 
 ray = pytest.importorskip("ray", reason="Ray is not installed (pip install '.[cluster]')")
 pytest.importorskip("engine.enhance.local", reason="the enhancer's local backend is not merged")
@@ -66,35 +66,66 @@ def _reachable(port: int) -> bool:
         return s.connect_ex(("127.0.0.1", port)) == 0
 
 
-def _gradient(robot, motion, settings, backend):
-    from engine.enhance.driver import make_weights
-    from engine.enhance.evaluate import Budget
-    from engine.enhance.gradient import fd_gradient
-    from engine.enhance.problem import SimulationEvaluator
-    from engine.enhance.space import build_space
+class Recorded:
+    """Passes batches to ``backend`` and keeps every Evaluation it returned, in order."""
 
-    space = build_space(motion, robot.joints.lower, robot.joints.upper, settings)
-    evaluate = SimulationEvaluator(robot, space, backend, make_weights(robot, settings))
-    nominal = evaluate(np.zeros((1, space.n)))[0]  # keeps its states: probes start from them
-    return nominal, fd_gradient(evaluate, space, nominal, Budget(None))
+    def __init__(self, backend) -> None:
+        self.backend = backend
+        self.evaluations: list = []
+
+    def evaluate(self, robot, batch):
+        ev = self.backend.evaluate(robot, batch)
+        self.evaluations.append((len(batch.motions), batch.prefix is not None, ev))
+        return ev
+
+    def record_nominal(self, robot, motion, times, sim):
+        return self.backend.record_nominal(robot, motion, times, sim)
+
+
+def _one_iteration(robot, backend):
+    """One LM iteration of the arm motion (keyframe 1 and both τ free: 23 FD probes)."""
+    from engine.enhance import EnhanceSettings, enhance
+
+    settings = EnhanceSettings(max_iter=1, free_keyframes=(1,), threads=1)
+    recorded = Recorded(backend)
+    result = enhance(robot, arm_motion(robot), settings, backend=recorded)
+    return result, recorded.evaluations
 
 
 def test_gradient_on_a_ray_cluster_equals_the_local_one_bit_for_bit(ray_head, robot):
+    from engine.distributed.ray_backend import RayBackend
     from engine.enhance.local import LocalBackend
 
-    from engine.distributed.ray_backend import RayBackend
-    from engine.enhance import EnhanceSettings
-
-    motion = arm_motion(robot)
-    settings = EnhanceSettings(free_keyframes=(1,), threads=1)  # 21 angles + 2 τ: 23 probes
-    local_nominal, local = _gradient(robot, motion, settings, LocalBackend(threads=1))
+    local, local_evals = _one_iteration(robot, LocalBackend(threads=1))
     backend = RayBackend.connect(ray_head, chunk_size=8)
     try:
-        assert len(ray.nodes()) == 1 and ray.cluster_resources()["CPU"] == 2
-        remote_nominal, remote = _gradient(robot, motion, settings, backend)
+        assert ray.cluster_resources()["CPU"] == 2
+        remote, remote_evals = _one_iteration(robot, backend)
     finally:
         backend.close()
-    assert remote_nominal.chi == local_nominal.chi
-    assert np.array_equal(remote.grad, local.grad)
-    assert np.array_equal(remote.jac, local.jac)
-    assert np.any(local.grad != 0.0)
+    gradients = [e for e in local_evals if e[0] > 8 and e[1]]  # the FD probes, prefix starts
+    assert gradients and gradients[0][0] == 23  # 21 angles + 2 intervals, in 3 chunks
+    assert [e[:2] for e in remote_evals] == [e[:2] for e in local_evals]
+    for (_, _, a), (_, _, b) in zip(local_evals, remote_evals, strict=True):
+        assert np.array_equal(a.chi, b.chi) and np.array_equal(a.fell, b.fell)
+        assert np.array_equal(a.residuals, b.residuals) and np.array_equal(a.steps, b.steps)
+    norms = [[t.grad_norm for t in r.trace] for r in (local, remote)]  # NaN at iteration 0
+    assert np.array_equal(norms[0], norms[1], equal_nan=True) and np.isfinite(norms[0][-1])
+    assert np.array_equal(remote.motion.theta, local.motion.theta)
+    assert remote.chi_final == local.chi_final < local.chi_initial
+
+
+def test_worker_with_the_ray_backend_runs_a_job_like_a_local_one(ray_head, robot, tmp_path):
+    from engine.enhance import EnhanceSettings, enhance
+    from engine.jobs import JobState, JobStore
+
+    with JobStore.open(tmp_path) as store:
+        job_id = store.submit(arm_motion(robot), TINY).id
+    worker = start_worker(tmp_path, "--backend", "ray", "--address", ray_head, "--exit-when-idle")
+    assert worker.wait(180) == 0, worker_logs(tmp_path)
+    direct = enhance(robot, arm_motion(robot), EnhanceSettings.from_dict(TINY))
+    with JobStore.open(tmp_path) as store:
+        job = store.get(job_id)
+        assert job.state == JobState.SUCCEEDED, (job.error, worker_logs(tmp_path))
+        assert job.result["chi_final"] == direct.chi_final
+        assert np.array_equal(job.best_motion.theta, direct.motion.theta)
