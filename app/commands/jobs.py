@@ -186,7 +186,7 @@ def cmd_show(args: argparse.Namespace) -> int:
     if job.result:
         r = job.result
         print(
-            f"  result: {r['status']}: χ {r['chi_initial']:.6g} -> {r['chi_final']:.6g} "
+            f"  result: {r['status']}: χ {_g(r['chi_initial'])} -> {_g(r['chi_final'])} "
             f"in {r['iterations']} iterations, {r['simulations']} simulations"
         )
     if history:
@@ -206,6 +206,10 @@ def cmd_show(args: argparse.Namespace) -> int:
         heads = ["iter", "try", "χ", "|∇χ|", "step", "sims", "time [s]", "fell"]
         print_table(heads, rows, sys.stdout)
     return 0
+
+
+def _g(x: float | None) -> str:
+    return "-" if x is None else f"{x:.6g}"
 
 
 def cmd_watch(args: argparse.Namespace) -> int:

@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 from enum import StrEnum
 from typing import Any
 
-from engine.jobs.codec import motion_from_json
+from engine.jobs.codec import finite_or_none, motion_from_json
 from engine.motion import Motion
 
 
@@ -42,11 +42,11 @@ class IterationRecord:
     at: float
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON-ready dict (times [s], ``at`` is Unix time [s])."""
+        """JSON-ready dict (times [s], ``at`` is Unix time [s]; χ None if not finite: a fall)."""
         return {
             "iteration": self.iteration,
             "attempt": self.attempt,
-            "chi": self.chi,
+            "chi": finite_or_none(self.chi),
             "grad_norm": self.grad_norm,
             "step": self.step,
             "simulations": self.simulations,
@@ -148,7 +148,7 @@ class Job:
             "created_at": self.created_at,
             "started_at": self.started_at,
             "finished_at": self.finished_at,
-            "best_chi": self.best_chi,
+            "best_chi": finite_or_none(self.best_chi),
             "settings": self.settings,
             "result": self.result,
             "error": self.error,

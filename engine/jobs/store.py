@@ -196,6 +196,8 @@ class JobStore:
 
     def claim(self, worker: str) -> tuple[Job, Claim] | None:
         """Atomically take the next queued job (highest priority, then oldest) for ``worker``."""
+        if not self._read("SELECT 1 FROM jobs WHERE state = 'queued' LIMIT 1"):
+            return None  # idle pollers only read: no write lock taken while the queue is empty
         with self._tx() as c:
             rows = c.execute(
                 "SELECT id FROM jobs WHERE state = 'queued' ORDER BY priority DESC, id LIMIT 1"
@@ -257,7 +259,7 @@ class JobStore:
             c.execute(
                 "INSERT INTO iterations (job_id, iteration, attempt, chi, grad_norm, step,"
                 " simulations, wall_time, fell, at) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
-                (claim.job_id, *(d[k] for k in IterationRecord.__dataclass_fields__)),
+                (claim.job_id, *(getattr(rec, k) for k in IterationRecord.__dataclass_fields__)),
             )
             self._event(c, claim.job_id, "iteration", **d)
         return True
@@ -308,11 +310,15 @@ class JobStore:
 
     def requeue_stale(self, stale_after: float) -> list[int]:
         """Re-queue running jobs silent for ``stale_after`` [s], or fail those out of attempts."""
-        touched = []
+        touched: list[int] = []
+        cutoff = time.time() - stale_after
+        if not self._read(
+            "SELECT 1 FROM jobs WHERE state = 'running' AND heartbeat_at < ? LIMIT 1", (cutoff,)
+        ):
+            return touched
         with self._tx() as c:
             rows = c.execute(
-                "SELECT * FROM jobs WHERE state = 'running' AND heartbeat_at < ?",
-                (time.time() - stale_after,),
+                "SELECT * FROM jobs WHERE state = 'running' AND heartbeat_at < ?", (cutoff,)
             ).fetchall()
             for row in rows:
                 job = Job.from_row(row)
