@@ -116,7 +116,7 @@ def _open(path: Path, migrations: Sequence[str], checked: bool) -> sqlite3.Conne
         raise JobError(f"{path}: cannot open the job store: {e}") from e
     try:
         if not fresh and not checked:
-            _check_contents(conn, path)
+            _check_contents(conn, path, len(migrations))
         conn.execute(f"PRAGMA busy_timeout = {BUSY_TIMEOUT_MS}")
         conn.execute("PRAGMA journal_mode = WAL")
         conn.execute("PRAGMA synchronous = NORMAL")
@@ -185,9 +185,23 @@ def _check_header(path: Path, latest: int) -> None:
         )
 
 
-def _check_contents(conn: sqlite3.Connection, path: Path) -> None:
-    """Refuse a readable SQLite file that is not (or no longer) a consistent job store."""
+def _check_contents(conn: sqlite3.Connection, path: Path, latest: int) -> None:
+    """Refuse a readable SQLite file that is not (or no longer) a consistent job store.
+
+    (The raw header can lag behind in WAL mode until a checkpoint: the stamp is read again here.)
+    """
     app_id = conn.execute("PRAGMA application_id").fetchall()[0][0]
+    version = conn.execute("PRAGMA user_version").fetchall()[0][0]
+    if app_id == APPLICATION_ID and version > latest:
+        raise JobError(
+            f"{path}: job store schema version {version} is newer than this gaitstudio "
+            f"understands ({latest}); upgrade gaitstudio; the file was left untouched"
+        )
+    if app_id not in (0, APPLICATION_ID):
+        raise JobError(
+            f"{path}: an SQLite database of another application (application_id "
+            f"{app_id:#010x}), not a gaitstudio job store; the file was left untouched"
+        )
     tables = {r[0] for r in conn.execute("SELECT name FROM sqlite_master WHERE type = 'table'")}
     tables.discard("sqlite_sequence")
     if app_id == 0 and tables:

@@ -103,3 +103,17 @@ def test_failed_migration_rolls_back(tmp_path):
     assert conn.execute("PRAGMA user_version").fetchone()[0] == len(MIGRATIONS)
     names = {r[0] for r in conn.execute("SELECT name FROM sqlite_master")}
     assert "extra" not in names
+
+
+def test_newer_schema_still_in_the_wal_is_refused(tmp_path):
+    path = tmp_path / "jobs.sqlite3"
+    JobStore(path).close()
+    other = sqlite3.connect(path)  # stays open: no checkpoint, the raw header still says old
+    other.execute("PRAGMA wal_autocheckpoint = 0")
+    other.execute(f"PRAGMA user_version = {len(MIGRATIONS) + 1}")
+    other.commit()
+    try:
+        with pytest.raises(JobError, match="newer than this gaitstudio"):
+            JobStore(path)
+    finally:
+        other.close()
