@@ -15,9 +15,16 @@ log = logging.getLogger("gaitstudio")
 
 # Subcommand modules, each with `register(subparsers)` that sets `func(args) -> int` as default.
 COMMANDS = [
+    "app.commands.enhance",
     "app.commands.models",
     "app.commands.motion",
+    "app.commands.export",
+    "app.commands.import_",
+    "app.commands.upload",
     "app.commands.serve",
+    "app.commands.simulate",
+    "app.commands.jobs",
+    "app.commands.worker",
 ]
 
 

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import argparse
+import signal
+import sys
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -15,19 +17,28 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--demo", action="store_true", help="open the demo motion (the 3 cm forward step)"
     )
     p.add_argument("motion", nargs="?", help="motion file to open")
+    # jobs hook: local enhancer workers live as long as the studio (engine/jobs/local.py)
+    p.add_argument("--workers", type=int, default=1, help="local job workers to start (0: none)")
     p.set_defaults(func=cmd_serve)
 
 
 def cmd_serve(args: argparse.Namespace) -> int:
     """Serve the studio until interrupted."""
+    from engine.jobs.local import start_local_workers
     from studio.app import serve_forever
 
-    serve_forever(
-        host=args.host,
-        port=args.port,
-        robot=args.robot,
-        data_dir=args.data_dir,
-        motion_path=args.motion,
-        demo=args.demo,
-    )
+    workers = start_local_workers(args.data_dir, args.workers) if args.workers > 0 else None
+    signal.signal(signal.SIGTERM, lambda *_: sys.exit(0))  # so the workers are stopped too
+    try:
+        serve_forever(
+            host=args.host,
+            port=args.port,
+            robot=args.robot,
+            data_dir=args.data_dir,
+            motion_path=args.motion,
+            demo=args.demo,
+        )
+    finally:
+        if workers is not None:
+            workers.stop()
     return 0
