@@ -1,6 +1,15 @@
 """χ of simulated motions against a kinematic reference, reduced chunk by chunk (method.md §4).
 
-A gradient is ~200 simulations; their poses are converted to χ (and, if asked, the residual
+The same χ as ``engine.norm.chi`` (its weights W and trapezoid weights c_i), with the pose error
+computed from the recorded quaternions instead of rotation matrices, which is several times
+cheaper for a batch:
+
+.. math::
+    \\Delta\\phi_j = \\log(R_{Kin,j}^\\top R_{Dyn,j})
+        = 2\\,\\mathrm{atan2}(\\lVert v\\rVert, w)\\, \\frac{v}{\\lVert v\\rVert}, \\qquad
+    (w, v) = \\pm\\, \\bar q_{Kin,j} \\otimes q_{Dyn,j},\\ w \\ge 0.
+
+A gradient is ~200 simulations; their poses are reduced to χ (and, if asked, the residual
 vectors) one chunk at a time, so memory stays at one chunk's poses.
 """
 
@@ -8,14 +17,75 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
+import mujoco
 import numpy as np
 
 from engine.dynamics.model import DynamicModel
 from engine.dynamics.prefix import Nominal
-from engine.dynamics.rollout import poses_from_pq
+from engine.dynamics.rollout import Rollout, poses_from_pq
 from engine.dynamics.simulate import Evaluation, _as_list, _chunks, _fall_fields
 from engine.motion import Motion
-from engine.norm.chi import residuals as norm_residuals
+from engine.norm.chi import trapezoid_weights, weight_matrix
+
+
+def quaternions_of(Ts: np.ndarray) -> np.ndarray:
+    """Unit quaternions w x y z (..., 4) of the rotations of poses (..., 4, 4)."""
+    R = np.asarray(Ts, dtype=float)[..., :3, :3].reshape(-1, 9)
+    q = np.empty((R.shape[0], 4))
+    for i in range(R.shape[0]):
+        mujoco.mju_mat2Quat(q[i], R[i])
+    return q.reshape(np.shape(Ts)[:-2] + (4,))
+
+
+def weighted_errors(
+    times: np.ndarray,
+    p_ref: np.ndarray,
+    q_ref: np.ndarray,
+    positions: np.ndarray,
+    quaternions: np.ndarray,
+    weights=None,
+) -> np.ndarray:
+    """√c_i · W ⊙ ΔΓ (B, N, J+1, 6): residuals with Σ r² = χ² per simulation.
+
+    Args:
+        times: the grid (N,) [s]; p_ref (N, J+1, 3) [m] and q_ref (N, J+1, 4): Γ_Kin.
+        positions (B, N, J+1, 3) [m], quaternions (B, N, J+1, 4): Γ_Dyn.
+        weights: ``engine.norm.weights.Weights``, a (J+1, 6) array or None (default W).
+    """
+    w = weight_matrix(weights, p_ref.shape[1])
+    c = trapezoid_weights(times)
+    out = np.empty(positions.shape[:-1] + (6,))
+    out[..., :3] = positions - p_ref
+    a0, a1, a2, a3 = np.moveaxis(q_ref, -1, 0)  # conj(q_ref) ⊗ q_dyn
+    b0, b1, b2, b3 = np.moveaxis(quaternions, -1, 0)
+    e0 = a0 * b0 + a1 * b1 + a2 * b2 + a3 * b3
+    v = np.stack(
+        [a0 * b1 - a1 * b0 - a2 * b3 + a3 * b2,
+         a0 * b2 + a1 * b3 - a2 * b0 - a3 * b1,
+         a0 * b3 - a1 * b2 + a2 * b1 - a3 * b0], axis=-1)  # fmt: skip
+    sign = np.where(e0 < 0, -1.0, 1.0)
+    n = np.sqrt(np.sum(v * v, axis=-1))
+    small = n < 1e-12
+    scale = np.where(small, 2.0, 2.0 * np.arctan2(n, np.abs(e0)) / np.where(small, 1.0, n))
+    out[..., 3:] = (sign * scale)[..., None] * v
+    out *= w
+    out *= np.sqrt(c)[:, None, None]
+    return out
+
+
+def evaluate_rollout(rollout: Rollout, reference, weights=None, with_residuals: bool = False):
+    """χ (B,) and, if asked, residuals (B, N·(J+1)·6) of a rollout against ``reference``."""
+    Ts_ref = np.asarray(reference.Ts_world_segment, dtype=float)
+    r = weighted_errors(
+        np.asarray(reference.times, dtype=float),
+        Ts_ref[..., :3, 3],
+        quaternions_of(Ts_ref),
+        rollout.positions,
+        rollout.quaternions,
+        weights,
+    )
+    r = r.reshape(r.shape[0], -1)
+    return np.sqrt(np.einsum("br,br->b", r, r)), (r if with_residuals else None)
 
 
 def simulate_norm(
@@ -40,23 +110,27 @@ def simulate_norm(
     ms = _as_list(motions)
     times = np.asarray(reference.times, dtype=float)
     Ts_ref = np.asarray(reference.Ts_world_segment, dtype=float)
+    p_ref, q_ref = Ts_ref[..., :3, 3], quaternions_of(Ts_ref)
     B = len(ms)
     chi = np.empty(B)
     final = np.empty((B, Ts_ref.shape[1], 4, 4))
     fell, fall_time, steps = np.zeros(B, bool), np.full(B, np.nan), np.zeros(B, np.int64)
     reasons: list[str] = [""] * B
-    res_all = None
+    res_all = np.empty((B, Ts_ref[..., 0, 0].size * 6)) if with_residuals else None
     for lo, res in _chunks(model, ms, times, prefix):
         hi = lo + res.positions.shape[0]
-        Ts = poses_from_pq(res.positions, res.quaternions)
-        r = norm_residuals(Ts_ref, Ts, times, weights)  # (b, R)
-        chi[lo:hi] = np.sqrt(np.sum(r * r, axis=1))
-        if with_residuals:
-            if res_all is None:
-                res_all = np.empty((B, r.shape[1]))
+        r = weighted_errors(times, p_ref, q_ref, res.positions, res.quaternions, weights)
+        r = r.reshape(r.shape[0], -1)
+        chi[lo:hi] = np.sqrt(np.einsum("br,br->b", r, r))
+        if res_all is not None:
             res_all[lo:hi] = r
-        final[lo:hi] = Ts[:, -1]
+        final[lo:hi] = poses_from_last(res)
         f, ft, why = _fall_fields(model, times, res)
         fell[lo:hi], fall_time[lo:hi], steps[lo:hi] = f, ft, res.steps
         reasons[lo:hi] = why
     return Evaluation(chi, fell, fall_time, tuple(reasons), res_all, final, steps)
+
+
+def poses_from_last(res) -> np.ndarray:
+    """Segment poses at the last sample (b, J+1, 4, 4) [m] of a chunk result."""
+    return poses_from_pq(res.positions[:, -1], res.quaternions[:, -1])

@@ -71,8 +71,10 @@ class FloorGeometry:
 def lowest_points(geometry: FloorGeometry, positions: np.ndarray, quats: np.ndarray) -> np.ndarray:
     """Height of each segment's lowest box corner (..., J+1) [m] from poses (..., J+1, 3|4)."""
     w, x, y, z = np.moveaxis(quats, -1, 0)
-    row_z = np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], -1)
-    corner_z = np.einsum("...jk,jck->...jc", row_z, geometry.corners)
+    c = geometry.corners  # (J+1, C, 3): the world z of a corner is R[2, :] · corner
+    corner_z = (2 * (x * z - w * y))[..., None] * c[:, :, 0]
+    corner_z += (2 * (y * z + w * x))[..., None] * c[:, :, 1]
+    corner_z += (1 - 2 * (x * x + y * y))[..., None] * c[:, :, 2]
     return positions[..., 2] + corner_z.min(axis=-1)
 
 

@@ -19,6 +19,7 @@ from mujoco.batch import Batch
 from engine.dynamics.falls import FloorGeometry
 from engine.dynamics.settings import SimSettings
 from engine.errors import MotionError, SimulationError
+from engine.kinematics.placement import initial_trunk_pose
 from engine.motion import Motion, interpolate
 
 log = logging.getLogger(__name__)
@@ -46,6 +47,7 @@ class DynamicModel:
             )
         self.lock = threading.Lock()
         self._batches: dict[int, Batch] = {}
+        self._initial: dict[tuple[bytes, str], np.ndarray] = {}  # keyframe 0 → state row
 
     @cached_property
     def geometry(self) -> FloorGeometry:
@@ -83,13 +85,23 @@ class DynamicModel:
 
     def initial_trunk_pose(self, motion: Motion) -> np.ndarray:
         """T_world_trunk (4, 4) [m] of the robot at rest in keyframe 0 on its first support."""
-        from engine.kinematics.placement import initial_trunk_pose
-
         return initial_trunk_pose(self.robot, motion.theta[0], motion.support[0])
+
+    def initial_trunk_height(self, motion: Motion) -> float:
+        """Height of the trunk origin at rest in keyframe 0 [m] (the fall criterion's base)."""
+        return float(self.initial_state(motion)[1 + 2])  # state row: time, then qpos
 
     def initial_state(self, motion: Motion) -> np.ndarray:
         """The state row (nstate,) of the robot at rest in keyframe 0, soles on the floor."""
         self.check_motion(motion)
+        key = (motion.theta[0].tobytes(), motion.support[0])
+        if key not in self._initial:
+            if len(self._initial) > 64:
+                self._initial.clear()
+            self._initial[key] = self._initial_row(motion)
+        return self._initial[key].copy()
+
+    def _initial_row(self, motion: Motion) -> np.ndarray:
         T = self.initial_trunk_pose(motion)
         data = mujoco.MjData(self.mj_model)
         data.qpos[:3] = T[:3, 3]

@@ -4,12 +4,13 @@ One ``run`` call advances every simulation of a chunk through the same block bou
 ``mujoco.batch.Batch.rollout`` (all cores, GIL released), records segment poses only at the
 sample steps, checks falls after each block and drops fallen simulations from later blocks.
 A simulation may start late, from a saved state row at a block boundary (prefix reuse); its
-samples before that are left as NaN for the caller to fill from the nominal.
+samples before that are left unset for the caller to fill from the nominal.
 """
 
 from __future__ import annotations
 
 import logging
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 
 import mujoco
@@ -30,7 +31,7 @@ class ChunkResult:
     """Raw outputs of one chunk of B simulations on N samples (mutable while being filled).
 
     Attributes:
-        positions, quaternions: (B, N, J+1, 3) [m], (B, N, J+1, 4); NaN before a late start.
+        positions, quaternions: (B, N, J+1, 3) [m], (B, N, J+1, 4); unset before a late start.
         contact: sole contact flags (B, N, S).
         fall_sample: index of the sample where each fell (B,), −1 if it did not.
         reason: fall reason code (B,) (``falls.check_samples``; −1 unstable).
@@ -71,8 +72,8 @@ def run(
     B, N = rows.shape[0], sample_steps.shape[0]
     nb = len(model.robot.segment_names)
     out = ChunkResult(
-        positions=np.full((B, N, nb, 3), np.nan),
-        quaternions=np.full((B, N, nb, 4), np.nan),
+        positions=np.empty((B, N, nb, 3)),  # every sample is written (or held, or the nominal's)
+        quaternions=np.empty((B, N, nb, 4)),
         contact=np.zeros((B, N, len(model.geometry.sole_names)), bool),
         fall_sample=np.full(B, -1),
         reason=np.zeros(B, int),
@@ -97,37 +98,80 @@ def _edges(model: DynamicModel, start, sample_steps, boundaries) -> np.ndarray:
     return edges[(edges >= int(np.min(start))) & (edges <= end)]
 
 
+def _groups(n: int) -> list[np.ndarray]:
+    """Two interleaved halves (so one is processed while the other simulates), or one group."""
+    idx = np.arange(n)
+    return [idx] if n < 4 else [idx[0::2], idx[1::2]]
+
+
 def _edges_loop(model, batch, out, start, ctrl, sample_steps, trunk_height0, boundaries) -> None:
-    """Advance all simulations block by block, recording samples and checking falls."""
-    body_ids = model.robot.mj_body_ids
+    """Advance all simulations block by block, recording samples and checking falls.
+
+    The simulations are split into two groups that alternate: while MuJoCo's threads run one
+    group's block (GIL released, in a helper thread), this thread records and checks the other
+    group's previous block. Results do not depend on the grouping.
+    """
     edges = _edges(model, start, sample_steps, boundaries)
-    alive = np.ones(len(start), bool)
+    st = _LoopState(np.ones(len(start), bool), np.zeros(len(start), bool))
     for sim, rows in out.saved.items():
         rows[int(start[sim])] = batch.state[sim].copy()
-    for a, b in zip(edges[:-1], edges[1:], strict=True):
-        act = np.flatnonzero((start <= a) & alive)
-        if act.size == 0:
-            continue
-        warn0 = batch.warning[act, :, 0].copy()
-        try:
-            rec = batch.rollout(
-                int(b - a), ctrl[act, a:b], record=("xpos", "xquat"), ids=act.astype(np.int32)
-            )
-        except mujoco.batch.SimulationError as e:  # mju_error inside MuJoCo, not a fall
-            raise SimulationError(f"MuJoCo failed between steps {a} and {b}: {e}") from e
-        out.steps[act] += b - a
-        unstable = np.any(batch.warning[act, :, 0] > warn0, axis=1)
-        idx = np.flatnonzero((sample_steps >= a) & (sample_steps < b))
-        if idx.size:
-            off = sample_steps[idx] - a
-            pos = rec["xpos"][:, off][:, :, body_ids]
-            quat = rec["xquat"][:, off][:, :, body_ids]
-            _record(model, out, act, idx, pos, quat, trunk_height0[act], unstable)
-        if model.settings.stop_on_fall:
-            alive[act[out.fall_sample[act] >= 0]] = False
-        for sim in act:
-            if int(sim) in out.saved and alive[sim]:
-                out.saved[int(sim)][int(b)] = batch.state[sim].copy()
+    groups = _groups(len(start))
+    items = [(a, b, g) for a, b in zip(edges[:-1], edges[1:], strict=True) for g in groups]
+    pending = None
+    with ThreadPoolExecutor(max_workers=1, thread_name_prefix="rollout") as pool:
+        for a, b, g in items:
+            if pending is not None and pending[4] is g:  # one group: no overlap possible
+                _process(model, out, st, sample_steps, trunk_height0, *pending[:4])
+                pending = None
+            act = g[(start[g] <= a) & st.alive[g]]
+            fut = None
+            if act.size:
+                warn0 = batch.warning[act, :, 0].copy()
+                u = ctrl[:, a:b] if act.size == ctrl.shape[0] else ctrl[act, a:b]
+                fut = pool.submit(_rollout, batch, int(b - a), u, act, a, b)
+            if pending is not None:
+                _process(model, out, st, sample_steps, trunk_height0, *pending[:4])
+                pending = None
+            if fut is not None:
+                rec = fut.result()
+                out.steps[act] += b - a
+                st.unstable[act] |= np.any(batch.warning[act, :, 0] > warn0, axis=1)
+                for sim in act:
+                    if int(sim) in out.saved:  # dropped again if it turns out to have fallen
+                        out.saved[int(sim)][int(b)] = batch.state[sim].copy()
+                pending = (a, b, act, rec, g)
+        if pending is not None:
+            _process(model, out, st, sample_steps, trunk_height0, *pending[:4])
+
+
+@dataclass
+class _LoopState:
+    alive: np.ndarray  # (B,) still simulated
+    unstable: np.ndarray  # (B,) MuJoCo's warnings rose, not yet reported at a sample
+
+
+def _rollout(batch, nstep: int, u: np.ndarray, act: np.ndarray, a: int, b: int) -> dict:
+    try:
+        return batch.rollout(nstep, u, record=("xpos", "xquat"), ids=act.astype(np.int32))
+    except mujoco.batch.SimulationError as e:  # mju_error inside MuJoCo, not a fall
+        raise SimulationError(f"MuJoCo failed between steps {a} and {b}: {e}") from e
+
+
+def _process(model, out, st, sample_steps, trunk_height0, a, b, act, rec) -> None:
+    """Record block [a, b)'s samples of simulations ``act``, check falls, update liveness."""
+    idx = np.flatnonzero((sample_steps >= a) & (sample_steps < b))
+    if idx.size:
+        body_ids = model.robot.mj_body_ids
+        off = sample_steps[idx] - a
+        pos = rec["xpos"][:, off][:, :, body_ids]
+        quat = rec["xquat"][:, off][:, :, body_ids]
+        _record(model, out, act, idx, pos, quat, trunk_height0[act], st.unstable[act])
+        st.unstable[act] = False
+    fell = act[out.fall_sample[act] >= 0]
+    if model.settings.stop_on_fall:
+        st.alive[fell] = False
+        for sim in fell:
+            out.saved.get(int(sim), {}).pop(int(b), None)
 
 
 def _record(model, out, act, idx, pos, quat, h0, unstable) -> None:

@@ -66,7 +66,9 @@ def _grid(model: DynamicModel, motions: list[Motion], times) -> np.ndarray:
 
 def _prepare(model, ms, M, prefix: Nominal | None):
     """Initial rows, start steps, trunk heights, controls and copy flags of one chunk."""
-    ctrl = np.stack([model.controls(m, M) for m in ms])
+    ctrl = np.empty((len(ms), M, model.mj_model.nu))
+    for i, m in enumerate(ms):
+        ctrl[i] = model.controls(m, M)
     rows = np.empty((len(ms), model.nstate))
     start = np.zeros(len(ms), np.int64)
     h0 = np.empty(len(ms))
@@ -80,7 +82,7 @@ def _prepare(model, ms, M, prefix: Nominal | None):
                 rows[i] = p.row
             continue
         rows[i] = model.initial_state(m)
-        h0[i] = model.initial_trunk_pose(m)[2, 3]
+        h0[i] = model.initial_trunk_height(m)
     return ctrl, rows, start, h0, copy
 
 
@@ -100,10 +102,15 @@ def _chunks(
     for lo in range(0, len(motions), n):
         ms = motions[lo : lo + n]
         ctrl, rows, start, h0, copy = _prepare(model, ms, M, prefix)
-        bounds = np.concatenate([prefix_mod.keyframe_boundaries(model, m) for m in ms])
+        bounds = np.zeros(0, np.int64)  # the saved states' extra block edges
+        if save:
+            bounds = np.concatenate([prefix_mod.keyframe_boundaries(model, m) for m in ms])
         sel = np.flatnonzero(~copy)
-        full = _empty_like_chunk(model, len(ms), len(steps))
-        if sel.size:
+        if sel.size == len(ms):
+            full = run(model, rows, start, ctrl, steps, h0, bounds, np.full(len(ms), save))
+        else:
+            full = _empty_like_chunk(model, len(ms), len(steps))
+        if 0 < sel.size < len(ms):
             part = run(
                 model,
                 rows[sel],
@@ -123,8 +130,8 @@ def _chunks(
 def _empty_like_chunk(model: DynamicModel, B: int, N: int) -> ChunkResult:
     nb = len(model.robot.segment_names)
     return ChunkResult(
-        positions=np.full((B, N, nb, 3), np.nan),
-        quaternions=np.full((B, N, nb, 4), np.nan),
+        positions=np.empty((B, N, nb, 3)),
+        quaternions=np.empty((B, N, nb, 4)),
         contact=np.zeros((B, N, len(model.geometry.sole_names)), bool),
         fall_sample=np.full(B, -1),
         reason=np.zeros(B, int),
@@ -220,6 +227,6 @@ def record_nominal(
         contact=res.contact[0].copy(),
         fall_sample=int(res.fall_sample[0]),
         reason=int(res.reason[0]),
-        trunk_height0=float(model.initial_trunk_pose(motion)[2, 3]),
+        trunk_height0=model.initial_trunk_height(motion),
     )
     return _to_rollout(model, t, res), nominal
