@@ -51,7 +51,7 @@ class SimSettings:
     """
 
     sample_dt: float = 0.01
-    block_steps: int = 25
+    block_steps: int = 50
     chunk: int = 64
     nthread: int = 0
     stop_on_fall: bool = True

@@ -27,7 +27,7 @@ from engine.robot import load_robot
 
 log = logging.getLogger(__name__)
 N_VARIANTS = 64
-REPEATS = 3
+REPEATS = 5
 
 
 def variants(motion: Motion, n: int, seed: int = 0, scale: float = 0.005) -> list[Motion]:
@@ -102,6 +102,9 @@ def main(results_dir: Path) -> None:
         "raw_steps_per_s": raw_sps,
         "engine_steps_per_s": eng_sps,
         "ratio": eng_sps / raw_sps,
+        "ratio_median_of_pairs": float(
+            np.median(np.array(raw_t) * eng_steps / N_VARIANTS / nstep / np.array(eng_t))
+        ),
         "ratio_goal": 0.9,
         "engine_fell": int(np.sum(fell)),
         "engine_chi_median": float(np.median(chi)),
@@ -148,7 +151,8 @@ def _write(results_dir: Path, r: dict) -> None:
         f"| raw MuJoCo batched rollout, {r['variants']} sims [steps/s] "
         f"| {r['raw_steps_per_s']:.0f} |",
         f"| engine, {r['variants']} variants incl. χ [steps/s] | {r['engine_steps_per_s']:.0f} |",
-        f"| ratio engine / raw (goal ≥ 0.9) | {r['ratio']:.3f} |",
+        f"| ratio engine / raw (goal ≥ 0.9), best of each | {r['ratio']:.3f} |",
+        f"| ratio, median of back-to-back pairs | {r['ratio_median_of_pairs']:.3f} |",
         f"| gradient ({r['gradient_simulations']} sims) steps, full | {r['gradient_steps_full']} |",
         f"| gradient steps with prefix reuse | {r['gradient_steps_prefix']} |",
         f"| prefix / full steps | {r['gradient_steps_ratio']:.3f} |",
