@@ -1,6 +1,6 @@
 """The dynamic model Ψ_Dyn: motions simulated in batched MuJoCo rollouts, falls, χ, prefixes."""
 
-from engine.dynamics.evaluate import simulate_norm
+from engine.dynamics.evaluate import evaluate_rollout, simulate_norm
 from engine.dynamics.model import DynamicModel
 from engine.dynamics.prefix import Nominal
 from engine.dynamics.rollout import Rollout, poses_from_pq
@@ -14,6 +14,7 @@ __all__ = [
     "Nominal",
     "Rollout",
     "SimSettings",
+    "evaluate_rollout",
     "poses_from_pq",
     "record_nominal",
     "simulate",
