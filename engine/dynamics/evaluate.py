@@ -52,25 +52,35 @@ def weighted_errors(
         positions (B, N, J+1, 3) [m], quaternions (B, N, J+1, 4): Γ_Dyn.
         weights: ``engine.norm.weights.Weights``, a (J+1, 6) array or None (default W).
     """
-    w = weight_matrix(weights, p_ref.shape[1])
-    c = trapezoid_weights(times)
+    scale = (
+        weight_matrix(weights, p_ref.shape[1]) * np.sqrt(trapezoid_weights(times))[:, None, None]
+    )
     out = np.empty(positions.shape[:-1] + (6,))
-    out[..., :3] = positions - p_ref
+    for lo in range(0, positions.shape[0], _SUB):  # a few simulations at a time: cache-sized
+        s = slice(lo, lo + _SUB)
+        _errors_into(out[s], p_ref, q_ref, positions[s], quaternions[s])
+        out[s] *= scale
+    return out
+
+
+_SUB = 4
+
+
+def _errors_into(out, p_ref, q_ref, positions, quaternions) -> None:
+    """ΔΓ (b, N, J+1, 6) into ``out``: position difference, rotation vector of q̄_ref ⊗ q_dyn."""
+    np.subtract(positions, p_ref, out=out[..., :3])
     a0, a1, a2, a3 = np.moveaxis(q_ref, -1, 0)  # conj(q_ref) ⊗ q_dyn
     b0, b1, b2, b3 = np.moveaxis(quaternions, -1, 0)
     e0 = a0 * b0 + a1 * b1 + a2 * b2 + a3 * b3
-    v = np.stack(
-        [a0 * b1 - a1 * b0 - a2 * b3 + a3 * b2,
-         a0 * b2 + a1 * b3 - a2 * b0 - a3 * b1,
-         a0 * b3 - a1 * b2 + a2 * b1 - a3 * b0], axis=-1)  # fmt: skip
-    sign = np.where(e0 < 0, -1.0, 1.0)
+    v = out[..., 3:]
+    v[..., 0] = a0 * b1 - a1 * b0 - a2 * b3 + a3 * b2
+    v[..., 1] = a0 * b2 + a1 * b3 - a2 * b0 - a3 * b1
+    v[..., 2] = a0 * b3 - a1 * b2 + a2 * b1 - a3 * b0
     n = np.sqrt(np.sum(v * v, axis=-1))
     small = n < 1e-12
-    scale = np.where(small, 2.0, 2.0 * np.arctan2(n, np.abs(e0)) / np.where(small, 1.0, n))
-    out[..., 3:] = (sign * scale)[..., None] * v
-    out *= w
-    out *= np.sqrt(c)[:, None, None]
-    return out
+    f = np.where(small, 2.0, 2.0 * np.arctan2(n, np.abs(e0)) / np.where(small, 1.0, n))
+    f[e0 < 0] *= -1.0
+    v *= f[..., None]
 
 
 def evaluate_rollout(rollout: Rollout, reference, weights=None, with_residuals: bool = False):

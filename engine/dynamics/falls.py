@@ -22,17 +22,23 @@ _CORNERS = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in 
 
 @dataclass(frozen=True, eq=False)
 class FloorGeometry:
-    """The robot's collision boxes as corner points per segment.
+    """The robot's collision boxes per segment (padded to the same count by repetition).
 
     Attributes:
-        corners: box corners (J+1, C, 3) [m] in each segment's frame (padded by repetition).
+        centers: box centres (J+1, nb, 3) [m] in each segment's frame.
+        axes: box axes as columns (J+1, nb, 3, 3) in each segment's frame.
+        half: half extents (J+1, nb, 3) [m] (a segment without boxes gets a far-away one).
+        aligned: every box is aligned with its segment's frame (axes = identity).
         foot: whether each segment is a foot (carries a sole frame) (J+1,).
         sole_segments: segment index of each sole frame (S,).
         sole_names: the sole frame names (S,).
         segment_names: the J+1 segment names.
     """
 
-    corners: np.ndarray
+    centers: np.ndarray
+    axes: np.ndarray
+    half: np.ndarray
+    aligned: bool
     foot: np.ndarray
     sole_segments: np.ndarray
     sole_names: tuple[str, ...]
@@ -42,40 +48,59 @@ class FloorGeometry:
     def of(cls, robot) -> FloorGeometry:
         """The collision boxes of ``robot`` (a loaded engine.robot.Robot)."""
         m = robot.mj_model
-        per_segment = []
+        boxes = []
         for name, body in zip(robot.segment_names, robot.mj_body_ids, strict=True):
-            pts = []
-            for g in range(m.ngeom):
-                if m.geom_bodyid[g] != body or (
-                    m.geom_contype[g] == 0 and m.geom_conaffinity[g] == 0
-                ):
+            mine = []
+            for g in np.flatnonzero(m.geom_bodyid == body):
+                if m.geom_contype[g] == 0 and m.geom_conaffinity[g] == 0:
                     continue
                 if m.geom_type[g] != mujoco.mjtGeom.mjGEOM_BOX:
                     raise ModelError(f"collision geom {m.geom(g).name!r} of {name} is not a box")
                 R = np.empty(9)
                 mujoco.mju_quat2Mat(R, m.geom_quat[g])
-                pts.append(m.geom_pos[g] + (_CORNERS * m.geom_size[g]) @ R.reshape(3, 3).T)
-            per_segment.append(np.concatenate(pts) if pts else np.zeros((1, 3)) + 1e3)
-        c = max(len(p) for p in per_segment)
-        corners = np.stack(
-            [np.concatenate([p, np.repeat(p[:1], c - len(p), 0)]) for p in per_segment]
-        )
+                mine.append((m.geom_pos[g].copy(), R.reshape(3, 3), m.geom_size[g].copy()))
+            boxes.append(mine or [(np.array([0.0, 0.0, 1e3]), np.eye(3), np.zeros(3))])
+        nb = max(len(b) for b in boxes)
+        boxes = [b + [b[0]] * (nb - len(b)) for b in boxes]
+        centers = np.array([[c for c, _, _ in b] for b in boxes])
+        axes = np.array([[a for _, a, _ in b] for b in boxes])
+        half = np.array([[h for _, _, h in b] for b in boxes])
         soles = robot.sole_frames
         sole_names = tuple(soles)
         sole_segments = np.array([robot.segment_index(soles[s][0]) for s in sole_names], int)
         foot = np.zeros(len(robot.segment_names), bool)
         foot[sole_segments] = True
-        return cls(corners, foot, sole_segments, sole_names, tuple(robot.segment_names))
+        aligned = bool(np.allclose(axes, np.eye(3), atol=0))
+        return cls(
+            centers,
+            axes,
+            half,
+            aligned,
+            foot,
+            sole_segments,
+            sole_names,
+            tuple(robot.segment_names),
+        )
+
+    def corners(self) -> np.ndarray:
+        """All box corners (J+1, 8·nb, 3) [m] in each segment's frame: c + A (s ⊙ h)."""
+        local = _CORNERS[None, None] * self.half[:, :, None, :]  # (J+1, nb, 8, 3)
+        c = self.centers[:, :, None, :] + np.einsum("jbkl,jbcl->jbck", self.axes, local)
+        return c.reshape(c.shape[0], -1, 3)
 
 
 def lowest_points(geometry: FloorGeometry, positions: np.ndarray, quats: np.ndarray) -> np.ndarray:
-    """Height of each segment's lowest box corner (..., J+1) [m] from poses (..., J+1, 3|4)."""
+    """Height of each segment's lowest box corner (..., J+1) [m] from poses (..., J+1, 3|4).
+
+    For a box with centre c, axes a_k and half extents h_k in a segment with rotation R and
+    origin p: z_low = p_z + R[2]·c − Σ_k |R[2]·a_k| h_k.
+    """
     w, x, y, z = np.moveaxis(quats, -1, 0)
-    c = geometry.corners  # (J+1, C, 3): the world z of a corner is R[2, :] · corner
-    corner_z = (2 * (x * z - w * y))[..., None] * c[:, :, 0]
-    corner_z += (2 * (y * z + w * x))[..., None] * c[:, :, 1]
-    corner_z += (1 - 2 * (x * x + y * y))[..., None] * c[:, :, 2]
-    return positions[..., 2] + corner_z.min(axis=-1)
+    r2 = np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], -1)
+    r2b = r2[..., None, :]  # (..., J+1, 1, 3)
+    along = r2b if geometry.aligned else np.einsum("...jk,jbkl->...jbl", r2, geometry.axes)
+    low = np.sum(r2b * geometry.centers, axis=-1) - np.sum(np.abs(along) * geometry.half, axis=-1)
+    return positions[..., 2] + low.min(axis=-1)
 
 
 @dataclass(frozen=True)

@@ -126,14 +126,19 @@ def test_recorded_poses_are_mujocos(robot, model):
 def test_lowest_points_and_fall_criteria_by_hand(model):
     g = model.geometry
     nb = len(g.segment_names)
+    corners = g.corners()  # (J+1, 8, 3) brute force
     pos = np.zeros((1, nb, 3))
     pos[..., 2] = 1.0  # everything 1 m up
     quat = np.tile([1.0, 0, 0, 0], (1, nb, 1))
     low = lowest_points(g, pos, quat)
-    expected = 1.0 + g.corners[..., 2].min(axis=1)
-    np.testing.assert_allclose(low[0], expected, atol=1e-15)
+    np.testing.assert_allclose(low[0], 1.0 + corners[..., 2].min(axis=1), atol=1e-15)
     flip = np.tile([0.0, 1.0, 0, 0], (1, nb, 1))  # 180° about x: z corners mirror
-    np.testing.assert_allclose(lowest_points(g, pos, flip)[0], 1.0 - g.corners[..., 2].max(axis=1))
+    np.testing.assert_allclose(lowest_points(g, pos, flip)[0], 1.0 - corners[..., 2].max(axis=1))
+    q = np.random.default_rng(4).standard_normal((7, nb, 4))
+    q /= np.linalg.norm(q, axis=-1, keepdims=True)
+    R = poses_from_pq(np.zeros((7, nb, 3)), q)[..., :3, :3]
+    brute = np.einsum("sjk,jck->sjc", R[..., 2, :], corners).min(axis=-1)
+    np.testing.assert_allclose(lowest_points(g, np.zeros((7, nb, 3)), q), brute, atol=1e-15)
     crit = FallCriteria()
     ok = check_samples(g, crit, np.array(1.0), pos, quat)
     assert not ok.fallen.any()
@@ -141,7 +146,7 @@ def test_lowest_points_and_fall_criteria_by_hand(model):
     assert check_samples(g, crit, np.array(1.0), pos, flip).reason.tolist() == [2]  # tilted
     touch = pos.copy()
     head = g.segment_names.index("head")
-    touch[0, head, 2] = -g.corners[head, :, 2].min() + 1e-4  # head box 0.1 mm above the floor
+    touch[0, head, 2] = -corners[head, :, 2].min() + 1e-4  # head box 0.1 mm above the floor
     assert check_samples(g, crit, np.array(1.0), touch, quat).reason.tolist() == [3 + head]
 
 
