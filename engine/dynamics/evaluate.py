@@ -52,50 +52,68 @@ def weighted_errors(
         positions (B, N, J+1, 3) [m], quaternions (B, N, J+1, 4): Γ_Dyn.
         weights: ``engine.norm.weights.Weights``, a (J+1, 6) array or None (default W).
     """
-    scale = (
-        weight_matrix(weights, p_ref.shape[1]) * np.sqrt(trapezoid_weights(times))[:, None, None]
-    )
     out = np.empty(positions.shape[:-1] + (6,))
-    for lo in range(0, positions.shape[0], _SUB):  # a few simulations at a time: cache-sized
-        s = slice(lo, lo + _SUB)
-        _errors_into(out[s], p_ref, q_ref, positions[s], quaternions[s])
-        out[s] *= scale
+    _score(times, p_ref, q_ref, positions, quaternions, weights, residuals_out=out)
     return out
+
+
+def _score(times, p_ref, q_ref, positions, quaternions, weights, residuals_out=None) -> np.ndarray:
+    """χ (B,), writing the residuals into ``residuals_out`` (B, N, J+1, 6) if given.
+
+    Works a few simulations at a time in a small buffer (cache-sized, no large temporaries).
+    """
+    w = weight_matrix(weights, p_ref.shape[1])
+    scale = w * np.sqrt(trapezoid_weights(times))[:, None, None]  # (N, J+1, 6)
+    a = np.ascontiguousarray(np.moveaxis(q_ref, -1, 0))  # (4, N, J+1): contiguous components
+    B = positions.shape[0]
+    chi2 = np.empty(B)
+    buf = np.empty((min(_SUB, B),) + positions.shape[1:-1] + (6,))
+    for lo in range(0, B, _SUB):
+        s = slice(lo, min(lo + _SUB, B))
+        r = buf[: s.stop - lo]
+        np.subtract(positions[s], p_ref, out=r[..., :3])
+        r[..., 3:] = _rotation_errors(a, quaternions[s])
+        r *= scale
+        chi2[s] = np.einsum("bnjc,bnjc->b", r, r)
+        if residuals_out is not None:
+            residuals_out[s] = r
+    return np.sqrt(chi2)
 
 
 _SUB = 4
 
 
-def _errors_into(out, p_ref, q_ref, positions, quaternions) -> None:
-    """ΔΓ (b, N, J+1, 6) into ``out``: position difference, rotation vector of q̄_ref ⊗ q_dyn."""
-    np.subtract(positions, p_ref, out=out[..., :3])
-    a0, a1, a2, a3 = np.moveaxis(q_ref, -1, 0)  # conj(q_ref) ⊗ q_dyn
-    b0, b1, b2, b3 = np.moveaxis(quaternions, -1, 0)
+def _rotation_errors(a: np.ndarray, quaternions: np.ndarray) -> np.ndarray:
+    """log(R_refᵀ R_dyn) (b, N, J+1, 3) [rad]; a: q_ref as (4, N, J+1), q_dyn (b, N, J+1, 4)."""
+    b0, b1, b2, b3 = np.ascontiguousarray(np.moveaxis(quaternions, -1, 0))
+    a0, a1, a2, a3 = a  # conj(q_ref) ⊗ q_dyn = (e0, v)
     e0 = a0 * b0 + a1 * b1 + a2 * b2 + a3 * b3
-    v = out[..., 3:]
-    v[..., 0] = a0 * b1 - a1 * b0 - a2 * b3 + a3 * b2
-    v[..., 1] = a0 * b2 + a1 * b3 - a2 * b0 - a3 * b1
-    v[..., 2] = a0 * b3 - a1 * b2 + a2 * b1 - a3 * b0
-    n = np.sqrt(np.sum(v * v, axis=-1))
+    v = np.empty((3,) + b0.shape)
+    v[0] = a0 * b1 - a1 * b0 - a2 * b3 + a3 * b2
+    v[1] = a0 * b2 + a1 * b3 - a2 * b0 - a3 * b1
+    v[2] = a0 * b3 - a1 * b2 + a2 * b1 - a3 * b0
+    n = np.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
     small = n < 1e-12
     f = np.where(small, 2.0, 2.0 * np.arctan2(n, np.abs(e0)) / np.where(small, 1.0, n))
     f[e0 < 0] *= -1.0
-    v *= f[..., None]
+    v *= f
+    return np.moveaxis(v, 0, -1)
 
 
 def evaluate_rollout(rollout: Rollout, reference, weights=None, with_residuals: bool = False):
     """χ (B,) and, if asked, residuals (B, N·(J+1)·6) of a rollout against ``reference``."""
     Ts_ref = np.asarray(reference.Ts_world_segment, dtype=float)
-    r = weighted_errors(
+    res = np.empty(rollout.positions.shape[:-1] + (6,)) if with_residuals else None
+    chi = _score(
         np.asarray(reference.times, dtype=float),
         Ts_ref[..., :3, 3],
         quaternions_of(Ts_ref),
         rollout.positions,
         rollout.quaternions,
         weights,
+        res,
     )
-    r = r.reshape(r.shape[0], -1)
-    return np.sqrt(np.einsum("br,br->b", r, r)), (r if with_residuals else None)
+    return chi, (res.reshape(res.shape[0], -1) if res is not None else None)
 
 
 def simulate_norm(
@@ -129,11 +147,8 @@ def simulate_norm(
     res_all = np.empty((B, Ts_ref[..., 0, 0].size * 6)) if with_residuals else None
     for lo, res in _chunks(model, ms, times, prefix):
         hi = lo + res.positions.shape[0]
-        r = weighted_errors(times, p_ref, q_ref, res.positions, res.quaternions, weights)
-        r = r.reshape(r.shape[0], -1)
-        chi[lo:hi] = np.sqrt(np.einsum("br,br->b", r, r))
-        if res_all is not None:
-            res_all[lo:hi] = r
+        out = None if res_all is None else res_all[lo:hi].reshape(res.positions.shape[:-1] + (6,))
+        chi[lo:hi] = _score(times, p_ref, q_ref, res.positions, res.quaternions, weights, out)
         final[lo:hi] = poses_from_last(res)
         f, ft, why = _fall_fields(model, times, res)
         fell[lo:hi], fall_time[lo:hi], steps[lo:hi] = f, ft, res.steps

@@ -99,9 +99,19 @@ def _edges(model: DynamicModel, start, sample_steps, boundaries) -> np.ndarray:
 
 
 def _groups(n: int) -> list[np.ndarray]:
-    """Two interleaved halves (so one is processed while the other simulates), or one group."""
+    """Two halves (one is processed while the other simulates), or one group if n < 4."""
     idx = np.arange(n)
-    return [idx] if n < 4 else [idx[0::2], idx[1::2]]
+    return [idx] if n < 4 else [idx[: n // 2], idx[n // 2 :]]
+
+
+def _as_index(a: np.ndarray) -> slice | np.ndarray:
+    """A slice for an evenly spaced increasing index array (cheaper indexing), else the array."""
+    if a.size == 0:
+        return a
+    step = int(a[1] - a[0]) if a.size > 1 else 1
+    if step > 0 and np.array_equal(a, np.arange(a[0], a[0] + step * a.size, step)):
+        return slice(int(a[0]), int(a[0]) + step * a.size, step)
+    return a
 
 
 def _edges_loop(model, batch, out, start, ctrl, sample_steps, trunk_height0, boundaries) -> None:
@@ -161,10 +171,10 @@ def _process(model, out, st, sample_steps, trunk_height0, a, b, act, rec) -> Non
     """Record block [a, b)'s samples of simulations ``act``, check falls, update liveness."""
     idx = np.flatnonzero((sample_steps >= a) & (sample_steps < b))
     if idx.size:
-        body_ids = model.robot.mj_body_ids
-        off = sample_steps[idx] - a
-        pos = rec["xpos"][:, off][:, :, body_ids]
-        quat = rec["xquat"][:, off][:, :, body_ids]
+        bodies = _as_index(model.robot.mj_body_ids)
+        off = _as_index(sample_steps[idx] - a)
+        pos = rec["xpos"][:, off][:, :, bodies]
+        quat = rec["xquat"][:, off][:, :, bodies]
         _record(model, out, act, idx, pos, quat, trunk_height0[act], st.unstable[act])
         st.unstable[act] = False
     fell = act[out.fall_sample[act] >= 0]
@@ -176,10 +186,13 @@ def _process(model, out, st, sample_steps, trunk_height0, a, b, act, rec) -> Non
 
 def _record(model, out, act, idx, pos, quat, h0, unstable) -> None:
     """Store the samples ``idx`` of simulations ``act`` and note first falls."""
-    out.positions[act[:, None], idx[None, :]] = pos
-    out.quaternions[act[:, None], idx[None, :]] = quat
+    rows, cols = _as_index(act), _as_index(idx)
+    if isinstance(rows, np.ndarray) or isinstance(cols, np.ndarray):
+        rows, cols = act[:, None], idx[None, :]
+    out.positions[rows, cols] = pos
+    out.quaternions[rows, cols] = quat
     check = check_samples(model.geometry, model.settings.falls, h0[:, None], pos, quat)
-    out.contact[act[:, None], idx[None, :]] = check.sole_contact
+    out.contact[rows, cols] = check.sole_contact
     fallen = check.fallen.copy()
     fallen[unstable, 0] = True
     new = np.flatnonzero((out.fall_sample[act] < 0) & fallen.any(axis=1))
