@@ -94,6 +94,7 @@ PRM1 = "Prm=20,16142,16128,16384"
         (_edit(PRM1, "Prm=0,16142,16128,16384"), r"Prm field 1 .speed.: 0 is not a speed"),
         (_edit(PRM1, "Prm=20,32770,16128,16384"), r"channel 1, left_shoulder_pitch.*command code"),
         (_edit(PRM1, "Prm=20,15000,16128,16384"), r"channel 1.*outside 0…180"),
+        (_edit(PRM1, "Prm=20,32768,16128,16384"), r"channel 1.*without a servo.*robot khr1"),
         (_edit(PRM1, "Prm=20,70000,16128,16384"), "70000 is outside 0…65535"),
         (_edit("Items=2", "Items=3"), r"section \[Item2\] is missing"),
         (_edit("Final=1", "Final=0"), "loop back"),

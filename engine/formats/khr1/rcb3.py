@@ -165,7 +165,12 @@ def _channels(values: list[int], cmap, prof, source: str, line: int, item: int) 
             continue
         where = f"{source}: line {line}: [Item{item}] Prm field {c + 2} (channel {c + 1}, "
         where += f"{cmap.joint_of_channel(c + 1)})"
-        if values[c] >= RCB3_UNUSED:
+        if values[c] == RCB3_UNUSED:
+            raise FormatError(
+                f"{where}: 32768 marks a channel without a servo; if the file is for the "
+                f"17-servo KHR-1, import it for robot khr1"
+            )
+        if values[c] > RCB3_UNUSED:
             raise FormatError(f"{where}: {values[c]} is a command code, not an angle (< 32768)")
         if not SERVO_MIN_DEG <= servo[c] <= SERVO_MAX_DEG:
             raise FormatError(

@@ -16,6 +16,7 @@ are data (``profiles/*.toml``) that a user replaces with measured values.
 
 from __future__ import annotations
 
+import functools
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
@@ -88,6 +89,12 @@ def load_profile(name_or_path: str | Path) -> TimingProfile:
     if not path.is_file():
         shipped = sorted(p.stem for p in PROFILES_DIR.glob("*.toml"))
         raise FormatError(f"{text}: timing profile not found; shipped profiles: {shipped}")
+    return _load(path.resolve(), path.stat().st_mtime_ns)
+
+
+@functools.lru_cache(maxsize=32)
+def _load(path: Path, mtime_ns: int) -> TimingProfile:
+    """The parsed profile at ``path`` (cached per modification time: a replaced file reloads)."""
     try:
         data = tomllib.loads(path.read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as e:
