@@ -42,6 +42,15 @@ def test_nearest_code_minimises_the_timing_error():
         assert d == pytest.approx(prof.duration(code, 25.0))
 
 
+def test_interval_round_trip_tau_to_code_and_back():
+    prof = load_profile("rcb3")
+    tau, move = np.array([0.01, 0.3, 1.2, 9.0]), np.array([12.0, 40.0, 30.0, 5.0])
+    codes, played = prof.quantise(tau, move)
+    assert codes[0] == 1 and codes[-1] == 255  # clamped to the fastest / slowest code
+    assert [prof.duration(c, m) for c, m in zip(codes, move, strict=True)] == list(played)
+    assert prof.quantise(played, move)[0] == codes  # a played interval maps to its own code
+
+
 def test_fixed_profile_only_plays_its_levels():
     prof = load_profile("rcb1-wait")
     assert prof.nearest(0.5, 80.0) == (5, pytest.approx(0.52))

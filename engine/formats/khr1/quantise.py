@@ -202,12 +202,8 @@ def board_poses(
     """The board poses of ``motion``, the played intervals (K,) [s] and largest moves (K,) [deg]."""
     values = to_board_values(motion_columns(motion, cmap), cmap, prof)
     moves = largest_moves(servo_of_values(values, cmap, prof), cmap)
-    codes, played = [prof.start_code], []
-    for tau, move in zip(motion.tau, moves, strict=True):
-        c, d = prof.nearest(float(tau), float(move))
-        codes.append(c)
-        played.append(d)
-    return BoardPoses(prof.board, values, tuple(codes)), np.array(played), moves
+    codes, played = prof.quantise(motion.tau, moves)
+    return BoardPoses(prof.board, values, (prof.start_code, *codes)), played, moves
 
 
 def motion_of_poses(

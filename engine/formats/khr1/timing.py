@@ -81,6 +81,15 @@ class TimingProfile:
         i = int(np.argmin(np.abs(d - tau)))
         return self.codes[i], float(d[i])
 
+    def quantise(self, tau: np.ndarray, move_deg: np.ndarray) -> tuple[tuple[int, ...], np.ndarray]:
+        """Nearest codes (K,) and their durations (K,) [s] for intervals tau (K,) [s] whose poses
+        move at most move_deg (K,) [deg]; the timing error is durations − tau."""
+        tau, move = np.asarray(tau, dtype=float), np.asarray(move_deg, dtype=float)
+        if tau.shape != move.shape:
+            raise FormatError(f"tau {tau.shape} and move_deg {move.shape} must match")
+        picks = [self.nearest(float(t), float(m)) for t, m in zip(tau, move, strict=True)]
+        return tuple(c for c, _ in picks), np.array([d for _, d in picks])
+
 
 def load_profile(name_or_path: str | Path) -> TimingProfile:
     """A shipped profile by name (``rcb1``, ``rcb1-wait``, ``rcb3``, ``rcb4``) or a TOML file."""
