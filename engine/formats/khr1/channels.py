@@ -20,10 +20,15 @@ import math
 import tomllib
 from dataclasses import dataclass, replace
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from engine.errors import FormatError
+
+if TYPE_CHECKING:
+    from engine.formats.khr1.aliases import RobotLike
+
 
 N_CHANNELS = 24  # two RCB-1 boards (khr1.md §1.1)
 CHANNELS_PER_BOARD = 12
@@ -140,7 +145,7 @@ class ChannelMap:
         return replace(self, home_servo_deg=tuple(new_home), trim_deg=tuple(trims))
 
 
-def channel_map(robot, home: str | Path | None = None) -> ChannelMap:
+def channel_map(robot: RobotLike, home: str | Path | None = None) -> ChannelMap:
     """The channel map of ``robot`` (a Robot or RobotDescription), with an optional home file."""
     desc = getattr(robot, "description", robot)
     joints = desc.joints

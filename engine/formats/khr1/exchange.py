@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from engine.errors import FormatError
 from engine.formats.khr1.fileio import read_guarded
@@ -12,17 +13,21 @@ from engine.formats.khr1.rcb1_protocol import SET_MOTION_POS, read_rcb1_upload, 
 from engine.formats.khr1.rcb3 import read_rcb3, write_rcb3
 from engine.motion import Motion
 
+if TYPE_CHECKING:
+    from engine.formats.khr1.aliases import HomeLike, ProfileLike, RobotLike
+
+
 FORMATS = tuple(sorted(FORMAT_BOARD))  # hth-csv, rcb1-upload, rcb3
 SUFFIXES = {".csv": "hth-csv", ".rcb": "rcb3", ".rcb1": "rcb1-upload", ".bin": "rcb1-upload"}
 
 
 def export_motion(
     motion: Motion,
-    robot,
+    robot: RobotLike,
     fmt: str,
     path: str | Path,
-    home=None,
-    profile=None,
+    home: HomeLike = None,
+    profile: ProfileLike = None,
     slot: int = 0,
     split: bool = False,
 ) -> tuple[list[Path], QuantiseReport]:
@@ -56,7 +61,13 @@ def detect_format(path: str | Path) -> str:
     raise FormatError(f"{path}: cannot tell the format; pass --format ({', '.join(FORMATS)})")
 
 
-def import_motion(path: str | Path, robot, fmt: str | None = None, home=None, profile=None):
+def import_motion(
+    path: str | Path,
+    robot: RobotLike,
+    fmt: str | None = None,
+    home: HomeLike = None,
+    profile: ProfileLike = None,
+):
     """The motion stored in the board file at ``path`` (format detected unless given)."""
     fmt = fmt or detect_format(path)
     if fmt == "hth-csv":

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import logging
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -32,6 +33,10 @@ from engine.formats.khr1.quantise import (
 from engine.formats.khr1.support import guess_support
 from engine.formats.khr1.timing import TimingProfile
 from engine.motion import Motion
+
+if TYPE_CHECKING:
+    from engine.formats.khr1.aliases import HomeLike, ProfileLike, RobotLike
+
 
 log = logging.getLogger(__name__)
 
@@ -71,10 +76,10 @@ def split_poses(poses: BoardPoses, max_poses: int = MAX_POSES) -> list[BoardPose
 
 def write_hth_csv(
     motion: Motion,
-    robot,
+    robot: RobotLike,
     path: str | Path,
-    home=None,
-    profile: TimingProfile | str | Path | None = None,
+    home: HomeLike = None,
+    profile: ProfileLike = None,
     split: bool = False,
 ) -> tuple[list[Path], QuantiseReport]:
     """Write ``motion`` as HTH CSV at ``path`` (atomically); returns the files and the report.
@@ -140,7 +145,7 @@ def parse_hth_csv(text: str, cmap: ChannelMap, prof: TimingProfile, source: str)
 
 
 def read_hth_csv(
-    path: str | Path, robot, home=None, profile: TimingProfile | str | Path | None = None
+    path: str | Path, robot: RobotLike, home: HomeLike = None, profile: ProfileLike = None
 ) -> Motion:
     """The motion (order 1, τ from the speed levels by the profile) of the HTH CSV at ``path``."""
     path = Path(path)

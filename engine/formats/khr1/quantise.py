@@ -15,6 +15,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -28,6 +29,10 @@ from engine.formats.khr1.channels import (
 )
 from engine.formats.khr1.timing import TimingProfile, load_profile
 from engine.motion import LINEAR, Motion
+
+if TYPE_CHECKING:
+    from engine.formats.khr1.aliases import HomeLike, ProfileLike, RobotLike
+
 
 FORMAT_BOARD = {"hth-csv": "rcb1", "rcb1-upload": "rcb1", "rcb3": "rcb3"}
 RCB1_UNUSED = 225  # HTH CSV / upload value of a channel without a servo (khr1.md §3)
@@ -109,7 +114,9 @@ class QuantiseReport:
         }
 
 
-def resolve(robot, fmt: str, profile=None, home=None) -> tuple[ChannelMap, TimingProfile]:
+def resolve(
+    robot: RobotLike, fmt: str, profile: ProfileLike = None, home: HomeLike = None
+) -> tuple[ChannelMap, TimingProfile]:
     """The channel map and timing profile for writing ``fmt`` (profile/home: path or object)."""
     if fmt not in FORMAT_BOARD:
         raise FormatError(f"unknown KHR-1 format {fmt!r}; formats: {sorted(FORMAT_BOARD)}")
@@ -227,7 +234,7 @@ def motion_of_poses(
 
 def quantise_motion(
     motion: Motion,
-    robot,
+    robot: RobotLike,
     fmt: str,
     profile: TimingProfile | str | Path | None = None,
     home: ChannelMap | str | Path | None = None,

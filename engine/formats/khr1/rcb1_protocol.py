@@ -12,6 +12,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -27,6 +28,10 @@ from engine.formats.khr1.quantise import (
 )
 from engine.formats.khr1.support import guess_support
 from engine.motion import Motion
+
+if TYPE_CHECKING:
+    from engine.formats.khr1.aliases import HomeLike, ProfileLike, RobotLike
+
 
 ACK = 0x06
 BOARDS = (0, 1)  # the KHR-1's two RCB-1s
@@ -174,7 +179,12 @@ def parse_upload(data: bytes, source: str = "stream") -> Upload:
 
 
 def write_rcb1_upload(
-    motion: Motion, robot, path: str | Path, slot: int = 0, home=None, profile=None
+    motion: Motion,
+    robot: RobotLike,
+    path: str | Path,
+    slot: int = 0,
+    home: HomeLike = None,
+    profile: ProfileLike = None,
 ) -> tuple[list[Path], QuantiseReport]:
     """Write the upload byte stream of ``motion`` into ``slot`` at ``path`` (atomically)."""
     cmap, prof = resolve(robot, "rcb1-upload", profile, home)
@@ -183,7 +193,9 @@ def write_rcb1_upload(
     return write_atomic({Path(path): data}), report
 
 
-def read_rcb1_upload(path: str | Path, robot, home=None, profile=None) -> Motion:
+def read_rcb1_upload(
+    path: str | Path, robot: RobotLike, home: HomeLike = None, profile: ProfileLike = None
+) -> Motion:
     """The motion an upload byte stream at ``path`` writes (τ from the speeds by the profile)."""
     cmap, prof = resolve(robot, "rcb1-upload", profile, home)
     up = parse_upload(read_guarded(path), str(path))

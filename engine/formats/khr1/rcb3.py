@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import logging
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -30,6 +31,10 @@ from engine.formats.khr1.quantise import (
 )
 from engine.formats.khr1.support import guess_support
 from engine.motion import Motion
+
+if TYPE_CHECKING:
+    from engine.formats.khr1.aliases import HomeLike, ProfileLike, RobotLike
+
 
 log = logging.getLogger(__name__)
 
@@ -57,7 +62,11 @@ def rcb3_text(poses: BoardPoses, name: str) -> str:
 
 
 def write_rcb3(
-    motion: Motion, robot, path: str | Path, home=None, profile=None
+    motion: Motion,
+    robot: RobotLike,
+    path: str | Path,
+    home: HomeLike = None,
+    profile: ProfileLike = None,
 ) -> tuple[list[Path], QuantiseReport]:
     """Write ``motion`` as an HTH3 .RCB file at ``path`` (atomically); returns files and report."""
     cmap, prof = resolve(robot, "rcb3", profile, home)
@@ -106,7 +115,9 @@ def parse_rcb3(text: str, cmap, prof, source: str) -> tuple[BoardPoses, str]:
     return BoardPoses("rcb3", np.array(values), tuple(codes)), "" if name == UNTITLED else name
 
 
-def read_rcb3(path: str | Path, robot, home=None, profile=None) -> Motion:
+def read_rcb3(
+    path: str | Path, robot: RobotLike, home: HomeLike = None, profile: ProfileLike = None
+) -> Motion:
     """The motion (order 1, τ from the speed codes by the profile) of the .RCB file at ``path``."""
     path = Path(path)
     cmap, prof = resolve(robot, "rcb3", profile, home)

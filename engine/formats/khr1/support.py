@@ -2,12 +2,18 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
+
+if TYPE_CHECKING:
+    from engine.formats.khr1.aliases import RobotLike
+
 
 LIFT_M = 0.002  # a sole more than 2 mm above the other one is lifted
 
 
-def guess_support(robot, theta: np.ndarray) -> tuple[str, ...]:
+def guess_support(robot: RobotLike, theta: np.ndarray) -> tuple[str, ...]:
     """Support segment (K,) per phase, from which sole is lifted at the keyframes.
 
     Phase k's support is the foot opposite the one lifted at keyframe k, else at keyframe k−1;
