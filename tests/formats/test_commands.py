@@ -92,3 +92,28 @@ def test_simulate_as_exported_plays_the_quantised_motion(khr1, tmp_path, capsys)
     played, _ = quantise_motion(load_motion(src), khr1, "hth-csv")
     assert report["as_exported"]["keyframes"][0]["tau_played_s"] == pytest.approx(played.tau[0])
     assert report["duration"] == pytest.approx(played.duration)
+
+
+@pytest.mark.parametrize("fmt", ["hth-csv", "rcb1-upload"])
+def test_upload_takes_an_exported_file_too(khr1, tmp_path, capsys, fmt):
+    src, out = tmp_path / "m.json", tmp_path / ("m.csv" if fmt == "hth-csv" else "m.rcb1")
+    motion = sway_motion(khr1, 4, seed=9)
+    save_motion(motion, src, khr1)
+    assert main(["export", str(src), "-f", fmt, "-o", str(out)]) == 0
+    with PtyBoard() as board:
+        assert main(["upload", str(out), "--port", board.port, "--slot", "0"]) == 0
+        back = read_slot(board.port, 0)
+    _, report = quantise_motion(motion, khr1, "rcb1-upload")
+    np.testing.assert_array_equal(back.values, report.poses.values)
+
+
+def test_import_detects_the_format_from_the_content(khr1, tmp_path, capsys):
+    src = tmp_path / "m.json"
+    save_motion(sway_motion(khr1, 3), src, khr1)
+    for fmt in ("hth-csv", "rcb3", "rcb1-upload"):
+        out = tmp_path / f"noext_{fmt}"
+        assert main(["export", str(src), "-f", fmt, "-o", str(out)]) == 0
+        assert main(["import", str(out), "-o", str(tmp_path / f"{fmt}.json")]) == 0
+        assert load_motion(tmp_path / f"{fmt}.json").meta["board"] == (
+            "rcb3" if fmt == "rcb3" else "rcb1"
+        )

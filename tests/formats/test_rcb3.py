@@ -139,3 +139,9 @@ def test_fuzzed_files_either_parse_or_raise_format_error(khr1, cut, junk):
     except FormatError:
         return
     assert poses.values.shape[1] == 24
+
+
+def test_huge_file_is_refused(khr1, tmp_path):
+    (tmp_path / "big.RCB").write_bytes(b"[GraphicalEdit]\r\n" + b"Name=x\r\n" * 200_000)
+    with pytest.raises(FormatError, match="more than a board file can be"):
+        read_rcb3(tmp_path / "big.RCB", khr1)
