@@ -16,6 +16,7 @@ from studio import documents, world
 from studio.gizmos import Gizmos
 from studio.overlays import PATH_PERIOD_S, Overlays
 from studio.panels import PanelContext, document, ik, joints, keyframes, playback
+from studio.part2 import Part2
 from studio.scene import RobotView
 from studio.session import Session
 
@@ -30,7 +31,9 @@ TRACK_RATE_HZ = 60.0  # playback samples the kinematic reference at this rate
 class Studio:
     """A running studio: ``server`` (viser), ``session`` (the shared document)."""
 
-    def __init__(self, server: viser.ViserServer, robot: Robot, session: Session) -> None:
+    def __init__(
+        self, server: viser.ViserServer, robot: Robot, session: Session, data_dir=None
+    ) -> None:
         self.server, self.robot, self.session = server, robot, session
         self._dirty = threading.Event()
         self._drawn = threading.Condition()
@@ -50,6 +53,8 @@ class Studio:
         self.ik = ik.build(ctx, self._gizmo_released)
         self.playback = playback.PlaybackPanel(ctx, self.request_redraw)
         self.panels = [doc, keys, pose, self.ik, self.playback]
+        self.part2 = Part2(ctx, data_dir, self.request_redraw)  # dynamics, jobs, compare, export
+        self.panels += self.part2.panels
         session.subscribe(self.request_redraw)
         self.draw()
         self._thread = threading.Thread(target=self._loop, name="studio-redraw", daemon=True)
@@ -93,6 +98,7 @@ class Studio:
                 Ts, support = self._pose_at(v, t)
                 self.playback.show_time(t)
             self.gizmos.set_visible(bool(self.ik.show_gizmos.value) and t is None)
+            self.part2.draw(v.motion.times[v.selected] if t is None else t, v)
             self.robot_view.show(Ts)
             self.robot_view.highlight((support,), SUPPORT_COLOR)
             self.overlays.show(Ts, support)
@@ -115,6 +121,7 @@ class Studio:
         """Stop the redraw loop and the server."""
         self._stop = True
         self._dirty.set()
+        self.part2.stop()
         self.server.stop()
 
     def _loop(self) -> None:
@@ -166,7 +173,7 @@ def start_studio(
         motion = initial_motion(r, motion_path, demo, autosave_path)
     session = Session(r, motion, autosave=documents.Autosaver(autosave_path))
     server = viser.ViserServer(host=host, port=port, label="gaitstudio", verbose=False)
-    studio = Studio(server, r, session)
+    studio = Studio(server, r, session, data_dir)
     log.info("studio on http://%s:%d (autosave %s)", host, server.get_port(), autosave_path)
     return studio
 

@@ -250,6 +250,17 @@ class Session:
         """Start a new document: two home keyframes, one 0.5 s phase on the left foot (undoable)."""
         self._commit(lambda m: documents.new_motion(self.robot), 0)
 
+    def accept(self, motion: Motion, as_new_document: bool = False) -> None:
+        """Adopt an enhanced ``motion``: an undoable edit, or a new document (renamed, also
+        undoable) when ``as_new_document``; refused (MotionError) if it is for another robot."""
+        motion = documents.check_for_robot(motion, self.robot)
+        if as_new_document:
+            name = f"{motion.name or 'motion'} (enhanced)"
+            motion = dataclasses.replace(motion, name=name)
+            self._commit(lambda m: motion, 0)
+            return
+        self._commit(lambda m: motion)
+
     def save_bytes(self) -> bytes:
         """The current document as native JSON bytes."""
         return documents.dump(self.motion)

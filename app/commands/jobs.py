@@ -81,6 +81,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     r.add_argument("--best", action="store_true", help="accept the best so far if unfinished")
     r.set_defaults(func=cmd_result)
 
+    # studio2 hook: the self-contained HTML report of a job (studio/report.py)
+    rp = jsub.add_parser("report", parents=[common], help="write a job's HTML report")
+    rp.add_argument("id", type=int)
+    rp.add_argument("-o", "--output", type=Path, required=True, help="HTML file to write")
+    rp.set_defaults(func=cmd_report)
+
 
 def _store(args: argparse.Namespace) -> JobStore:
     return JobStore.open(args.data_dir)
@@ -282,4 +288,14 @@ def cmd_result(args: argparse.Namespace) -> int:
         raise JobError(f"job {job.id} has no motion yet (state {job.state})")
     save_motion(motion, args.output)
     print(f"job {job.id}: wrote {args.output}")
+    return 0
+
+
+def cmd_report(args: argparse.Namespace) -> int:
+    """Write the job's report (χ per iteration, feet before/after, settings) as HTML."""
+    from studio.report import write_job_report
+
+    with _store(args) as store:
+        write_job_report(store, args.id, args.output)
+    print(f"job {args.id}: wrote {args.output}")
     return 0

@@ -1,0 +1,104 @@
+"""Compare panel: the shown job's enhanced motion against the document, overlaid, and accept.
+
+The enhanced motion's kinematic reference is drawn as a translucent green robot at the playhead
+over the solid document; a table lists per keyframe the largest angle change and τ before → after;
+*Accept* makes it an undoable edit, *Accept as new document* replaces the document (also undoable).
+"""
+
+from __future__ import annotations
+
+import logging
+
+import numpy as np
+
+from engine.errors import StudioError
+from engine.motion import Motion
+from studio import world
+from studio.panels import PanelContext, notify
+from studio.scene import RobotView
+
+log = logging.getLogger(__name__)
+
+ENHANCED_COLOR = (90, 200, 110)
+TRACK_HZ = 60.0
+
+
+def change_table(robot, before: Motion, after: Motion) -> str:
+    """Markdown: per keyframe the largest |Δθ| [deg] (which joint) and τ before → after [s]."""
+    if before.theta.shape != after.theta.shape:
+        return f"*keyframe counts differ: {before.n_phases + 1} vs {after.n_phases + 1}*"
+    d = np.degrees(after.theta - before.theta)
+    rows = ["| key | max Δθ (deg) | joint | τ before → after (s) |", "|---|---|---|---|"]
+    for k in range(before.n_phases + 1):
+        j = int(np.argmax(np.abs(d[k])))
+        tau = "" if k == 0 else f"{before.tau[k - 1]:.3f} → {after.tau[k - 1]:.3f}"
+        rows.append(f"| {k} | {d[k, j]:+.2f} | {robot.joints.names[j]} | {tau} |")
+    return "\n".join(rows)
+
+
+class ComparePanel:
+    """The *Compare & accept* folder and the enhanced overlay robot."""
+
+    def __init__(self, ctx: PanelContext, jobs_panel) -> None:
+        self._ctx, self._jobs_panel = ctx, jobs_panel
+        gui = ctx.server.gui
+        with gui.add_folder("Compare & accept", expand_by_default=False):
+            self.overlay = gui.add_checkbox("Overlay enhanced", False)
+            self.table = gui.add_markdown("*no enhanced motion yet*")
+            self.accept = gui.add_button("Accept")
+            self.accept_new = gui.add_button("Accept as new document")
+        self._root = ctx.server.scene.add_frame("/enhanced", show_axes=False)
+        self.robot_view = RobotView(
+            ctx.server, ctx.robot, root="/enhanced", color=ENHANCED_COLOR, opacity=0.45
+        )
+        self._root.visible = False
+        self._parsed: tuple[str, Motion] | None = None
+        self._track: tuple[Motion, np.ndarray] | None = None
+        self._shown: tuple[Motion, Motion] | None = None
+        self.accept.on_click(lambda e: self.accept_selected(e.client, False))
+        self.accept_new.on_click(lambda e: self.accept_selected(e.client, True))
+
+    def candidate(self) -> tuple[int, Motion] | None:
+        """(job id, motion) of the shown job's finished result or best motion so far."""
+        job_id = self._jobs_panel.selected
+        rec = None if job_id is None else self._jobs_panel._jobs.record(job_id)
+        if rec is None or rec.job.best_motion_json is None:
+            return None
+        if self._parsed is None or self._parsed[0] is not rec.job.best_motion_json:
+            self._parsed = (rec.job.best_motion_json, rec.job.best_motion)
+        return job_id, self._parsed[1]
+
+    def accept_selected(self, client=None, as_new: bool = False) -> bool:
+        """Accept the shown job's motion into the document; False (with a notice) if none."""
+        cand = self.candidate()
+        if cand is None:
+            notify(self._ctx.server, client, "Nothing to accept", "no enhanced motion yet")
+            return False
+        try:
+            self._ctx.session.accept(cand[1], as_new_document=as_new)
+        except StudioError as e:
+            notify(self._ctx.server, client, "Not accepted", str(e), color="red")
+            return False
+        notify(self._ctx.server, client, "Accepted", f"the result of job {cand[0]}")
+        return True
+
+    def draw(self, t: float, document: Motion) -> None:
+        """Refresh the table when the candidate changes; pose the overlay at t [s]."""
+        cand = self.candidate()
+        if cand is None:
+            self._root.visible = False
+            return
+        if self._shown is None or self._shown[0] is not cand[1] or self._shown[1] is not document:
+            self._shown = (cand[1], document)
+            self.table.content = change_table(self._ctx.robot, document, cand[1])
+        if self._track is None or self._track[0] is not cand[1]:
+            motion = cand[1]
+            grid = np.arange(0.0, motion.duration + 0.5 / TRACK_HZ, 1.0 / TRACK_HZ)
+            self._track = (motion, world.reference_poses(self._ctx.robot, motion, grid))
+        self._root.visible = bool(self.overlay.value)
+        if self.overlay.value:
+            track = self._track[1]
+            self.robot_view.show(track[int(np.clip(round(t * TRACK_HZ), 0, len(track) - 1))])
+
+    def show(self, view) -> None:
+        """Nothing per document change (``draw`` follows the document)."""

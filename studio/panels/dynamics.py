@@ -1,0 +1,142 @@
+"""Dynamics panel and ghost: simulate the motion, draw the simulated robot over the reference.
+
+The ghost (translucent) is the MuJoCo simulation, the solid robot the kinematic reference; the
+feet's simulated paths are drawn beside the reference ones; a fall is marked on a timeline strip
+and in the scene; the per-segment error at the playhead is listed.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from studio.overlays import PATH_COLORS
+from studio.panels import PanelContext
+from studio.preview import DEBOUNCE_S, DynamicsPreview, Simulated
+from studio.scene import RobotView
+from studio.session import View
+
+GHOST_COLOR = (120, 200, 255)
+GHOST_OPACITY = 0.4
+FALL_COLOR = (220, 30, 30)
+STRIP_CELLS = 40
+_NO_LINE = np.zeros((1, 2, 3), dtype=np.float32)
+
+
+class DynamicsPanel:
+    """The *Dynamics* folder, the ghost robot and its overlays."""
+
+    def __init__(self, ctx: PanelContext, wake) -> None:
+        self._ctx = ctx
+        self.preview = DynamicsPreview(ctx.robot, wake)
+        gui, scene = ctx.server.gui, ctx.server.scene
+        with gui.add_folder("Dynamics"):
+            self.simulate = gui.add_button("Simulate", hint="simulate the motion in MuJoCo")
+            self.auto = gui.add_checkbox("Auto re-simulate", False)
+            self.show_ghost = gui.add_checkbox("Show ghost", True)
+            self.status = gui.add_markdown("*not simulated yet*")
+            self.timeline = gui.add_markdown("")
+            self.errors = gui.add_markdown("")
+        self._ghost_root = scene.add_frame("/ghost", show_axes=False)
+        self.ghost = RobotView(
+            ctx.server, ctx.robot, root="/ghost", color=GHOST_COLOR, opacity=GHOST_OPACITY
+        )
+        self._paths = {
+            foot: scene.add_line_segments(
+                f"/overlay/sim_path_{foot}", _NO_LINE, tuple(c // 2 for c in color), thickness=0.002
+            )
+            for foot, color in PATH_COLORS.items()
+        }
+        self._fall = scene.add_icosphere("/overlay/fall", radius=0.012, color=FALL_COLOR)
+        self._fall.visible = False
+        self._ghost_root.visible = False
+        self._drawn_result: Simulated | None = None
+        self._last_motion = ctx.session.motion
+        self.simulate.on_click(lambda e: self.run())
+        ctx.session.subscribe(self._edited)
+
+    def run(self) -> None:
+        """Simulate the session's current motion now (in the background)."""
+        s = self._ctx.session
+        with s._lock:
+            version, motion = s.version, s.motion
+        self.status.content = "*simulating…*"
+        self.preview.request(version, motion)
+
+    def _edited(self) -> None:
+        s = self._ctx.session
+        if s.motion is self._last_motion:
+            return  # a selection, not an edit
+        self._last_motion = s.motion
+        if self.auto.value:
+            self.preview.request(s.version, s.motion, DEBOUNCE_S)
+
+    def show(self, view: View) -> None:
+        """Nothing per document change (the ghost follows the simulation results)."""
+
+    def draw(self, t: float, view: View) -> None:
+        """Pose the ghost at time t [s] and refresh the panel for the latest simulation."""
+        r = self.preview.result
+        if r is None:
+            if self.preview.error:
+                self.status.content = f"**refused:** {self.preview.error}"
+            return
+        if r is not self._drawn_result:
+            self._drawn_result = r
+            self._show_result(r)
+        stale = r.motion is not view.motion
+        note = " — *edited since*" if stale else ""
+        text = _status_text(r) + note
+        if self.status.content != text and not self.preview.busy:
+            self.status.content = text
+        self._ghost_root.visible = bool(self.show_ghost.value)
+        self.ghost.show(r.Ts_dyn[r.index_at(t)])
+        self.timeline.content = _strip(r, t)
+        self.errors.content = _error_table(self._ctx.robot.segment_names, r.segment_error(t), t)
+
+    def _show_result(self, r: Simulated) -> None:
+        robot = self._ctx.robot
+        for foot, handle in self._paths.items():
+            p = r.Ts_dyn[:, robot.segment_index(foot), :3, 3]
+            handle.points = np.stack([p[:-1], p[1:]], axis=1).astype(np.float32)
+        if r.fell:
+            i = r.index_at(r.fall_time)
+            self._fall.position = r.Ts_dyn[i, 0, :3, 3]
+        self._fall.visible = r.fell
+
+    def ghost_position(self) -> np.ndarray:
+        """The ghost trunk's drawn position (3,) [m] (for tests and the report)."""
+        return np.asarray(self.ghost._frames[0].position, dtype=float)
+
+    def stop(self) -> None:
+        """End the background simulation thread."""
+        self.preview.stop()
+
+
+def _status_text(r: Simulated) -> str:
+    if r.fell:
+        what = f"**fell at {r.fall_time:.2f} s** ({r.fall_reason})"
+    else:
+        what = "**stood** to the end"
+    return f"{what}; mean segment error {1000 * r.mean_error:.1f} mm; simulated in {r.wall_s:.2f} s"
+
+
+def _strip(r: Simulated, t: float) -> str:
+    """A text timeline 0…T: ▲ the playhead, ✕ the fall."""
+    end = float(r.times[-1]) or 1.0
+    cells = ["─"] * STRIP_CELLS
+    if r.fell:
+        cells[min(int(r.fall_time / end * STRIP_CELLS), STRIP_CELLS - 1)] = "✕"
+    cells[min(int(t / end * STRIP_CELLS), STRIP_CELLS - 1)] = "▲"
+    fall = f" fall {r.fall_time:.2f} s" if r.fell else ""
+    return f"`0 {''.join(cells)} {end:.2f} s`{fall}"
+
+
+def _error_table(names, err_m: np.ndarray, t: float) -> str:
+    order = np.argsort(err_m)[::-1][:5]
+    rows = "\n".join(f"| {names[i]} | {1000 * err_m[i]:.1f} |" for i in order)
+    return f"Error at t = {t:.2f} s (largest)\n\n| segment | mm |\n|---|---|\n{rows}"
+
+
+def build(ctx: PanelContext, wake) -> DynamicsPanel:
+    """Add the dynamics panel and the ghost to the shared GUI and scene."""
+    return DynamicsPanel(ctx, wake)

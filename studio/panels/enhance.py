@@ -1,0 +1,119 @@
+"""Enhance panel: the enhancer's settings as a form; *Launch* queues a job in the job store.
+
+The job runs in the store's worker processes, never in the studio; the studio keeps editing.
+"""
+
+from __future__ import annotations
+
+import logging
+import re
+from typing import Any
+
+from engine.errors import EnhanceError, StudioError
+from engine.robot import Robot
+from studio.panels import PanelContext, notify
+
+log = logging.getLogger(__name__)
+
+LIMBS = ("all", "legs", "arms", "head")
+
+
+def parse_indices(text: str, what: str) -> tuple[int, ...] | None:
+    """'' → None (the default set), 'none' → (), '1, 3-5' → (1, 3, 4, 5)."""
+    text = text.strip().lower()
+    if not text:
+        return None
+    if text == "none":
+        return ()
+    out: list[int] = []
+    for part in re.split(r"[,\s]+", text):
+        m = re.fullmatch(r"(\d+)(?:-(\d+))?", part)
+        if m is None:
+            raise EnhanceError(f"{what}: {part!r} is not an index or a range like 2-4")
+        a, b = int(m.group(1)), int(m.group(2) or m.group(1))
+        out.extend(range(a, b + 1))
+    return tuple(out)
+
+
+def free_joints(robot: Robot, limb: str, names: str) -> tuple[str, ...] | None:
+    """Joint names from a limb choice ('all' → None) or, if given, a comma list of names."""
+    listed = tuple(n for n in re.split(r"[,\s]+", names.strip()) if n)
+    if listed:
+        unknown = [n for n in listed if n not in robot.joints.names]
+        if unknown:
+            raise EnhanceError(f"free joints: unknown joint(s) {unknown}")
+        return listed
+    if limb == "all":
+        return None
+    if limb == "head":
+        return tuple(n for n in robot.joints.names if "head" in n or "neck" in n)
+    key = ("hip", "knee", "ankle") if limb == "legs" else ("shoulder", "elbow")
+    return tuple(n for n in robot.joints.names if any(k in n for k in key))
+
+
+def settings_from_form(robot: Robot, form: dict[str, Any]) -> dict[str, Any]:
+    """The enhancer settings dict (EnhanceSettings fields) the form's values ask for."""
+    out: dict[str, Any] = {
+        "method": str(form["method"]),
+        "max_iter": int(form["max_iter"]),
+        "time_limit": float(form["time_limit"]) if float(form["time_limit"]) > 0 else None,
+        "free_keyframes": parse_indices(form["free_keyframes"], "free keyframes"),
+        "free_joints": free_joints(robot, form["limb"], form["joints"]),
+        "free_intervals": parse_indices(form["free_intervals"], "free intervals"),
+        "export_aware": bool(form["export_aware"]),
+        "weights": {
+            "position": 1.0,
+            "orientation": 0.1,
+            "groups": {
+                "feet": [float(form["feet_weight"]), 0.1 * float(form["feet_weight"])],
+                "head": [float(form["head_weight"]), 0.1 * float(form["head_weight"])],
+            },
+        },
+    }
+    if out["export_aware"]:
+        out["export_format"] = "hth-csv"
+        out["fd_step_theta"] = 0.0175  # one degree: the board stores whole degrees
+    return {k: (list(v) if isinstance(v, tuple) else v) for k, v in out.items()}
+
+
+class EnhancePanel:
+    """The *Enhance* folder: method, masks, weights, budget, export-aware, *Launch*."""
+
+    def __init__(self, ctx: PanelContext, jobs, on_launched) -> None:
+        self._ctx, self._jobs, self._on_launched = ctx, jobs, on_launched
+        gui = ctx.server.gui
+        with gui.add_folder("Enhance", expand_by_default=False):
+            self.method = gui.add_dropdown("Method", ("lm", "nlcg"), initial_value="lm")
+            self.max_iter = gui.add_number("Max iterations", 20, min=0, max=500, step=1)
+            self.time_limit = gui.add_number("Time limit (s)", 0.0, min=0.0, step=1.0)
+            self.free_keyframes = gui.add_text("Free keyframes", "", hint="'' inner, '1,3-4'")
+            self.limb = gui.add_dropdown("Free limbs", LIMBS, initial_value="all")
+            self.joints = gui.add_text("Free joints", "", hint="names, comma-separated")
+            self.free_intervals = gui.add_text("Free intervals", "", hint="'' all, 'none'")
+            self.feet_weight = gui.add_number("Feet weight", 1.0, min=0.0, step=0.1)
+            self.head_weight = gui.add_number("Head weight", 1.0, min=0.0, step=0.1)
+            self.export_aware = gui.add_checkbox("Export-aware (hth-csv)", False)
+            self.launch = gui.add_button("Launch job")
+        self.launch.on_click(lambda e: self.launch_job(e.client))
+
+    def form(self) -> dict[str, Any]:
+        """The form's current values."""
+        names = ("method", "max_iter", "time_limit", "free_keyframes", "limb", "joints")
+        names += ("free_intervals", "feet_weight", "head_weight", "export_aware")
+        return {n: getattr(self, n).value for n in names}
+
+    def launch_job(self, client=None) -> int | None:
+        """Queue an enhancement of the current motion; returns the job id (None if refused)."""
+        try:
+            settings = settings_from_form(self._ctx.robot, self.form())
+            job = self._jobs.submit(self._ctx.session.motion, settings)
+        except (StudioError, ValueError) as e:
+            log.info("job refused: %s", e)
+            notify(self._ctx.server, client, "Job not queued", str(e), color="red")
+            return None
+        notify(self._ctx.server, client, "Job queued", f"job {job.id}: {job.name}")
+        self._on_launched(job.id)
+        return job.id
+
+    def show(self, view) -> None:
+        """Nothing to reflect per edit."""

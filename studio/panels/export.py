@@ -1,0 +1,91 @@
+"""Export panel: download the document as HTH CSV, HTH3 .RCB or native JSON, with the
+quantisation's timing and angle errors shown before the download."""
+
+from __future__ import annotations
+
+import logging
+import tempfile
+from pathlib import Path
+
+from engine.errors import StudioError
+from engine.motion import Motion
+from studio.panels import PanelContext, notify
+from studio.session import View
+
+log = logging.getLogger(__name__)
+
+FORMATS = ("hth-csv", "rcb3", "json")
+SUFFIX = {"hth-csv": ".csv", "rcb3": ".RCB", "json": ".json"}
+
+
+def export_bytes(robot, motion: Motion, fmt: str) -> bytes:
+    """The file ``motion`` exports to in ``fmt`` (board formats through engine.formats)."""
+    if fmt == "json":
+        from studio import documents
+
+        return documents.dump(motion)
+    from engine.formats.khr1.exchange import export_motion
+
+    with tempfile.TemporaryDirectory(prefix="gaitstudio-export-") as tmp:
+        path = Path(tmp) / f"motion{SUFFIX[fmt]}"
+        files, _ = export_motion(motion, robot, fmt, path)
+        return files[0].read_bytes()
+
+
+def error_text(robot, motion: Motion, fmt: str) -> str:
+    """Markdown: what quantisation to ``fmt`` does to the motion (worst timing/angle error)."""
+    if fmt == "json":
+        return "native JSON: exact (no quantisation)"
+    from engine.formats.khr1 import quantise_motion
+
+    played, report = quantise_motion(motion, robot, fmt)
+    s = report.summary()
+    worst = max(s["keyframes"], key=lambda k: abs(k["tau_error_s"]), default=None)
+    at = f" (keyframe {worst['keyframe']})" if worst else ""
+    return (
+        f"**{fmt}** ({report.profile} profile): worst timing error "
+        f"{1000 * report.max_tau_error_s:.1f} ms{at}; duration {motion.duration:.3f} s → "
+        f"{played.duration:.3f} s; worst angle error {report.max_angle_error_deg:.3f}°"
+    )
+
+
+class ExportPanel:
+    """The *Export* folder: format, the error report, *Download*."""
+
+    def __init__(self, ctx: PanelContext) -> None:
+        self._ctx = ctx
+        gui = ctx.server.gui
+        with gui.add_folder("Export", expand_by_default=False):
+            self.format = gui.add_dropdown("Format", FORMATS, initial_value="hth-csv")
+            self.report = gui.add_markdown("")
+            self.download = gui.add_button("Download export")
+        self._shown: tuple[Motion, str] | None = None
+        self.format.on_update(lambda e: self._update(self._ctx.session.motion))
+        self.download.on_click(lambda e: self.send(e.client))
+
+    def show(self, view: View) -> None:
+        """Recompute the error report for a changed document."""
+        self._update(view.motion)
+
+    def _update(self, motion: Motion) -> None:
+        fmt = str(self.format.value)
+        if self._shown == (motion, fmt):
+            return
+        self._shown = (motion, fmt)
+        try:
+            self.report.content = error_text(self._ctx.robot, motion, fmt)
+        except StudioError as e:
+            self.report.content = f"**cannot export:** {e}"
+
+    def send(self, client) -> None:
+        """Send the exported file to ``client`` as a download (a notice if it cannot be)."""
+        if client is None:
+            return
+        motion, fmt = self._ctx.session.motion, str(self.format.value)
+        try:
+            data = export_bytes(self._ctx.robot, motion, fmt)
+        except StudioError as e:
+            notify(self._ctx.server, client, "Not exported", str(e), color="red")
+            return
+        name = (motion.name or "motion").replace("/", "_") + SUFFIX[fmt]
+        client.send_file_download(name, data, save_immediately=True)

@@ -1,0 +1,158 @@
+"""Jobs panel: the jobs with their state, the selected job's live χ plot (uPlot, log axis),
+progress, gradient norm and simulations/s, *Cancel* and the HTML report download.
+
+The plot lives in the shared GUI, so a reloaded page or a new tab is sent its full data at once.
+"""
+
+from __future__ import annotations
+
+import logging
+import threading
+
+import numpy as np
+import viser
+import viser.uplot as uplot
+
+from engine.errors import StudioError
+from studio.jobs_view import JobRecord, JobsView
+from studio.panels import PanelContext, notify
+
+log = logging.getLogger(__name__)
+
+NONE = "(no jobs)"
+
+
+def job_label(rec: JobRecord) -> str:
+    """'#3 running · it 2 · χ 0.0123' for the job list."""
+    j, n = rec.job, len(rec.history)
+    chi = f" · χ {j.best_chi:.4g}" if j.best_chi is not None else ""
+    return f"#{j.id} {j.state} · it {max(n - 1, 0)}{chi}"
+
+
+def plot_data(history: list[dict]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(iteration, χ, ‖∇χ‖) arrays of a history (non-finite χ: NaN, a gap in the plot)."""
+    it = np.array([h["iteration"] for h in history], dtype=float)
+    chi = np.array([np.nan if h["chi"] is None else h["chi"] for h in history], dtype=float)
+    grad = np.array([h["grad_norm"] or np.nan for h in history], dtype=float)
+    return it, chi, grad
+
+
+class JobsPanel:
+    """The *Jobs* folder: which job is shown follows the last launched one or the list."""
+
+    def __init__(self, ctx: PanelContext, jobs: JobsView) -> None:
+        self._ctx, self._jobs = ctx, jobs
+        self._lock = threading.RLock()
+        self.selected: int | None = None
+        gui = ctx.server.gui
+        with gui.add_folder("Jobs"):
+            self.list = gui.add_dropdown("Job", (NONE,), initial_value=NONE)
+            self.progress = gui.add_progress_bar(0.0, animated=False)
+            self.status = gui.add_markdown("")
+            self.plot = gui.add_uplot(
+                data=(np.zeros(0), np.zeros(0), np.zeros(0)),
+                series=(
+                    uplot.Series(label="iteration"),
+                    uplot.Series(label="χ", stroke="#1f6fd0", width=2, scale="y"),
+                    uplot.Series(label="‖∇χ‖", stroke="#d07a1f", width=1, scale="g"),
+                ),
+                scales={
+                    "x": uplot.Scale(time=False, auto=True),
+                    "y": uplot.Scale(distr=3),
+                    "g": uplot.Scale(distr=3),
+                },
+                axes=(uplot.Axis(label="iteration"), uplot.Axis(label="χ", scale="y")),
+                title="χ per iteration",
+                aspect=1.6,
+            )
+            self.cancel = gui.add_button("Cancel job", color="red")
+            self.report = gui.add_button("Download report")
+        self.list.on_update(lambda e: self._picked())
+        self.cancel.on_click(lambda e: self.cancel_selected(e.client))
+        self.report.on_click(lambda e: self._report(e.client))
+        ids = jobs.ids()
+        self.selected = ids[0] if ids else None
+        self.refresh()
+
+    def select(self, job_id: int) -> None:
+        """Show job ``job_id``."""
+        with self._lock:
+            self.selected = job_id
+        self.refresh()
+
+    def _picked(self) -> None:
+        value = self.list.value
+        if value.startswith("#"):
+            job_id = int(value[1:].split()[0])
+            if job_id != self.selected:
+                self.select(job_id)
+
+    def cancel_selected(self, client=None) -> None:
+        """Cancel the shown job (a notice if it cannot be)."""
+        if self.selected is None:
+            return
+        try:
+            self._jobs.cancel(self.selected)
+        except StudioError as e:
+            notify(self._ctx.server, client, "Not cancelled", str(e), color="red")
+
+    def refresh(self, job_id: int | None = None) -> None:
+        """Redraw the list and, if it is the shown job (or None), its plot and status."""
+        with self._lock:
+            recs = [r for i in self._jobs.ids() if (r := self._jobs.record(i)) is not None]
+            labels = tuple(job_label(r) for r in recs) or (NONE,)
+            shown = next((r for r in recs if r.job.id == self.selected), None)
+            with self._ctx.server.atomic():
+                if tuple(self.list.options) != labels:
+                    self.list.options = labels
+                current = job_label(shown) if shown else NONE
+                if self.list.value != current:
+                    self.list.value = current
+                if shown is not None and (job_id is None or job_id == shown.job.id):
+                    self._show(shown)
+
+    def _show(self, rec: JobRecord) -> None:
+        j, h = rec.job, rec.history
+        self.plot.data = plot_data(h)
+        budget = max(int(j.settings.get("max_iter") or 1), 1)
+        done = max(len(h) - 1, 0)
+        terminal = j.state.terminal
+        self.progress.value = 100.0 if terminal else min(100.0 * done / budget, 100.0)
+        self.progress.animated = str(j.state) == "running"
+        last = h[-1] if h else None
+        lines = [f"**job {j.id}** {j.state} — attempt {j.attempts}/{j.max_attempts}"]
+        if rec.requeued:
+            lines.append(f"re-queued {rec.requeued}× (a worker died); resumed from its best")
+        if last is not None:
+            rate = last["simulations"] / last["wall_time"] if last["wall_time"] else 0.0
+            chi = "fell" if last["chi"] is None else f"{last['chi']:.5g}"
+            lines.append(
+                f"iteration {last['iteration']}/{budget} · χ {chi} · ‖∇χ‖ "
+                f"{last['grad_norm']:.3g} · {rate:.0f} sims/s"
+            )
+        lines.append(f"χ points: {len(h)}")
+        if j.error:
+            lines.append(f"*{j.error}*")
+        self.cancel.disabled = terminal
+        self.status.content = "  \n".join(lines)
+
+    def _report(self, client: viser.ClientHandle | None) -> None:
+        job_id = self.selected
+        if job_id is None or client is None:
+            return
+        notify(self._ctx.server, client, "Report", f"writing the report of job {job_id}…")
+
+        def work() -> None:  # simulations: off the GUI's threads
+            from studio.report import job_report_html
+
+            try:
+                html = job_report_html(self._jobs.store, job_id)
+            except StudioError as e:
+                notify(self._ctx.server, client, "No report", str(e), color="red")
+                return
+            client.send_file_download(f"job-{job_id}-report.html", html.encode("utf-8"))
+
+        threading.Thread(target=work, name="studio-report", daemon=True).start()
+
+    def show(self, view) -> None:
+        """Nothing per document change."""
