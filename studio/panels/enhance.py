@@ -61,6 +61,7 @@ def settings_from_form(robot: Robot, form: dict[str, Any]) -> dict[str, Any]:
         "free_joints": free_joints(robot, form["limb"], form["joints"]),
         "free_intervals": parse_indices(form["free_intervals"], "free intervals"),
         "export_aware": bool(form["export_aware"]),
+        "ftol": float(form["ftol"]),
         "weights": {
             "position": 1.0,
             "orientation": 0.1,
@@ -93,13 +94,16 @@ class EnhancePanel:
             self.feet_weight = gui.add_number("Feet weight", 1.0, min=0.0, step=0.1)
             self.head_weight = gui.add_number("Head weight", 1.0, min=0.0, step=0.1)
             self.export_aware = gui.add_checkbox("Export-aware (hth-csv)", False)
+            self.ftol = gui.add_number(
+                "Stop below rel. gain", 1e-4, min=0.0, step=1e-4, hint="ftol: 0 uses the budget"
+            )
             self.launch = gui.add_button("Launch job")
         self.launch.on_click(lambda e: self.launch_job(e.client))
 
     def form(self) -> dict[str, Any]:
         """The form's current values."""
         names = ("method", "max_iter", "time_limit", "free_keyframes", "limb", "joints")
-        names += ("free_intervals", "feet_weight", "head_weight", "export_aware")
+        names += ("free_intervals", "feet_weight", "head_weight", "export_aware", "ftol")
         return {n: getattr(self, n).value for n in names}
 
     def launch_job(self, client=None) -> int | None:

@@ -150,7 +150,9 @@ class JobsPanel:
             except StudioError as e:
                 notify(self._ctx.server, client, "No report", str(e), color="red")
                 return
-            client.send_file_download(f"job-{job_id}-report.html", html.encode("utf-8"))
+            client.send_file_download(
+                f"job-{job_id}-report.html", html.encode("utf-8"), save_immediately=True
+            )
 
         threading.Thread(target=work, name="studio-report", daemon=True).start()
 

@@ -1,0 +1,295 @@
+"""Studio part 2 end-to-end in a real Chromium: dynamics preview, enhancer jobs run by real
+`gaitstudio worker` processes on a real job store, live χ, reload, cancel, accept, export, report,
+and a worker SIGKILLed under a browser-launched job.
+
+The motion is short (2 phases, 0.5 s: both arms swung out and back) and the enhancer budgets tiny
+(keyframe 1's angles, 6–8 iterations of ~0.5 s), so the whole file runs in about a minute.
+"""
+
+from __future__ import annotations
+
+import re
+import signal
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from engine.jobs import JobState
+from tests.jobs.procs import arm_motion, kill_started, start_worker
+from tests.studio.test_browser import (
+    ARTIFACTS,
+    CHROMIUM,
+    CHROMIUM_ARGS,
+    click,
+    wait_until,
+)
+
+pytestmark = [
+    pytest.mark.browser,
+    pytest.mark.skipif(not CHROMIUM.exists(), reason="/usr/bin/chromium missing (`make browser`)"),
+]
+
+JOB_FORM = {"Max iterations": "8", "Free keyframes": "1", "Free intervals": "none"}
+
+
+@pytest.fixture(scope="module")
+def data_dir(tmp_path_factory):
+    return tmp_path_factory.mktemp("data")
+
+
+@pytest.fixture(scope="module")
+def studio(data_dir):
+    from engine.robot import load_robot
+    from studio.app import start_studio
+
+    st = start_studio(port=0, motion=arm_motion(load_robot("khr1-21")), data_dir=data_dir)
+    yield st
+    st.stop()
+    kill_started()
+
+
+@pytest.fixture(scope="module")
+def worker(data_dir, studio):
+    """One real worker process (fast heartbeats: a dead one is noticed within ~2 s)."""
+    procs = [start_worker(data_dir)]
+    yield procs
+    kill_started()
+
+
+@pytest.fixture(scope="module")
+def context(tmp_path_factory):
+    sync_api = pytest.importorskip("playwright.sync_api")
+    with sync_api.sync_playwright() as p:
+        ctx = p.chromium.launch_persistent_context(
+            str(tmp_path_factory.mktemp("chromium-profile")),
+            executable_path=str(CHROMIUM),
+            headless=True,
+            args=CHROMIUM_ARGS,
+            viewport={"width": 1400, "height": 1100},
+            accept_downloads=True,
+        )
+        yield ctx
+        ctx.close()
+
+
+def _wait_loaded(page) -> None:
+    page.get_by_text("Dynamics").first.wait_for(timeout=30_000)
+    page.get_by_role("button", name="Simulate", exact=True).wait_for(timeout=30_000)
+
+
+@pytest.fixture(scope="module")
+def page(context, studio):
+    pg = context.new_page()
+    pg.goto(f"http://127.0.0.1:{studio.server.get_port()}/")
+    _wait_loaded(pg)
+    return pg
+
+
+def field(page, label: str):
+    """The input of the GUI control labelled ``label`` (in the label's row)."""
+    lab = page.locator("label").filter(has_text=re.compile(f"^{re.escape(label)}$")).first
+    return lab.locator("xpath=../../..").locator("input:not([type=hidden])").first
+
+
+def open_folder(page, title: str, probe: str) -> None:
+    """Expand a collapsed GUI folder (its title is clicked) until ``probe`` shows."""
+    probe_loc = page.locator("label").filter(has_text=re.compile(f"^{re.escape(probe)}$")).first
+    if not probe_loc.is_visible():
+        page.get_by_text(title, exact=True).first.click()
+        probe_loc.wait_for(state="visible", timeout=5_000)
+
+
+def fill(page, label: str, value: str) -> None:
+    box = field(page, label)
+    box.fill(value)
+    box.press("Enter")
+
+
+def launch(page, studio, form: dict[str, str]) -> int:
+    """Fill the Enhance form in the browser, click *Launch job*; the new job's id."""
+    open_folder(page, "Enhance", "Max iterations")
+    for label, value in form.items():
+        fill(page, label, value)
+    enhance = studio.part2.enhance
+    wait_until(
+        lambda: all(_same(getattr(enhance, a).value, v) for a, v in _attrs(form).items()),
+        what="the form values to reach the server",
+    )
+    before = set(studio.part2.jobs.ids())
+    click(page, "Launch job")
+    wait_until(lambda: set(studio.part2.jobs.ids()) - before, what="a queued job")
+    (job_id,) = set(studio.part2.jobs.ids()) - before
+    wait_until(lambda: studio.part2.jobs_panel.selected == job_id, what="the new job shown")
+    return job_id
+
+
+def _attrs(form: dict[str, str]) -> dict[str, str]:
+    names = {"Max iterations": "max_iter", "Free keyframes": "free_keyframes"}
+    names |= {"Free intervals": "free_intervals", "Stop below rel. gain": "ftol"}
+    return {names[label]: value for label, value in form.items()}
+
+
+def _same(server_value, typed: str) -> bool:
+    if isinstance(server_value, str):
+        return server_value == typed
+    return abs(float(server_value) - float(typed)) < 1e-12
+
+
+def status_text(page) -> str:
+    return page.locator("body").inner_text()
+
+
+def chi_points(page) -> int:
+    m = re.search(r"χ points: (\d+)", status_text(page))
+    return int(m.group(1)) if m else -1
+
+
+def store_chis(studio, job_id: int) -> list[float]:
+    return [h.chi for h in studio.part2.jobs.store.history(job_id)]
+
+
+def plot_chis(studio) -> list[float]:
+    return [float(v) for v in studio.part2.jobs_panel.plot.data[1]]
+
+
+def shot(page, name: str) -> None:
+    ARTIFACTS.mkdir(exist_ok=True)
+    time.sleep(0.4)  # let the browser render the last frame
+    page.screenshot(path=str(ARTIFACTS / name))
+    assert (ARTIFACTS / name).stat().st_size > 10_000
+
+
+def test_dynamics_preview_ghost_moves(page, studio):
+    dyn = studio.part2.dynamics
+    click(page, "Simulate")
+    page.get_by_text(re.compile("simulated in")).first.wait_for(timeout=60_000)
+    r = dyn.preview.result
+    assert r is not None and r.motion is studio.session.motion and not r.fell
+    from engine.dynamics import DynamicModel
+    from studio.preview import simulate_motion
+
+    again = simulate_motion(studio.robot, DynamicModel(studio.robot), studio.session.motion)
+    np.testing.assert_allclose(r.Ts_dyn, again.Ts_dyn, atol=1e-12)  # the engine's simulation
+    click(page, "Play")
+    seen = []
+    deadline = time.monotonic() + 5.0
+    while time.monotonic() < deadline and len(seen) < 6:
+        t = studio.playback.time_s()
+        if t is not None:
+            seen.append((t, dyn.ghost_position().copy()))
+        time.sleep(0.1)
+    shot(page, "studio-dynamics.png")
+    click(page, "Pause")
+    assert len({round(t, 3) for t, _ in seen}) >= 3
+    # the ghost is drawn at the playhead: each drawn position is one of the simulated ones
+    trunk = r.Ts_dyn[:, 0, :3, 3]
+    for _, p in seen:
+        assert np.min(np.linalg.norm(trunk - p, axis=1)) < 1e-6
+    spread = np.ptp(np.array([p for _, p in seen]), axis=0).max()
+    assert spread > 1e-4, "the ghost did not move"
+    assert "Error at t" in status_text(page)
+
+
+def test_launched_job_streams_chi_and_reload_shows_full_history(page, studio, worker, context):
+    job_id = launch(page, studio, {**JOB_FORM, "Stop below rel. gain": "0"})
+    jobs = studio.part2.jobs
+    wait_until(lambda: chi_points(page) >= 3, timeout_s=90, what="three χ points in the browser")
+    assert jobs.store.get(job_id).state == JobState.RUNNING  # seen while it runs
+    n_running = chi_points(page)
+    # reload mid-job: the new page shows the full history so far
+    page.reload()
+    _wait_loaded(page)
+    open_folder(page, "Jobs", "Job")
+    wait_until(lambda: chi_points(page) >= n_running, what="the history after the reload")
+    assert page.locator(".uplot").first.is_visible()
+    shot(page, "studio-jobs-running.png")
+    wait_until(lambda: jobs.store.get(job_id).state.terminal, timeout_s=90, what="the job's end")
+    job = jobs.store.get(job_id)
+    assert job.state == JobState.SUCCEEDED, job.error
+    wait_until(lambda: plot_chis(studio) == store_chis(studio, job_id), what="plot = store")
+    assert len(store_chis(studio, job_id)) >= 3
+    wait_until(lambda: chi_points(page) == len(store_chis(studio, job_id)), what="final count")
+    assert f"job {job_id} succeeded" in status_text(page)
+
+
+def test_cancel_a_second_job(page, studio, worker):
+    first = studio.part2.jobs_panel.selected
+    job_id = launch(page, studio, {**JOB_FORM, "Max iterations": "60"})
+    store = studio.part2.jobs.store
+    wait_until(lambda: len(store.history(job_id)) >= 2, timeout_s=90, what="the job running")
+    click(page, "Cancel job")
+    wait_until(lambda: store.get(job_id).state == JobState.CANCELLED, timeout_s=60, what="cancel")
+    wait_until(lambda: f"job {job_id} cancelled" in status_text(page), what="cancelled shown")
+    assert len(store.history(job_id)) < 60
+    # show the finished first job again, from the browser's list
+    page.locator("label", has_text=re.compile("^Job$")).click()
+    page.get_by_role("option", name=re.compile(rf"^#{first} ")).click()
+    wait_until(lambda: studio.part2.jobs_panel.selected == first, what="the first job shown")
+
+
+def test_accept_then_export_hth_csv_matches(page, studio, tmp_path):
+    from engine.formats.khr1 import quantise_motion
+    from engine.formats.khr1.exchange import import_motion
+
+    s = studio.session
+    job = studio.part2.jobs.store.get(studio.part2.jobs_panel.selected)
+    original = s.motion
+    open_folder(page, "Compare & accept", "Overlay enhanced")
+    page.get_by_text(re.compile(r"τ before → after")).first.wait_for(timeout=10_000)
+    field(page, "Overlay enhanced").check()
+    wait_until(lambda: studio.part2.compare.overlay.value, what="the overlay on")
+    shot(page, "studio-compare.png")
+    click(page, "Accept")
+    wait_until(lambda: s.motion is not original, what="the accepted motion")
+    np.testing.assert_array_equal(s.motion.theta, job.best_motion.theta)
+    np.testing.assert_array_equal(s.motion.tau, job.best_motion.tau)
+    assert not np.array_equal(s.motion.theta, original.theta)
+    accepted = s.motion
+    open_folder(page, "Export", "Format")
+    page.get_by_text(re.compile(r"worst timing error")).first.wait_for(timeout=10_000)
+    with page.expect_download() as download:
+        click(page, "Download export")
+    path = tmp_path / "accepted.csv"
+    path.write_bytes(Path(download.value.path()).read_bytes())
+    back = import_motion(path, studio.robot, "hth-csv")
+    played, _ = quantise_motion(accepted, studio.robot, "hth-csv")
+    np.testing.assert_allclose(back.theta, played.theta, atol=1e-9)
+    np.testing.assert_allclose(back.tau, played.tau, atol=1e-9)
+    assert np.max(np.abs(back.theta - accepted.theta)) <= np.radians(0.5) + 1e-9
+    click(page, "Undo")  # accepting was one undoable edit
+    wait_until(lambda: s.motion is original, what="undo of the accept")
+    click(page, "Redo")
+    wait_until(lambda: s.motion is accepted, what="redo of the accept")
+
+
+def test_report_download(page, studio):
+    job_id = studio.part2.jobs_panel.selected
+    open_folder(page, "Jobs", "Job")
+    with page.expect_download(timeout=60_000) as download:
+        click(page, "Download report")
+    text = Path(download.value.path()).read_text(encoding="utf-8")
+    assert "χ per iteration" in text and "<svg" in text and "after (enhanced)" in text
+    rows = re.findall(r"<tr><td>(\d+)</td>", text)
+    assert [int(r) for r in rows] == [h.iteration for h in studio.part2.jobs.store.history(job_id)]
+
+
+def test_killed_worker_job_is_requeued_then_finished(page, studio, worker, data_dir):
+    s = studio.session
+    document = s.motion
+    job_id = launch(page, studio, {**JOB_FORM, "Max iterations": "6"})
+    store = studio.part2.jobs.store
+    wait_until(lambda: len(store.history(job_id)) >= 2, timeout_s=90, what="the job running")
+    victim = worker.pop()
+    victim.send_signal(signal.SIGKILL)
+    victim.wait()
+    worker.append(start_worker(data_dir))  # the rescuer notices the stale heartbeat
+    page.get_by_text(re.compile("re-queued 1×")).first.wait_for(timeout=60_000)
+    wait_until(lambda: store.get(job_id).state.terminal, timeout_s=120, what="the job's end")
+    job = store.get(job_id)
+    assert job.state == JobState.SUCCEEDED and job.attempts == 2, job.error
+    wait_until(lambda: f"job {job_id} succeeded" in status_text(page), what="succeeded shown")
+    wait_until(lambda: plot_chis(studio) == store_chis(studio, job_id), what="plot = store")
+    assert s.motion is document  # the document is unharmed
+    shot(page, "studio-jobs-requeued.png")
