@@ -29,12 +29,11 @@ def job_label(rec: JobRecord) -> str:
     return f"#{j.id} {j.state} · it {max(n - 1, 0)}{chi}"
 
 
-def plot_data(history: list[dict]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(iteration, χ, ‖∇χ‖) arrays of a history (non-finite χ: NaN, a gap in the plot)."""
+def plot_data(history: list[dict]) -> tuple[np.ndarray, np.ndarray]:
+    """(iteration, χ) arrays of a history (a non-finite χ, a fall, is NaN: a gap)."""
     it = np.array([h["iteration"] for h in history], dtype=float)
     chi = np.array([np.nan if h["chi"] is None else h["chi"] for h in history], dtype=float)
-    grad = np.array([h["grad_norm"] or np.nan for h in history], dtype=float)
-    return it, chi, grad
+    return it, chi
 
 
 class JobsPanel:
@@ -45,26 +44,12 @@ class JobsPanel:
         self._lock = threading.RLock()
         self.selected: int | None = None
         gui = ctx.server.gui
-        with gui.add_folder("Jobs"):
+        with gui.add_folder("Jobs") as folder:
             self.list = gui.add_dropdown("Job", (NONE,), initial_value=NONE)
             self.progress = gui.add_progress_bar(0.0, animated=False)
             self.status = gui.add_markdown("")
-            self.plot = gui.add_uplot(
-                data=(np.zeros(0), np.zeros(0), np.zeros(0)),
-                series=(
-                    uplot.Series(label="iteration"),
-                    uplot.Series(label="χ", stroke="#1f6fd0", width=2, scale="y"),
-                    uplot.Series(label="‖∇χ‖", stroke="#d07a1f", width=1, scale="g"),
-                ),
-                scales={
-                    "x": uplot.Scale(time=False, auto=True),
-                    "y": uplot.Scale(distr=3),
-                    "g": uplot.Scale(distr=3),
-                },
-                axes=(uplot.Axis(label="iteration"), uplot.Axis(label="χ", scale="y")),
-                title="χ per iteration",
-                aspect=1.6,
-            )
+            self._folder = folder
+            self.plot: viser.GuiUplotHandle | None = None  # made with its first data (below)
             self.cancel = gui.add_button("Cancel job", color="red")
             self.report = gui.add_button("Download report")
         self.list.on_update(lambda e: self._picked())
@@ -111,9 +96,39 @@ class JobsPanel:
                 if shown is not None and (job_id is None or job_id == shown.job.id):
                     self._show(shown)
 
+    def plot_values(self) -> tuple[list[float], list[float]]:
+        """The plotted (iterations, χ) as the browser was sent them ([] before any)."""
+        if self.plot is None or not self.plot.visible:
+            return [], []
+        return [float(v) for v in self.plot.data[0]], [float(v) for v in self.plot.data[1]]
+
+    def _plot(self, data: tuple[np.ndarray, np.ndarray]) -> None:
+        """Update the χ plot; it is created with its first points (a uPlot made empty is not
+        redrawn by viser's client when data arrive) and hidden while there are none."""
+        if len(data[0]) == 0:
+            if self.plot is not None:
+                self.plot.visible = False
+            return
+        if self.plot is None:
+            with self._folder:
+                self.plot = self._ctx.server.gui.add_uplot(
+                    data=data,
+                    series=(
+                        uplot.Series(label="iteration"),
+                        uplot.Series(label="χ", stroke="#1f6fd0", width=2),
+                    ),
+                    scales={"x": uplot.Scale(time=False, auto=True), "y": uplot.Scale(distr=3)},
+                    title="χ per iteration (log)",
+                    aspect=1.6,
+                    order=self.status.order + 0.5,
+                )
+            return
+        self.plot.data = data
+        self.plot.visible = True
+
     def _show(self, rec: JobRecord) -> None:
         j, h = rec.job, rec.history
-        self.plot.data = plot_data(h)
+        self._plot(plot_data(h))
         budget = max(int(j.settings.get("max_iter") or 1), 1)
         done = max(len(h) - 1, 0)
         terminal = j.state.terminal

@@ -151,7 +151,7 @@ def store_chis(studio, job_id: int) -> list[float]:
 
 
 def plot_chis(studio) -> list[float]:
-    return [float(v) for v in studio.part2.jobs_panel.plot.data[1]]
+    return studio.part2.jobs_panel.plot_values()[1]
 
 
 def shot(page, name: str) -> None:
@@ -203,7 +203,8 @@ def test_launched_job_streams_chi_and_reload_shows_full_history(page, studio, wo
     _wait_loaded(page)
     open_folder(page, "Jobs", "Job")
     wait_until(lambda: chi_points(page) >= n_running, what="the history after the reload")
-    assert page.locator(".uplot").first.is_visible()
+    assert page.locator(".uplot").first.is_visible()  # the χ plot, made before the reload
+    page.get_by_text("χ per iteration (log)").first.scroll_into_view_if_needed()
     shot(page, "studio-jobs-running.png")
     wait_until(lambda: jobs.store.get(job_id).state.terminal, timeout_s=90, what="the job's end")
     job = jobs.store.get(job_id)
@@ -292,4 +293,5 @@ def test_killed_worker_job_is_requeued_then_finished(page, studio, worker, data_
     wait_until(lambda: f"job {job_id} succeeded" in status_text(page), what="succeeded shown")
     wait_until(lambda: plot_chis(studio) == store_chis(studio, job_id), what="plot = store")
     assert s.motion is document  # the document is unharmed
+    page.get_by_text("χ per iteration (log)").first.scroll_into_view_if_needed()
     shot(page, "studio-jobs-requeued.png")
