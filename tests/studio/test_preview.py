@@ -1,0 +1,98 @@
+"""The dynamics preview: the engine's simulation beside the reference, off the caller's thread."""
+
+from __future__ import annotations
+
+import threading
+
+import numpy as np
+import pytest
+
+from engine.dynamics import DynamicModel, simulate
+from engine.motion import Motion
+from engine.robot import load_robot
+from studio import world
+from studio.panels.dynamics import _strip
+from studio.preview import SETTLE_S, DynamicsPreview, simulate_motion
+from tests.jobs.procs import arm_motion
+
+
+@pytest.fixture(scope="module")
+def robot():
+    return load_robot("khr1-21")
+
+
+@pytest.fixture(scope="module")
+def model(robot):
+    return DynamicModel(robot)
+
+
+def violent(robot) -> Motion:
+    """Every joint to its far limit in 0.1 s: the robot falls."""
+    home = robot.joints.home
+    far = np.where(
+        robot.joints.upper - home > home - robot.joints.lower, robot.joints.upper, robot.joints.lower
+    )
+    theta = np.array([home, far, far])
+    return Motion(robot.name, robot.joints.names, theta, [0.1, 0.9], ("left_foot",) * 2)
+
+
+def test_simulated_poses_are_the_engines_on_the_reference_grid(robot, model):
+    m = arm_motion(robot)
+    r = simulate_motion(robot, model, m, version=7)
+    times = model.sample_times(m.duration + SETTLE_S)
+    direct = simulate(model, m, times)
+    np.testing.assert_array_equal(r.times, direct.times)
+    ref = world.reference_poses(robot, m, np.minimum(times, m.duration))
+    np.testing.assert_allclose(r.Ts_ref, ref, atol=1e-12)
+    # the studio's reference frame and the engine's start in the same place: no shift
+    np.testing.assert_allclose(r.Ts_dyn, direct.Ts_world_segment[0], atol=1e-9)
+    assert r.version == 7 and not r.fell and r.fall_time is None
+    assert r.segment_error(0.0).max() < 1e-3  # at rest in keyframe 0 [m]
+    assert r.segment_error(0.25).max() > r.segment_error(0.0).max()  # the arms lag the servos
+
+
+def test_a_fall_is_reported_with_its_time_and_marked_on_the_strip(robot, model):
+    r = simulate_motion(robot, model, violent(robot))
+    direct = simulate(model, violent(robot), r.times)
+    assert r.fell and r.fall_time == pytest.approx(float(direct.fall_time[0]))
+    assert r.fall_reason == direct.fall_reason[0] != ""
+    strip = _strip(r, 0.0)
+    cell = strip.index("✕") - strip.index("▲")
+    assert cell == int(r.fall_time / r.times[-1] * 40)
+    assert f"fall {r.fall_time:.2f} s" in strip
+
+
+def test_requests_coalesce_and_run_off_the_callers_thread(robot):
+    done = threading.Event()
+    threads = []
+
+    def on_done():
+        threads.append(threading.current_thread().name)
+        done.set()
+
+    preview = DynamicsPreview(robot, on_done)
+    try:
+        m = arm_motion(robot)
+        for v in (1, 2, 3):  # debounced: only the last one is simulated
+            preview.request(v, m, delay_s=0.3)
+        r = preview.wait(3, timeout_s=60)
+        assert r is not None and r.version == 3 and r.motion is m
+        assert threads == ["studio-dynamics"]
+        assert not preview.busy
+    finally:
+        preview.stop()
+
+
+def test_a_motion_for_another_robot_is_refused_with_the_reason(robot):
+    preview = DynamicsPreview(robot, lambda: None)
+    try:
+        m = arm_motion(robot)
+        bad = Motion("khr1-17", m.joints, m.theta, m.tau, m.support)
+        preview.request(1, bad)
+        for _ in range(200):
+            if preview.error:
+                break
+            threading.Event().wait(0.05)
+        assert "khr1-17" in preview.error and preview.result is None
+    finally:
+        preview.stop()
