@@ -28,10 +28,8 @@ def model(robot):
 
 def violent(robot) -> Motion:
     """Every joint to its far limit in 0.1 s: the robot falls."""
-    home = robot.joints.home
-    far = np.where(
-        robot.joints.upper - home > home - robot.joints.lower, robot.joints.upper, robot.joints.lower
-    )
+    home, lo, hi = robot.joints.home, robot.joints.lower, robot.joints.upper
+    far = np.where(hi - home > home - lo, hi, lo)
     theta = np.array([home, far, far])
     return Motion(robot.name, robot.joints.names, theta, [0.1, 0.9], ("left_foot",) * 2)
 
