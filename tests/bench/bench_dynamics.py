@@ -56,22 +56,23 @@ def gradient_probes(motion: Motion, d_theta: float = 0.01, d_tau: float = 0.01) 
     return probes
 
 
-def raw_rollout(model: DynamicModel, motions: list[Motion], nstep: int) -> float:
-    """Seconds for one native batched rollout of ``motions`` over ``nstep`` steps."""
+def raw_rollout(model: DynamicModel, motions: list[Motion], nstep: int) -> tuple[float, float]:
+    """Wall and CPU seconds of one native batched rollout of ``motions`` over ``nstep`` steps."""
     batch = Batch(model.mj_model, len(motions), 0)
     rows = np.stack([model.initial_state(m) for m in motions])
     ctrl = np.stack([model.controls(m, nstep) for m in motions])
     batch.state[:] = rows
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     batch.rollout(nstep, ctrl, record=("qpos",))
-    return time.perf_counter() - t0
+    return time.perf_counter() - t0, time.process_time() - c0
 
 
-def engine_run(model, motions, ref) -> tuple[float, int, np.ndarray, np.ndarray]:
-    """Seconds, physics steps, χ and falls of ``simulate_norm`` over ``motions``."""
-    t0 = time.perf_counter()
+def engine_run(model, motions, ref) -> tuple[float, float, int, np.ndarray, np.ndarray]:
+    """Wall and CPU seconds, physics steps, χ and falls of ``simulate_norm`` over ``motions``."""
+    t0, c0 = time.perf_counter(), time.process_time()
     ev = simulate_norm(model, motions, ref)
-    return time.perf_counter() - t0, int(ev.steps.sum()), ev.chi, ev.fell
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+    return wall, cpu, int(ev.steps.sum()), ev.chi, ev.fell
 
 
 def main(results_dir: Path) -> None:
@@ -83,11 +84,14 @@ def main(results_dir: Path) -> None:
     ref = kinematic_reference(robot, step, times, model.initial_trunk_pose(step))
     motions = variants(step, N_VARIANTS)
     nstep = int(model.steps_of(times)[-1]) + 1
-    raw_t, eng_t = [], []
+    raw_t, eng_t, raw_c, eng_c = [], [], [], []
     for _ in range(REPEATS):
-        raw_t.append(raw_rollout(model, motions, nstep))
-        t, eng_steps, chi, fell = engine_run(model, motions, ref)
-        eng_t.append(t)
+        wall, cpu = raw_rollout(model, motions, nstep)
+        raw_t.append(wall)
+        raw_c.append(cpu)
+        wall, cpu, eng_steps, chi, fell = engine_run(model, motions, ref)
+        eng_t.append(wall)
+        eng_c.append(cpu)
     raw_sps = N_VARIANTS * nstep / min(raw_t)
     eng_sps = eng_steps / min(eng_t)
     grad = _gradient(model, step, ref)
@@ -105,7 +109,9 @@ def main(results_dir: Path) -> None:
         "ratio_median_of_pairs": float(
             np.median(np.array(raw_t) * eng_steps / N_VARIANTS / nstep / np.array(eng_t))
         ),
+        "ratio_cpu": min(raw_c) * eng_steps / (N_VARIANTS * nstep) / min(eng_c),
         "ratio_goal": 0.9,
+        "load_average_1min": os.getloadavg()[0],
         "engine_fell": int(np.sum(fell)),
         "engine_chi_median": float(np.median(chi)),
         **grad,
@@ -153,6 +159,8 @@ def _write(results_dir: Path, r: dict) -> None:
         f"| engine, {r['variants']} variants incl. χ [steps/s] | {r['engine_steps_per_s']:.0f} |",
         f"| ratio engine / raw (goal ≥ 0.9), best of each | {r['ratio']:.3f} |",
         f"| ratio, median of back-to-back pairs | {r['ratio_median_of_pairs']:.3f} |",
+        f"| ratio of CPU time per step (all threads), best of each | {r['ratio_cpu']:.3f} |",
+        f"| machine load average (1 min) at the end | {r['load_average_1min']:.1f} |",
         f"| gradient ({r['gradient_simulations']} sims) steps, full | {r['gradient_steps_full']} |",
         f"| gradient steps with prefix reuse | {r['gradient_steps_prefix']} |",
         f"| prefix / full steps | {r['gradient_steps_ratio']:.3f} |",
