@@ -186,9 +186,12 @@ def test_bad_input_is_refused_with_clear_errors(robot, model):
         FallCriteria(max_tilt_deg=-1)
 
 
-def test_a_diverging_simulation_is_reported_as_a_fall_not_an_exception(robot):
+def test_a_diverging_simulation_is_reported_as_a_fall_not_an_exception(
+    robot, tmp_path, monkeypatch
+):
     import copy
 
+    monkeypatch.chdir(tmp_path)  # MuJoCo logs its warning to ./MUJOCO_LOG.TXT
     stiff = copy.copy(robot.mj_model)  # absurd servo gains, no torque limit, no damping
     stiff.actuator_gainprm[:, 0] *= 1e6
     stiff.actuator_biasprm[:, 1] *= 1e6
