@@ -68,13 +68,13 @@ def _prepare(model, ms, M, prefix: Nominal | None):
     """Initial rows, start steps, trunk heights, controls and copy flags of one chunk."""
     ctrl = np.empty((len(ms), M, model.mj_model.nu))
     for i, m in enumerate(ms):
+        model.check_motion(m)
         ctrl[i] = model.controls(m, M)
     rows = np.empty((len(ms), model.nstate))
     start = np.zeros(len(ms), np.int64)
     h0 = np.empty(len(ms))
     copy = np.zeros(len(ms), bool)
     for i, m in enumerate(ms):
-        model.check_motion(m)
         p = prefix_mod.plan(model, prefix, m, ctrl[i]) if prefix is not None else None
         if p is not None and (p.copy or p.step > 0):
             copy[i], start[i], h0[i] = p.copy, p.step, prefix.trunk_height0

@@ -168,6 +168,9 @@ def test_bad_input_is_refused_with_clear_errors(robot, model):
         simulate(model, [])
     with pytest.raises(MotionError, match="for robot 'khr1'"):
         simulate(model, dataclasses.replace(good, robot="khr1"))
+    short = Motion(robot.name, good.joints[:-1], good.theta[:, :-1], good.tau, good.support)
+    with pytest.raises(MotionError, match="joints"):
+        simulate(model, short)
     wrong = dataclasses.replace(good, joints=tuple(reversed(good.joints)))
     with pytest.raises(MotionError, match="joints"):
         simulate(model, wrong)
