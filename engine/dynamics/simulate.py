@@ -50,6 +50,15 @@ class Evaluation:
     final_Ts_world_segment: np.ndarray
     steps: np.ndarray
 
+    def __post_init__(self) -> None:
+        b = self.chi.shape[0]
+        if self.fell.shape != (b,) or self.fall_time.shape != (b,) or len(self.fall_reason) != b:
+            raise ValueError(f"Evaluation: per-simulation arrays must be ({b},)")
+        for a in (self.chi, self.fell, self.fall_time, self.final_Ts_world_segment, self.steps):
+            a.setflags(write=False)
+        if self.residuals is not None:
+            self.residuals.setflags(write=False)
+
 
 def _as_list(motions: Motion | Sequence[Motion]) -> list[Motion]:
     out = [motions] if isinstance(motions, Motion) else list(motions)
