@@ -50,7 +50,7 @@ class SimSettings:
         falls: the fall criteria.
     """
 
-    sample_dt: float = 0.01
+    sample_dt: float = 0.02
     block_steps: int = 50
     chunk: int = 64
     nthread: int = 0

@@ -110,12 +110,13 @@ def test_recorded_poses_are_mujocos(robot, model):
     data = mujoco.MjData(robot.mj_model)
     state = model.initial_state(motion)
     mujoco.mj_setState(robot.mj_model, data, state, mujoco.mjtState.mjSTATE_INTEGRATION)
-    ctrl = model.controls(motion, 26)
-    for m in range(25):  # reference: 25 single steps (a test, not the engine)
+    k = 3  # the fourth sample
+    n = int(model.steps_of(r.times)[k])
+    ctrl = model.controls(motion, n)
+    for m in range(n):  # reference: n single steps (a test, not the engine)
         data.ctrl[:] = ctrl[m]
         mujoco.mj_step(robot.mj_model, data)
     mujoco.mj_kinematics(robot.mj_model, data)
-    k = int(np.argmin(np.abs(r.times - 25 * model.timestep)))
     np.testing.assert_allclose(r.positions[0, k], data.xpos[robot.mj_body_ids], atol=1e-12)
     T = r.Ts_world_segment[0, k]
     np.testing.assert_allclose(
