@@ -89,17 +89,23 @@ class DynamicModel:
 
     def initial_trunk_height(self, motion: Motion) -> float:
         """Height of the trunk origin at rest in keyframe 0 [m] (the fall criterion's base)."""
-        return float(self.initial_state(motion)[1 + 2])  # state row: time, then qpos
+        return float(self.cached_initial_state(motion)[1 + 2])  # state row: time, then qpos
 
     def initial_state(self, motion: Motion) -> np.ndarray:
         """The state row (nstate,) of the robot at rest in keyframe 0, soles on the floor."""
         self.check_motion(motion)
+        return self.cached_initial_state(motion).copy()
+
+    def cached_initial_state(self, motion: Motion) -> np.ndarray:
+        """``initial_state`` without the checks, read-only, cached by keyframe 0 and support."""
         key = (motion.theta[0].tobytes(), motion.support[0])
         if key not in self._initial:
             if len(self._initial) > 64:
                 self._initial.clear()
-            self._initial[key] = self._initial_row(motion)
-        return self._initial[key].copy()
+            row = self._initial_row(motion)
+            row.setflags(write=False)
+            self._initial[key] = row
+        return self._initial[key]
 
     def _initial_row(self, motion: Motion) -> np.ndarray:
         T = self.initial_trunk_pose(motion)
@@ -115,9 +121,16 @@ class DynamicModel:
     def controls(self, motion: Motion, nstep: int) -> np.ndarray:
         """Servo targets (nstep, nu) [rad] for physics steps 0…nstep−1, in actuator order."""
         q = interpolate(motion, np.arange(nstep) * self.timestep)  # (nstep, J)
+        if self._identity_actuators:
+            return q
         ctrl = np.empty((nstep, self.mj_model.nu))
         ctrl[:, self.robot.mj_actuator_ids] = q
         return ctrl
+
+    @cached_property
+    def _identity_actuators(self) -> bool:
+        ids = self.robot.mj_actuator_ids
+        return self.mj_model.nu == len(ids) and np.array_equal(ids, np.arange(len(ids)))
 
     def steps_of(self, times: np.ndarray) -> np.ndarray:
         """Physics step index (N,) of each sample time (N,) [s]; they must lie on the step grid."""

@@ -90,7 +90,7 @@ def _prepare(model, ms, M, prefix: Nominal | None):
             if p.row is not None:
                 rows[i] = p.row
             continue
-        rows[i] = model.initial_state(m)
+        rows[i] = model.cached_initial_state(m)  # the motion was checked above
         h0[i] = model.initial_trunk_height(m)
     return ctrl, rows, start, h0, copy
 
