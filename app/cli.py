@@ -17,6 +17,9 @@ log = logging.getLogger("gaitstudio")
 COMMANDS = [
     "app.commands.models",
     "app.commands.motion",
+    "app.commands.export",
+    "app.commands.import_",
+    "app.commands.upload",
     "app.commands.serve",
     "app.commands.simulate",
 ]
