@@ -20,11 +20,12 @@ import numpy as np
 
 log = logging.getLogger(__name__)
 
+REPEATS = 3
+
 
 def _config() -> tuple[list[float], int, float | None]:
-    lengths = [
-        float(v) / 100 for v in os.environ.get("BENCH_ENHANCE_LENGTHS", "2.5,3,4,5").split(",")
-    ]
+    text = os.environ.get("BENCH_ENHANCE_LENGTHS", "2.5,3,4,5")
+    lengths = [float(v) / 100 for v in text.split(",") if v.strip()]  # "" runs the ratios only
     max_iter = int(os.environ.get("BENCH_ENHANCE_MAX_ITER", "10"))
     limit = os.environ.get("BENCH_ENHANCE_TIME_LIMIT")
     return lengths, max_iter, float(limit) if limit else None
@@ -105,28 +106,30 @@ def _gradient_ratios(robot) -> dict:
     sim, ref = make_reference(robot, m, s)
     out = {"free_variables": space.n}
     backend = LocalBackend()
-    for reuse in (False, True):
-        ev = SimulationEvaluator(robot, space, backend, ref, make_weights(robot, s), sim, reuse)
-        p = ev(np.zeros((1, space.n)))[0]
-        steps0, t0 = ev.simulated_steps, time.perf_counter()
-        fd_gradient(ev, space, p, Budget(None))
-        wall = time.perf_counter() - t0
-        out[f"gradient_steps_{'reuse' if reuse else 'full'}"] = ev.simulated_steps - steps0
-        out[f"gradient_wall_s_{'reuse' if reuse else 'full'}"] = wall
-    # raw batched MuJoCo: the same number of full-length simulations, nothing else
     model = backend.model(robot, sim)
     nsteps = int(model.steps_of(ref.times)[-1])
     n = space.n
     ctrl = np.stack([model.controls(m, nsteps)] * n)
-    init = np.stack([model.initial_state(m)] * n)
     spec = mujoco.mjtState.mjSTATE_INTEGRATION
+    phys = _physics(robot, np.stack([model.initial_state(m)] * n), spec)
     datas = [mujoco.MjData(robot.mj_model) for _ in range(os.cpu_count() or 1)]
-    phys = _physics(robot, init, spec)
-    t0 = time.perf_counter()
-    rollout.rollout(robot.mj_model, datas, phys, ctrl)
-    raw_wall = time.perf_counter() - t0
+    walls = {"full": [], "reuse": [], "raw": []}
+    for _ in range(REPEATS):  # alternate, keep the best of each: the cores are shared
+        for reuse in (False, True):
+            key = "reuse" if reuse else "full"
+            ev = SimulationEvaluator(robot, space, backend, ref, make_weights(robot, s), sim, reuse)
+            p = ev(np.zeros((1, space.n)))[0]
+            steps0, t0 = ev.simulated_steps, time.perf_counter()
+            fd_gradient(ev, space, p, Budget(None))
+            walls[key].append(time.perf_counter() - t0)
+            out[f"gradient_steps_{key}"] = ev.simulated_steps - steps0
+        t0 = time.perf_counter()
+        rollout.rollout(robot.mj_model, datas, phys, ctrl)  # raw batched MuJoCo, nothing else
+        walls["raw"].append(time.perf_counter() - t0)
+    out |= {f"wall_s_{k}": min(v) for k, v in walls.items()}
+    raw_wall = out["wall_s_raw"]
     out["raw_steps_per_s"] = n * nsteps / raw_wall
-    out["gradient_steps_per_s"] = out["gradient_steps_full"] / out["gradient_wall_s_full"]
+    out["gradient_steps_per_s"] = out["gradient_steps_full"] / out["wall_s_full"]
     out["ratio_steps_per_s"] = out["gradient_steps_per_s"] / out["raw_steps_per_s"]
     out["ratio_prefix_steps"] = out["gradient_steps_reuse"] / out["gradient_steps_full"]
     return out
@@ -164,7 +167,9 @@ def _table(rows: list[dict], ratios: dict) -> str:
         f"{ratios['raw_steps_per_s']:.0f} raw batched rollout, ratio "
         f"**{ratios['ratio_steps_per_s']:.2f}** (goal ≥ 0.9); simulated steps with/without "
         f"prefix reuse {ratios['gradient_steps_reuse']}/{ratios['gradient_steps_full']} = "
-        f"**{ratios['ratio_prefix_steps']:.2f}** (goal ≤ 0.6)."
+        f"**{ratios['ratio_prefix_steps']:.2f}** (goal ≤ 0.6); gradient wall time "
+        f"{ratios['wall_s_reuse']:.1f} s with, {ratios['wall_s_full']:.1f} s without reuse "
+        f"(best of {REPEATS})."
     )
     return "\n".join(lines)
 
