@@ -50,6 +50,15 @@ class Evaluation:
     final_Ts_world_segment: np.ndarray
     steps: np.ndarray
 
+    def __post_init__(self) -> None:
+        b = self.chi.shape[0]
+        if self.fell.shape != (b,) or self.fall_time.shape != (b,) or len(self.fall_reason) != b:
+            raise ValueError(f"Evaluation: per-simulation arrays must be ({b},)")
+        for a in (self.chi, self.fell, self.fall_time, self.final_Ts_world_segment, self.steps):
+            a.setflags(write=False)
+        if self.residuals is not None:
+            self.residuals.setflags(write=False)
+
 
 def _as_list(motions: Motion | Sequence[Motion]) -> list[Motion]:
     out = [motions] if isinstance(motions, Motion) else list(motions)
@@ -66,13 +75,15 @@ def _grid(model: DynamicModel, motions: list[Motion], times) -> np.ndarray:
 
 def _prepare(model, ms, M, prefix: Nominal | None):
     """Initial rows, start steps, trunk heights, controls and copy flags of one chunk."""
-    ctrl = np.stack([model.controls(m, M) for m in ms])
+    ctrl = np.empty((len(ms), M, model.mj_model.nu))
+    for i, m in enumerate(ms):
+        model.check_motion(m)
+        ctrl[i] = model.controls(m, M)
     rows = np.empty((len(ms), model.nstate))
     start = np.zeros(len(ms), np.int64)
     h0 = np.empty(len(ms))
     copy = np.zeros(len(ms), bool)
     for i, m in enumerate(ms):
-        model.check_motion(m)
         p = prefix_mod.plan(model, prefix, m, ctrl[i]) if prefix is not None else None
         if p is not None and (p.copy or p.step > 0):
             copy[i], start[i], h0[i] = p.copy, p.step, prefix.trunk_height0
@@ -80,7 +91,7 @@ def _prepare(model, ms, M, prefix: Nominal | None):
                 rows[i] = p.row
             continue
         rows[i] = model.initial_state(m)
-        h0[i] = model.initial_trunk_pose(m)[2, 3]
+        h0[i] = model.initial_trunk_height(m)
     return ctrl, rows, start, h0, copy
 
 
@@ -100,10 +111,15 @@ def _chunks(
     for lo in range(0, len(motions), n):
         ms = motions[lo : lo + n]
         ctrl, rows, start, h0, copy = _prepare(model, ms, M, prefix)
-        bounds = np.concatenate([prefix_mod.keyframe_boundaries(model, m) for m in ms])
+        bounds = np.zeros(0, np.int64)  # the saved states' extra block edges
+        if save:
+            bounds = np.concatenate([prefix_mod.keyframe_boundaries(model, m) for m in ms])
         sel = np.flatnonzero(~copy)
-        full = _empty_like_chunk(model, len(ms), len(steps))
-        if sel.size:
+        if sel.size == len(ms):
+            full = run(model, rows, start, ctrl, steps, h0, bounds, np.full(len(ms), save))
+        else:
+            full = _empty_like_chunk(model, len(ms), len(steps))
+        if 0 < sel.size < len(ms):
             part = run(
                 model,
                 rows[sel],
@@ -123,8 +139,8 @@ def _chunks(
 def _empty_like_chunk(model: DynamicModel, B: int, N: int) -> ChunkResult:
     nb = len(model.robot.segment_names)
     return ChunkResult(
-        positions=np.full((B, N, nb, 3), np.nan),
-        quaternions=np.full((B, N, nb, 4), np.nan),
+        positions=np.empty((B, N, nb, 3)),
+        quaternions=np.empty((B, N, nb, 4)),
         contact=np.zeros((B, N, len(model.geometry.sole_names)), bool),
         fall_sample=np.full(B, -1),
         reason=np.zeros(B, int),
@@ -220,6 +236,6 @@ def record_nominal(
         contact=res.contact[0].copy(),
         fall_sample=int(res.fall_sample[0]),
         reason=int(res.reason[0]),
-        trunk_height0=float(model.initial_trunk_pose(motion)[2, 3]),
+        trunk_height0=model.initial_trunk_height(motion),
     )
     return _to_rollout(model, t, res), nominal

@@ -94,8 +94,8 @@ def test_batch_equals_single_simulations(robot, model):
         assert one.fell[0] == batch.fell[i] and one.steps[0] == batch.steps[i]
 
 
-def test_blocks_and_chunks_do_not_change_the_result(robot, model):
-    motions = [wobble(robot, s) for s in range(3)]
+def test_blocks_chunks_and_groups_do_not_change_the_result(robot, model):
+    motions = [wobble(robot, s) for s in range(5)]  # two alternating groups vs one per chunk
     times = model.sample_times(1.0)
     base = simulate(model, motions, times)
     other = DynamicModel(robot, SimSettings(block_steps=7, chunk=2, nthread=1))
@@ -126,14 +126,19 @@ def test_recorded_poses_are_mujocos(robot, model):
 def test_lowest_points_and_fall_criteria_by_hand(model):
     g = model.geometry
     nb = len(g.segment_names)
+    corners = g.corners()  # (J+1, 8, 3) brute force
     pos = np.zeros((1, nb, 3))
     pos[..., 2] = 1.0  # everything 1 m up
     quat = np.tile([1.0, 0, 0, 0], (1, nb, 1))
     low = lowest_points(g, pos, quat)
-    expected = 1.0 + g.corners[..., 2].min(axis=1)
-    np.testing.assert_allclose(low[0], expected, atol=1e-15)
+    np.testing.assert_allclose(low[0], 1.0 + corners[..., 2].min(axis=1), atol=1e-15)
     flip = np.tile([0.0, 1.0, 0, 0], (1, nb, 1))  # 180° about x: z corners mirror
-    np.testing.assert_allclose(lowest_points(g, pos, flip)[0], 1.0 - g.corners[..., 2].max(axis=1))
+    np.testing.assert_allclose(lowest_points(g, pos, flip)[0], 1.0 - corners[..., 2].max(axis=1))
+    q = np.random.default_rng(4).standard_normal((7, nb, 4))
+    q /= np.linalg.norm(q, axis=-1, keepdims=True)
+    R = poses_from_pq(np.zeros((7, nb, 3)), q)[..., :3, :3]
+    brute = np.einsum("sjk,jck->sjc", R[..., 2, :], corners).min(axis=-1)
+    np.testing.assert_allclose(lowest_points(g, np.zeros((7, nb, 3)), q), brute, atol=1e-15)
     crit = FallCriteria()
     ok = check_samples(g, crit, np.array(1.0), pos, quat)
     assert not ok.fallen.any()
@@ -141,7 +146,7 @@ def test_lowest_points_and_fall_criteria_by_hand(model):
     assert check_samples(g, crit, np.array(1.0), pos, flip).reason.tolist() == [2]  # tilted
     touch = pos.copy()
     head = g.segment_names.index("head")
-    touch[0, head, 2] = -g.corners[head, :, 2].min() + 1e-4  # head box 0.1 mm above the floor
+    touch[0, head, 2] = -corners[head, :, 2].min() + 1e-4  # head box 0.1 mm above the floor
     assert check_samples(g, crit, np.array(1.0), touch, quat).reason.tolist() == [3 + head]
 
 
@@ -163,6 +168,9 @@ def test_bad_input_is_refused_with_clear_errors(robot, model):
         simulate(model, [])
     with pytest.raises(MotionError, match="for robot 'khr1'"):
         simulate(model, dataclasses.replace(good, robot="khr1"))
+    short = Motion(robot.name, good.joints[:-1], good.theta[:, :-1], good.tau, good.support)
+    with pytest.raises(MotionError, match="joints"):
+        simulate(model, short)
     wrong = dataclasses.replace(good, joints=tuple(reversed(good.joints)))
     with pytest.raises(MotionError, match="joints"):
         simulate(model, wrong)
@@ -181,9 +189,12 @@ def test_bad_input_is_refused_with_clear_errors(robot, model):
         FallCriteria(max_tilt_deg=-1)
 
 
-def test_a_diverging_simulation_is_reported_as_a_fall_not_an_exception(robot):
+def test_a_diverging_simulation_is_reported_as_a_fall_not_an_exception(
+    robot, tmp_path, monkeypatch
+):
     import copy
 
+    monkeypatch.chdir(tmp_path)  # MuJoCo logs its warning to ./MUJOCO_LOG.TXT
     stiff = copy.copy(robot.mj_model)  # absurd servo gains, no torque limit, no damping
     stiff.actuator_gainprm[:, 0] *= 1e6
     stiff.actuator_biasprm[:, 1] *= 1e6

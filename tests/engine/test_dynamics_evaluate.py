@@ -1,0 +1,50 @@
+"""simulate_norm's χ and residuals are engine.norm's, bit for bit, chunked or not."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from engine.dynamics import DynamicModel, SimSettings, simulate, simulate_norm
+from engine.dynamics.evaluate import evaluate_rollout
+from engine.kinematics import kinematic_reference
+from engine.motion import Motion
+from engine.norm import Weights, chi, residuals
+from engine.robot import load_robot
+
+
+@pytest.fixture(scope="module")
+def case():
+    robot = load_robot("khr1")
+    model = DynamicModel(robot)
+    rng = np.random.default_rng(5)
+    home = robot.joints.home
+    motions = []
+    for _ in range(3):
+        inner = [home + 0.08 * rng.standard_normal(home.shape) for _ in range(2)]
+        theta = np.clip([home, *inner, home], robot.joints.lower, robot.joints.upper)
+        motions.append(Motion(robot.name, robot.joints.names, theta, [0.2] * 3, ["left_foot"] * 3))
+    times = model.sample_times(0.6)
+    ref = kinematic_reference(robot, motions[0], times)
+    return robot, model, motions, ref
+
+
+def test_simulate_norm_equals_the_norm_of_the_rollout(case):
+    robot, model, motions, ref = case
+    rollout = simulate(model, motions, ref.times)
+    weights = Weights.default(robot).group("feet", 5.0, 0.5)
+    for w in (None, weights):
+        ev = simulate_norm(model, motions, ref, w, with_residuals=True)
+        r = residuals(ref.Ts_world_segment, rollout.Ts_world_segment, ref.times, w)
+        np.testing.assert_array_equal(ev.residuals, r)  # bit-identical: the same function
+        np.testing.assert_array_equal(ev.chi, np.sqrt(np.sum(r * r, axis=1)))
+        np.testing.assert_allclose(
+            ev.chi, chi(ref.Ts_world_segment, rollout.Ts_world_segment, ref.times, w), rtol=1e-12
+        )
+        c, rr = evaluate_rollout(rollout, ref, w, with_residuals=True)
+        np.testing.assert_array_equal(c, ev.chi)
+        np.testing.assert_array_equal(rr, ev.residuals)
+    chunked = DynamicModel(robot, SimSettings(chunk=2))
+    np.testing.assert_array_equal(simulate_norm(chunked, motions, ref, weights).chi, ev.chi)
+    np.testing.assert_allclose(ev.final_Ts_world_segment, rollout.final_poses(), atol=1e-15)
+    assert ev.steps.tolist() == rollout.steps.tolist()
