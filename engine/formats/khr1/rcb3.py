@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import logging
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -30,6 +31,10 @@ from engine.formats.khr1.quantise import (
 )
 from engine.formats.khr1.support import guess_support
 from engine.motion import Motion
+
+if TYPE_CHECKING:
+    from engine.formats.khr1.aliases import HomeLike, ProfileLike, RobotLike
+
 
 log = logging.getLogger(__name__)
 
@@ -57,7 +62,11 @@ def rcb3_text(poses: BoardPoses, name: str) -> str:
 
 
 def write_rcb3(
-    motion: Motion, robot, path: str | Path, home=None, profile=None
+    motion: Motion,
+    robot: RobotLike,
+    path: str | Path,
+    home: HomeLike = None,
+    profile: ProfileLike = None,
 ) -> tuple[list[Path], QuantiseReport]:
     """Write ``motion`` as an HTH3 .RCB file at ``path`` (atomically); returns files and report."""
     cmap, prof = resolve(robot, "rcb3", profile, home)
@@ -106,7 +115,9 @@ def parse_rcb3(text: str, cmap, prof, source: str) -> tuple[BoardPoses, str]:
     return BoardPoses("rcb3", np.array(values), tuple(codes)), "" if name == UNTITLED else name
 
 
-def read_rcb3(path: str | Path, robot, home=None, profile=None) -> Motion:
+def read_rcb3(
+    path: str | Path, robot: RobotLike, home: HomeLike = None, profile: ProfileLike = None
+) -> Motion:
     """The motion (order 1, τ from the speed codes by the profile) of the .RCB file at ``path``."""
     path = Path(path)
     cmap, prof = resolve(robot, "rcb3", profile, home)
@@ -165,7 +176,12 @@ def _channels(values: list[int], cmap, prof, source: str, line: int, item: int) 
             continue
         where = f"{source}: line {line}: [Item{item}] Prm field {c + 2} (channel {c + 1}, "
         where += f"{cmap.joint_of_channel(c + 1)})"
-        if values[c] >= RCB3_UNUSED:
+        if values[c] == RCB3_UNUSED:
+            raise FormatError(
+                f"{where}: 32768 marks a channel without a servo; if the file is for the "
+                f"17-servo KHR-1, import it for robot khr1"
+            )
+        if values[c] > RCB3_UNUSED:
             raise FormatError(f"{where}: {values[c]} is a command code, not an angle (< 32768)")
         if not SERVO_MIN_DEG <= servo[c] <= SERVO_MAX_DEG:
             raise FormatError(

@@ -16,6 +16,7 @@ are data (``profiles/*.toml``) that a user replaces with measured values.
 
 from __future__ import annotations
 
+import functools
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
@@ -80,6 +81,15 @@ class TimingProfile:
         i = int(np.argmin(np.abs(d - tau)))
         return self.codes[i], float(d[i])
 
+    def quantise(self, tau: np.ndarray, move_deg: np.ndarray) -> tuple[tuple[int, ...], np.ndarray]:
+        """Nearest codes (K,) and their durations (K,) [s] for intervals tau (K,) [s] whose poses
+        move at most move_deg (K,) [deg]; the timing error is durations − tau."""
+        tau, move = np.asarray(tau, dtype=float), np.asarray(move_deg, dtype=float)
+        if tau.shape != move.shape:
+            raise FormatError(f"tau {tau.shape} and move_deg {move.shape} must match")
+        picks = [self.nearest(float(t), float(m)) for t, m in zip(tau, move, strict=True)]
+        return tuple(c for c, _ in picks), np.array([d for _, d in picks])
+
 
 def load_profile(name_or_path: str | Path) -> TimingProfile:
     """A shipped profile by name (``rcb1``, ``rcb1-wait``, ``rcb3``, ``rcb4``) or a TOML file."""
@@ -88,6 +98,12 @@ def load_profile(name_or_path: str | Path) -> TimingProfile:
     if not path.is_file():
         shipped = sorted(p.stem for p in PROFILES_DIR.glob("*.toml"))
         raise FormatError(f"{text}: timing profile not found; shipped profiles: {shipped}")
+    return _load(path.resolve(), path.stat().st_mtime_ns)
+
+
+@functools.lru_cache(maxsize=32)
+def _load(path: Path, mtime_ns: int) -> TimingProfile:
+    """The parsed profile at ``path`` (cached per modification time: a replaced file reloads)."""
     try:
         data = tomllib.loads(path.read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as e:
