@@ -1,0 +1,90 @@
+"""The enhancer's evaluator on the dynamic model: scaled vectors → motions → batched simulations.
+
+Every motion is scored against one fixed reference: Γ_Kin of the motion as authored, on the grid
+0…T₀ + settle_time (the reference holds the final pose after T₀), so the robot must reach and
+keep what was drawn. Finite-difference probes start from the current iterate's saved states
+(prefix reuse, method.md §6.2); the iterate is recorded once, when its first gradient is needed.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from engine.enhance.backend import Backend, SimBatch
+from engine.enhance.evaluate import Point
+from engine.enhance.space import DecisionSpace
+from engine.motion import Motion
+
+
+class SimulationEvaluator:
+    """Evaluates batches of decision vectors through a simulation backend (see Evaluator)."""
+
+    def __init__(
+        self,
+        robot,
+        space: DecisionSpace,
+        backend: Backend,
+        reference,
+        weights,
+        sim,
+        prefix_reuse: bool = True,
+        transform=None,
+    ) -> None:
+        self.robot, self.space, self.backend = robot, space, backend
+        self.reference, self.weights, self.sim = reference, weights, sim
+        self.prefix_reuse = prefix_reuse
+        self.transform = transform  # motion → motion actually simulated (export quantisation)
+        self.simulations = 0
+        self.simulated_steps = 0
+        self._nominal: tuple[bytes, object] | None = None
+
+    def motion(self, z: np.ndarray) -> Motion:
+        """The motion simulated for z (n,)."""
+        m = self.space.motion(z)
+        return self.transform(m) if self.transform is not None else m
+
+    def __call__(self, zs: np.ndarray, base: Point | None = None, probes: bool = False):
+        """Simulate the motions of zs (B, n) as one batch; see Evaluator."""
+        if not probes and len(zs) == 1 and self.prefix_reuse:
+            return [self._recorded(zs[0])]  # a lone candidate: keep its states right away
+        prefix = None
+        if probes and self.prefix_reuse and base is not None:
+            prefix = self.nominal(base.z)
+        batch = SimBatch(
+            tuple(self.motion(z) for z in zs), self.reference, self.weights, self.sim, prefix
+        )
+        ev = self.backend.evaluate(self.robot, batch)
+        self.simulations += len(zs)
+        self.simulated_steps += int(np.sum(ev.steps))
+        return [
+            Point(z.copy(), np.inf if f else float(c), bool(f), r)
+            for z, c, f, r in zip(zs, ev.chi, ev.fell, ev.residuals, strict=True)
+        ]
+
+    def _recorded(self, z: np.ndarray) -> Point:
+        """Simulate z alone with its states kept; scored exactly as simulate_norm scores it."""
+        from engine.dynamics import poses_from_pq
+        from engine.norm.chi import residuals
+
+        rollout, nom = self._record(z)
+        Ts = poses_from_pq(rollout.positions, rollout.quaternions)
+        r = residuals(self.reference.Ts_world_segment, Ts, self.reference.times, self.weights)[0]
+        fell = bool(rollout.fell[0])
+        chi = np.inf if fell else float(np.sqrt(np.sum(r[None] * r[None], axis=1))[0])
+        return Point(np.array(z, dtype=float), chi, fell, r)
+
+    def _record(self, z: np.ndarray):
+        rollout, nom = self.backend.record_nominal(
+            self.robot, self.motion(z), self.reference.times, self.sim
+        )
+        self.simulations += 1
+        self.simulated_steps += int(np.sum(rollout.steps))
+        self._nominal = (np.asarray(z, dtype=float).tobytes(), nom)
+        return rollout, nom
+
+    def nominal(self, z: np.ndarray):
+        """The Nominal (saved states) of z, simulated once and cached for the latest z."""
+        key = np.asarray(z, dtype=float).tobytes()
+        if self._nominal is None or self._nominal[0] != key:
+            self._record(z)
+        return self._nominal[1]
