@@ -25,7 +25,8 @@ from pathlib import Path
 import numpy as np
 
 from engine.enhance import EnhanceSettings, enhance
-from engine.jobs import EventFeed, JobState, JobStore, Worker, WorkerSettings
+from engine.jobs import EventFeed, IterationRecord, JobState, JobStore, Worker, WorkerSettings
+from engine.jobs.codec import motion_to_json
 from engine.jobs.events import TERMINAL_KINDS
 from engine.motion import Motion
 from engine.robot import load_robot
@@ -80,6 +81,19 @@ def _in_process(store_path: Path, motion: Motion) -> tuple[float, float]:
         return wall, store.get(job.id).result["chi_final"]
 
 
+def _bookkeeping_per_iteration(store_path: Path, motion: Motion, n: int = 200) -> float:
+    """Wall time [s] of one iteration's store write (history row, best motion, event)."""
+    with JobStore(store_path) as store:
+        store.submit(motion, SETTINGS)
+        _, claim = store.claim("bench")
+        text = motion_to_json(motion)
+        t0 = time.perf_counter()
+        for i in range(n):
+            rec = IterationRecord(i, 1, 1.0 / (i + 1), 0.1, 0.01, 27 * i, 0.5 * i, False, 0.0)
+            store.record_iteration(claim, rec, text, rec.chi)
+        return (time.perf_counter() - t0) / n
+
+
 def main(results_dir: Path) -> None:
     """Run the comparison; write results/bench_jobs.{md,json} and print the table."""
     robot = load_robot("khr1-21")
@@ -109,23 +123,42 @@ def main(results_dir: Path) -> None:
         finally:
             worker.send_signal(signal.SIGTERM)
             worker.wait(60)
-    _report(results_dir, times, chis)
+    per_iter = _bookkeeping_per_iteration(data / "book.sqlite3", motion)
+    _report(results_dir, times, chis, per_iter)
 
 
-def _report(results_dir: Path, times: dict[str, list[float]], chis: dict[str, float]) -> None:
+def _report(
+    results_dir: Path, times: dict[str, list[float]], chis: dict[str, float], per_iter: float
+) -> None:
     base = min(times["direct"])
     rows = [(k, min(v), min(v) / base, chis[k]) for k, v in times.items()]
+    paired = {  # per round, job / direct of the same round: less sensitive to drifting load
+        k: float(np.median(np.array(v) / np.array(times["direct"]))) for k, v in times.items()
+    }
+    iters = SETTINGS["max_iter"] + 1
+    estimate = 1.0 + iters * per_iter / base
     lines = [
         "# Job overhead (goal: job / direct <= 1.05)",
         "",
         f"{platform.node()}, {os.cpu_count()} CPUs; best of {REPEATS}; settings {SETTINGS}",
         "",
-        "| run | wall [s] | ratio to direct | chi final |",
-        "|---|---|---|---|",
-        *(f"| {k} | {w:.2f} | {r:.3f} | {c:.6g} |" for k, w, r, c in rows),
+        "| run | best wall [s] | best / best direct | median paired ratio | chi final |",
+        "|---|---|---|---|---|",
+        *(f"| {k} | {w:.2f} | {r:.3f} | {paired[k]:.3f} | {c:.6g} |" for k, w, r, c in rows),
+        "",
+        f"Store bookkeeping per iteration (history row + best motion + event, one transaction): "
+        f"{per_iter * 1e3:.2f} ms; x {iters} iterations over the direct run: "
+        f"ratio {estimate:.4f} from bookkeeping alone.",
     ]
     text = "\n".join(lines) + "\n"
     (results_dir / "bench_jobs.md").write_text(text)
-    payload = {"times_s": times, "ratios": {k: r for k, _, r, _ in rows}, "chi_final": chis}
+    payload = {
+        "times_s": times,
+        "ratios_best": {k: r for k, _, r, _ in rows},
+        "ratios_paired_median": paired,
+        "bookkeeping_per_iteration_s": per_iter,
+        "ratio_from_bookkeeping": estimate,
+        "chi_final": chis,
+    }
     (results_dir / "bench_jobs.json").write_text(json.dumps(payload, indent=2) + "\n")
     print(text)

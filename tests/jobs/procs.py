@@ -19,7 +19,7 @@ STARTED: list[subprocess.Popen] = []  # processes started by the running test
 # Short intervals so a dead worker is noticed within a couple of seconds [s].
 FAST_ENV = {
     "GAITSTUDIO_HEARTBEAT": "0.2",
-    "GAITSTUDIO_STALE_AFTER": "2.0",
+    "GAITSTUDIO_STALE_AFTER": "4.0",
     "GAITSTUDIO_POLL": "0.1",
 }
 
