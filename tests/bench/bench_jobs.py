@@ -1,6 +1,7 @@
 """Job overhead: an enhancement run as a job versus the same run called directly (goal ≤ 1.05).
 
-Measured in one run on the same motion and settings, alternating, best of ``REPEATS``:
+Measured in one run on the same motion and settings, interleaved (the order rotates each round),
+best of ``REPEATS`` and the median of each round's ratio:
 
 - direct: ``enhance(robot, motion, settings)`` in this process (the baseline);
 - job, warm worker process: ``gaitstudio worker`` already running (it has done one warm-up job),
@@ -111,12 +112,13 @@ def main(results_dir: Path) -> None:
         try:
             _wait_terminal(store, store.submit(motion, WARMUP).id)  # imports and robot loaded
             _direct(robot, motion)  # warm this process the same way
-            for _ in range(REPEATS):
-                for key, run in (
-                    ("direct", lambda: _direct(robot, motion)),
-                    ("job_process", lambda: _as_job(store, motion)),
-                    ("job_in_process", lambda: _in_process(data / "inproc.sqlite3", motion)),
-                ):
+            runs = [
+                ("direct", lambda: _direct(robot, motion)),
+                ("job_process", lambda: _as_job(store, motion)),
+                ("job_in_process", lambda: _in_process(data / "inproc.sqlite3", motion)),
+            ]
+            for r in range(REPEATS):
+                for key, run in runs[r % 3 :] + runs[: r % 3]:  # rotate: no variant always first
                     wall, chis[key] = run()
                     times[key].append(wall)
                     log.info("%s: %.2f s (chi %.6g)", key, wall, chis[key])
