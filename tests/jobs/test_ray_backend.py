@@ -18,8 +18,9 @@ import pytest
 
 from tests.jobs.procs import TINY, arm_motion, start_worker, wait_for, worker_logs
 
-ray = pytest.importorskip("ray", reason="Ray is not installed (pip install '.[cluster]')")
-pytest.importorskip("engine.enhance.local", reason="the enhancer's local backend is not merged")
+ray = pytest.importorskip(
+    "ray", reason="Ray is not installed (pip install '.[cluster]')", exc_type=ImportError
+)
 
 
 def _free_port() -> int:

@@ -21,8 +21,6 @@ from tests.jobs.procs import (
     worker_logs,
 )
 
-pytest.importorskip("engine.enhance.local", reason="the enhancer's local backend is not merged")
-
 
 def _history_is_continuous(store: JobStore, job_id: int) -> list:
     history = store.history(job_id)
