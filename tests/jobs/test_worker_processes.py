@@ -6,7 +6,6 @@ import json
 import signal
 
 import numpy as np
-import pytest
 
 from engine.jobs import EventFeed, JobState, JobStore
 from tests.jobs.procs import (
