@@ -194,9 +194,9 @@ def cmd_show(args: argparse.Namespace) -> int:
             [
                 h.iteration,
                 h.attempt,
-                f"{h.chi:.6g}",
-                f"{h.grad_norm:.3g}",
-                f"{h.step:.3g}",
+                _g(h.chi),
+                _g(h.grad_norm, 3),
+                _g(h.step, 3),
                 h.simulations,
                 f"{h.wall_time:.1f}",
                 "yes" if h.fell else "",
@@ -208,8 +208,8 @@ def cmd_show(args: argparse.Namespace) -> int:
     return 0
 
 
-def _g(x: float | None) -> str:
-    return "-" if x is None else f"{x:.6g}"
+def _g(x: float | None, digits: int = 6) -> str:
+    return "-" if x is None else f"{x:.{digits}g}"
 
 
 def cmd_watch(args: argparse.Namespace) -> int:
@@ -240,7 +240,7 @@ def _print_event(kind: str, data: dict[str, Any], budget: int) -> None:
         bar = "#" * filled + "." * (width - filled)
         fell = "  (fell)" if data["fell"] else ""
         print(
-            f"[{bar}] {i:>4}/{budget}  χ {data['chi']:.6g}  |∇χ| {data['grad_norm']:.3g}"
+            f"[{bar}] {i:>4}/{budget}  χ {_g(data['chi'])}  |∇χ| {_g(data['grad_norm'], 3)}"
             f"  {data['wall_time']:.1f} s{fell}",
             flush=True,
         )

@@ -29,13 +29,14 @@ class JobState(StrEnum):
 
 @dataclass(frozen=True)
 class IterationRecord:
-    """One enhancer iteration of a job: χ [rad-weighted m], ‖∇χ‖, step, cost, wall time [s]."""
+    """One enhancer iteration of a job: χ, ‖∇χ‖ and step (None at iteration 0), simulations
+    and wall time [s] so far in its attempt."""
 
     iteration: int
     attempt: int
     chi: float
-    grad_norm: float
-    step: float
+    grad_norm: float | None
+    step: float | None
     simulations: int
     wall_time: float
     fell: bool

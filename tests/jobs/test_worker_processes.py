@@ -43,7 +43,10 @@ def _wait_iteration(store: JobStore, job_id: int, at_least: int, timeout: float)
 def test_two_workers_run_ten_jobs_each_exactly_once(tmp_path, robot):
     with JobStore.open(tmp_path) as store:
         ids = [store.submit(arm_motion(robot), TINY).id for _ in range(10)]
-    workers = [start_worker(tmp_path, "--exit-when-idle") for _ in range(2)]
+    workers = [
+        start_worker(tmp_path, "--exit-when-idle"),
+        start_worker(tmp_path, "--exit-when-idle", "--concurrency", "2"),  # two slots
+    ]
     for w in workers:
         assert w.wait(240) == 0, worker_logs(tmp_path)
     with JobStore.open(tmp_path) as store:
