@@ -23,6 +23,8 @@ COMMANDS = [
     "app.commands.upload",
     "app.commands.serve",
     "app.commands.simulate",
+    "app.commands.jobs",
+    "app.commands.worker",
 ]
 
 
