@@ -8,7 +8,7 @@ STAMP := $(VENV)/.installed
 HOST ?= 127.0.0.1
 PORT ?= 8080
 
-.PHONY: setup studio test lint format bench browser models clean
+.PHONY: setup cluster studio test lint format bench browser models clean
 
 $(STAMP): pyproject.toml
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -17,6 +17,15 @@ $(STAMP): pyproject.toml
 	@touch $(STAMP)
 
 setup: $(STAMP)
+
+# The optional Ray backend (`.[cluster]`, ~250 MB) for its test against a real local cluster; if it
+# cannot be installed, that test is reported as skipped with the reason.
+CLUSTER_STAMP := $(VENV)/.installed-cluster
+$(CLUSTER_STAMP): $(STAMP)
+	@$(BIN)/python -m pip install --quiet -e '.[dev,cluster]' && touch $(CLUSTER_STAMP) \
+	  || echo "warning: could not install the Ray extra: its test will be skipped"
+
+cluster: $(CLUSTER_STAMP)
 
 # Debian's chromium for the browser tests (playwright's own download does not work here).
 browser:
@@ -37,7 +46,7 @@ format: setup
 	$(BIN)/ruff format .
 	$(BIN)/ruff check --fix .
 
-test: setup browser lint
+test: setup cluster browser lint
 	$(BIN)/python -m pytest -q
 
 bench: setup
