@@ -27,19 +27,27 @@ def enhance(
     iter_callback: Callable[[IterLog], None] | None = None,
     should_stop: Callable[[], bool] | None = None,
     backend: Backend | None = None,
+    start: Motion | None = None,
 ) -> EnhanceResult:
     """Enhance ``motion`` on ``robot``'s dynamic model; returns the best motion and the trace.
 
     ``iter_callback(IterLog)`` runs after every iteration (iteration 0 is the initial motion);
     ``should_stop()`` is polled before every batch of simulations (True: return the best motion
     so far, status CANCELLED); ``backend`` runs the batches (default: local MuJoCo threads).
+    ``start`` (a variant of ``motion``: same joints, phases and supports) is where the search
+    begins, e.g. a resumed job's best motion so far; χ is always measured against Γ_Kin of the
+    authored ``motion``, so a resumed history keeps its meaning.
     """
     settings.validate()
     if tuple(motion.joints) != tuple(robot.joints.names):
         raise EnhanceError(
             f"motion joints {list(motion.joints)} differ from robot {robot.name}'s joints"
         )
-    space = build_space(motion, robot.joints.lower, robot.joints.upper, settings)
+    if start is None:
+        start = motion
+    elif start.joints != motion.joints or start.support != motion.support:
+        raise EnhanceError("the start motion is not a variant of the authored motion")
+    space = build_space(start, robot.joints.lower, robot.joints.upper, settings)
     if backend is None:
         from engine.enhance.local import LocalBackend
 
@@ -49,7 +57,7 @@ def enhance(
     transform = make_transform(robot, settings)
     evaluator = SimulationEvaluator(robot, space, backend, reference, weights, sim, True, transform)
     out = optimise(evaluator, space, settings, iter_callback=iter_callback, should_stop=should_stop)
-    best = evaluator.motion(out.best.z) if out.trace else motion
+    best = evaluator.motion(out.best.z) if out.trace else start
     wall = out.trace[-1].wall_time if out.trace else 0.0
     log.info("enhance: %s, chi %.6g -> %.6g", out.status.value, out.initial.chi, out.best.chi)
     return EnhanceResult(

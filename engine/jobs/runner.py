@@ -18,7 +18,6 @@ from typing import Any
 from engine.errors import StudioError
 from engine.jobs.codec import finite_or_none, motion_to_json
 from engine.jobs.model import Claim, IterationRecord, Job, JobState
-from engine.jobs.resume import enhance_from
 from engine.jobs.store import JobStore
 
 log = logging.getLogger(__name__)
@@ -137,10 +136,9 @@ def _run(
 
     robot = cached_robot(job.robot)
     hooks = {"iter_callback": on_iteration, "should_stop": should_stop, "backend": backend}
-    if resumed:  # start at the best motion, still scored against the motion that was drawn
-        res = enhance_from(robot, job.motion, job.best_motion, settings, **hooks)
-    else:
-        res = enhance(robot, job.motion, settings, **hooks)
+    # a resumed attempt starts at the best motion, still scored against the motion that was drawn
+    start = job.best_motion if resumed else None
+    res = enhance(robot, job.motion, settings, start=start, **hooks)
     return _conclude(store, claim, history, res, beat, shutdown)
 
 
