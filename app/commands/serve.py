@@ -27,8 +27,9 @@ def cmd_serve(args: argparse.Namespace) -> int:
     from engine.jobs.local import start_local_workers
     from studio.app import serve_forever
 
+    # jobs hook: local workers start with the studio and are stopped (SIGTERM too) with it
     workers = start_local_workers(args.data_dir, args.workers) if args.workers > 0 else None
-    signal.signal(signal.SIGTERM, lambda *_: sys.exit(0))  # so the workers are stopped too
+    signal.signal(signal.SIGTERM, lambda *_: sys.exit(0))
     try:
         serve_forever(
             host=args.host,

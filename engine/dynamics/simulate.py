@@ -50,6 +50,15 @@ class Evaluation:
     final_Ts_world_segment: np.ndarray
     steps: np.ndarray
 
+    def __post_init__(self) -> None:
+        b = self.chi.shape[0]
+        if self.fell.shape != (b,) or self.fall_time.shape != (b,) or len(self.fall_reason) != b:
+            raise ValueError(f"Evaluation: per-simulation arrays must be ({b},)")
+        for a in (self.chi, self.fell, self.fall_time, self.final_Ts_world_segment, self.steps):
+            a.setflags(write=False)
+        if self.residuals is not None:
+            self.residuals.setflags(write=False)
+
 
 def _as_list(motions: Motion | Sequence[Motion]) -> list[Motion]:
     out = [motions] if isinstance(motions, Motion) else list(motions)
@@ -68,20 +77,20 @@ def _prepare(model, ms, M, prefix: Nominal | None):
     """Initial rows, start steps, trunk heights, controls and copy flags of one chunk."""
     ctrl = np.empty((len(ms), M, model.mj_model.nu))
     for i, m in enumerate(ms):
+        model.check_motion(m)
         ctrl[i] = model.controls(m, M)
     rows = np.empty((len(ms), model.nstate))
     start = np.zeros(len(ms), np.int64)
     h0 = np.empty(len(ms))
     copy = np.zeros(len(ms), bool)
     for i, m in enumerate(ms):
-        model.check_motion(m)
         p = prefix_mod.plan(model, prefix, m, ctrl[i]) if prefix is not None else None
         if p is not None and (p.copy or p.step > 0):
             copy[i], start[i], h0[i] = p.copy, p.step, prefix.trunk_height0
             if p.row is not None:
                 rows[i] = p.row
             continue
-        rows[i] = model.initial_state(m)
+        rows[i] = model.cached_initial_state(m)  # the motion was checked above
         h0[i] = model.initial_trunk_height(m)
     return ctrl, rows, start, h0, copy
 

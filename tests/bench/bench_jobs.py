@@ -1,6 +1,7 @@
 """Job overhead: an enhancement run as a job versus the same run called directly (goal ≤ 1.05).
 
-Measured in one run on the same motion and settings, alternating, best of ``REPEATS``:
+Measured in one run on the same motion and settings, interleaved (the order rotates each round),
+best of ``REPEATS`` and the median of each round's ratio:
 
 - direct: ``enhance(robot, motion, settings)`` in this process (the baseline);
 - job, warm worker process: ``gaitstudio worker`` already running (it has done one warm-up job),
@@ -25,7 +26,8 @@ from pathlib import Path
 import numpy as np
 
 from engine.enhance import EnhanceSettings, enhance
-from engine.jobs import EventFeed, JobState, JobStore, Worker, WorkerSettings
+from engine.jobs import EventFeed, IterationRecord, JobState, JobStore, Worker, WorkerSettings
+from engine.jobs.codec import motion_to_json
 from engine.jobs.events import TERMINAL_KINDS
 from engine.motion import Motion
 from engine.robot import load_robot
@@ -80,6 +82,19 @@ def _in_process(store_path: Path, motion: Motion) -> tuple[float, float]:
         return wall, store.get(job.id).result["chi_final"]
 
 
+def _bookkeeping_per_iteration(store_path: Path, motion: Motion, n: int = 200) -> float:
+    """Wall time [s] of one iteration's store write (history row, best motion, event)."""
+    with JobStore(store_path) as store:
+        store.submit(motion, SETTINGS)
+        _, claim = store.claim("bench")
+        text = motion_to_json(motion)
+        t0 = time.perf_counter()
+        for i in range(n):
+            rec = IterationRecord(i, 1, 1.0 / (i + 1), 0.1, 0.01, 27 * i, 0.5 * i, False, 0.0)
+            store.record_iteration(claim, rec, text, rec.chi)
+        return (time.perf_counter() - t0) / n
+
+
 def main(results_dir: Path) -> None:
     """Run the comparison; write results/bench_jobs.{md,json} and print the table."""
     robot = load_robot("khr1-21")
@@ -97,35 +112,55 @@ def main(results_dir: Path) -> None:
         try:
             _wait_terminal(store, store.submit(motion, WARMUP).id)  # imports and robot loaded
             _direct(robot, motion)  # warm this process the same way
-            for _ in range(REPEATS):
-                for key, run in (
-                    ("direct", lambda: _direct(robot, motion)),
-                    ("job_process", lambda: _as_job(store, motion)),
-                    ("job_in_process", lambda: _in_process(data / "inproc.sqlite3", motion)),
-                ):
+            runs = [
+                ("direct", lambda: _direct(robot, motion)),
+                ("job_process", lambda: _as_job(store, motion)),
+                ("job_in_process", lambda: _in_process(data / "inproc.sqlite3", motion)),
+            ]
+            for r in range(REPEATS):
+                for key, run in runs[r % 3 :] + runs[: r % 3]:  # rotate: no variant always first
                     wall, chis[key] = run()
                     times[key].append(wall)
                     log.info("%s: %.2f s (chi %.6g)", key, wall, chis[key])
         finally:
             worker.send_signal(signal.SIGTERM)
             worker.wait(60)
-    _report(results_dir, times, chis)
+    per_iter = _bookkeeping_per_iteration(data / "book.sqlite3", motion)
+    _report(results_dir, times, chis, per_iter)
 
 
-def _report(results_dir: Path, times: dict[str, list[float]], chis: dict[str, float]) -> None:
+def _report(
+    results_dir: Path, times: dict[str, list[float]], chis: dict[str, float], per_iter: float
+) -> None:
     base = min(times["direct"])
     rows = [(k, min(v), min(v) / base, chis[k]) for k, v in times.items()]
+    paired = {  # per round, job / direct of the same round: less sensitive to drifting load
+        k: float(np.median(np.array(v) / np.array(times["direct"]))) for k, v in times.items()
+    }
+    iters = SETTINGS["max_iter"] + 1
+    estimate = 1.0 + iters * per_iter / base
     lines = [
         "# Job overhead (goal: job / direct <= 1.05)",
         "",
         f"{platform.node()}, {os.cpu_count()} CPUs; best of {REPEATS}; settings {SETTINGS}",
         "",
-        "| run | wall [s] | ratio to direct | chi final |",
-        "|---|---|---|---|",
-        *(f"| {k} | {w:.2f} | {r:.3f} | {c:.6g} |" for k, w, r, c in rows),
+        "| run | best wall [s] | best / best direct | median paired ratio | chi final |",
+        "|---|---|---|---|---|",
+        *(f"| {k} | {w:.2f} | {r:.3f} | {paired[k]:.3f} | {c:.6g} |" for k, w, r, c in rows),
+        "",
+        f"Store bookkeeping per iteration (history row + best motion + event, one transaction): "
+        f"{per_iter * 1e3:.2f} ms; x {iters} iterations over the direct run: "
+        f"ratio {estimate:.4f} from bookkeeping alone.",
     ]
     text = "\n".join(lines) + "\n"
     (results_dir / "bench_jobs.md").write_text(text)
-    payload = {"times_s": times, "ratios": {k: r for k, _, r, _ in rows}, "chi_final": chis}
+    payload = {
+        "times_s": times,
+        "ratios_best": {k: r for k, _, r, _ in rows},
+        "ratios_paired_median": paired,
+        "bookkeeping_per_iteration_s": per_iter,
+        "ratio_from_bookkeeping": estimate,
+        "chi_final": chis,
+    }
     (results_dir / "bench_jobs.json").write_text(json.dumps(payload, indent=2) + "\n")
     print(text)

@@ -110,12 +110,13 @@ def test_recorded_poses_are_mujocos(robot, model):
     data = mujoco.MjData(robot.mj_model)
     state = model.initial_state(motion)
     mujoco.mj_setState(robot.mj_model, data, state, mujoco.mjtState.mjSTATE_INTEGRATION)
-    ctrl = model.controls(motion, 26)
-    for m in range(25):  # reference: 25 single steps (a test, not the engine)
+    k = 3  # the fourth sample
+    n = int(model.steps_of(r.times)[k])
+    ctrl = model.controls(motion, n)
+    for m in range(n):  # reference: n single steps (a test, not the engine)
         data.ctrl[:] = ctrl[m]
         mujoco.mj_step(robot.mj_model, data)
     mujoco.mj_kinematics(robot.mj_model, data)
-    k = int(np.argmin(np.abs(r.times - 25 * model.timestep)))
     np.testing.assert_allclose(r.positions[0, k], data.xpos[robot.mj_body_ids], atol=1e-12)
     T = r.Ts_world_segment[0, k]
     np.testing.assert_allclose(
@@ -168,6 +169,9 @@ def test_bad_input_is_refused_with_clear_errors(robot, model):
         simulate(model, [])
     with pytest.raises(MotionError, match="for robot 'khr1'"):
         simulate(model, dataclasses.replace(good, robot="khr1"))
+    short = Motion(robot.name, good.joints[:-1], good.theta[:, :-1], good.tau, good.support)
+    with pytest.raises(MotionError, match="joints"):
+        simulate(model, short)
     wrong = dataclasses.replace(good, joints=tuple(reversed(good.joints)))
     with pytest.raises(MotionError, match="joints"):
         simulate(model, wrong)
@@ -186,9 +190,12 @@ def test_bad_input_is_refused_with_clear_errors(robot, model):
         FallCriteria(max_tilt_deg=-1)
 
 
-def test_a_diverging_simulation_is_reported_as_a_fall_not_an_exception(robot):
+def test_a_diverging_simulation_is_reported_as_a_fall_not_an_exception(
+    robot, tmp_path, monkeypatch
+):
     import copy
 
+    monkeypatch.chdir(tmp_path)  # MuJoCo logs its warning to ./MUJOCO_LOG.TXT
     stiff = copy.copy(robot.mj_model)  # absurd servo gains, no torque limit, no damping
     stiff.actuator_gainprm[:, 0] *= 1e6
     stiff.actuator_biasprm[:, 1] *= 1e6

@@ -6,7 +6,6 @@ import json
 import signal
 
 import numpy as np
-import pytest
 
 from engine.jobs import EventFeed, JobState, JobStore
 from tests.jobs.procs import (
@@ -20,8 +19,6 @@ from tests.jobs.procs import (
     wait_for,
     worker_logs,
 )
-
-pytest.importorskip("engine.enhance.local", reason="the enhancer's local backend is not merged")
 
 
 def _history_is_continuous(store: JobStore, job_id: int) -> list:
@@ -46,7 +43,10 @@ def _wait_iteration(store: JobStore, job_id: int, at_least: int, timeout: float)
 def test_two_workers_run_ten_jobs_each_exactly_once(tmp_path, robot):
     with JobStore.open(tmp_path) as store:
         ids = [store.submit(arm_motion(robot), TINY).id for _ in range(10)]
-    workers = [start_worker(tmp_path, "--exit-when-idle") for _ in range(2)]
+    workers = [
+        start_worker(tmp_path, "--exit-when-idle"),
+        start_worker(tmp_path, "--exit-when-idle", "--concurrency", "2"),  # two slots
+    ]
     for w in workers:
         assert w.wait(240) == 0, worker_logs(tmp_path)
     with JobStore.open(tmp_path) as store:
