@@ -87,6 +87,11 @@ def feet_plots(robot, model, motion, when: str) -> str:
     return f"<p>{html.escape(when)}: {html.escape(fell)}</p>" + "\n".join(out)
 
 
+def _g(x: float | None) -> str:
+    """A number for the table ('-' where the store has none, e.g. ‖∇χ‖ at iteration 0)."""
+    return "-" if x is None else f"{x:.4g}"
+
+
 def job_report_html(store, job_id: int) -> str:
     """The report of job ``job_id`` in ``store`` as an HTML document (str)."""
     from engine.dynamics import DynamicModel
@@ -108,7 +113,7 @@ def job_report_html(store, job_id: int) -> str:
     after = feet_plots(robot, model, best, "after (enhanced)") if best is not None else ""
     rows = "\n".join(
         f"<tr><td>{h['iteration']}</td><td>{h['attempt']}</td><td>{h['chi']}</td>"
-        f"<td>{h['grad_norm']:.4g}</td><td>{h['simulations']}</td><td>{h['wall_time']:.2f}</td></tr>"
+        f"<td>{_g(h['grad_norm'])}</td><td>{h['simulations']}</td><td>{h['wall_time']:.2f}</td></tr>"
         for h in history
     )
     esc = html.escape

@@ -141,9 +141,10 @@ class JobsPanel:
         if last is not None:
             rate = last["simulations"] / last["wall_time"] if last["wall_time"] else 0.0
             chi = "fell" if last["chi"] is None else f"{last['chi']:.5g}"
+            grad = "-" if last["grad_norm"] is None else f"{last['grad_norm']:.3g}"
             lines.append(
-                f"iteration {last['iteration']}/{budget} · χ {chi} · ‖∇χ‖ "
-                f"{last['grad_norm']:.3g} · {rate:.0f} sims/s"
+                f"iteration {last['iteration']}/{budget} · χ {chi} · ‖∇χ‖ {grad} · "
+                f"{rate:.0f} sims/s"
             )
         lines.append(f"χ points: {len(h)}")
         if j.error:
