@@ -23,6 +23,8 @@ from tests.studio.test_browser import (
     CHROMIUM,
     CHROMIUM_ARGS,
     click,
+    select_keyframe,
+    set_slider,
     wait_until,
 )
 
@@ -190,6 +192,25 @@ def test_dynamics_preview_ghost_moves(page, studio):
     spread = np.ptp(np.array([p for _, p in seen]), axis=0).max()
     assert spread > 1e-4, "the ghost did not move"
     assert "Error at t" in status_text(page)
+
+
+def test_auto_resimulate_follows_an_edit(page, studio):
+    s, dyn = studio.session, studio.part2.dynamics
+    field(page, "Auto re-simulate").check()
+    wait_until(lambda: dyn.auto.value, what="auto on")
+    select_keyframe(page, 1)
+    wait_until(lambda: s.selected == 1, what="keyframe 1")
+    before = s.motion
+    set_slider(page, "left_shoulder_roll", 40)
+    wait_until(lambda: s.motion is not before, what="the edit")
+    wait_until(lambda: dyn.preview.result.motion is s.motion, timeout_s=30, what="re-simulation")
+    field(page, "Auto re-simulate").uncheck()
+    wait_until(lambda: not dyn.auto.value, what="auto off")
+    s.end_gesture()
+    while s.motion is not before:  # back to the test motion for the jobs below
+        version = s.version
+        click(page, "Undo")
+        wait_until(lambda v=version: s.version > v, what="undo")
 
 
 def test_launched_job_streams_chi_and_reload_shows_full_history(page, studio, worker, context):
