@@ -29,7 +29,7 @@ class Part2:
         self.jobs = JobsView(data_dir, self._job_changed)
         self.jobs_panel = JobsPanel(ctx, self.jobs)
         self.enhance = EnhancePanel(ctx, self.jobs, self.jobs_panel.select)
-        self.compare = ComparePanel(ctx, self.jobs_panel)
+        self.compare = ComparePanel(ctx, self.jobs_panel, wake)
         self.export = ExportPanel(ctx)
         self.panels = [self.dynamics, self.enhance, self.jobs_panel, self.compare, self.export]
 
@@ -40,9 +40,11 @@ class Part2:
     def draw(self, t: float, view: View) -> None:
         """Pose the ghost and the enhanced overlay at time t [s]."""
         self.dynamics.draw(t, view)
-        self.compare.draw(t, view.motion)
+        r = self.dynamics.preview.result  # the document's simulation, if it is current
+        self.compare.draw(t, view.motion, r if r is not None and r.motion is view.motion else None)
 
     def stop(self) -> None:
         """Stop the background threads and close the job store."""
         self.dynamics.stop()
+        self.compare.stop()
         self.jobs.close()

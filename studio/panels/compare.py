@@ -15,11 +15,13 @@ from engine.errors import StudioError
 from engine.motion import Motion
 from studio import world
 from studio.panels import PanelContext, notify
+from studio.preview import DynamicsPreview
 from studio.scene import RobotView
 
 log = logging.getLogger(__name__)
 
 ENHANCED_COLOR = (90, 200, 110)
+ENHANCED_SIM_COLOR = (30, 120, 50)
 TRACK_HZ = 60.0
 
 
@@ -39,11 +41,15 @@ def change_table(robot, before: Motion, after: Motion) -> str:
 class ComparePanel:
     """The *Compare & accept* folder and the enhanced overlay robot."""
 
-    def __init__(self, ctx: PanelContext, jobs_panel) -> None:
+    def __init__(self, ctx: PanelContext, jobs_panel, wake) -> None:
         self._ctx, self._jobs_panel = ctx, jobs_panel
+        self.preview = DynamicsPreview(ctx.robot, wake)  # the enhanced motion, simulated
         gui = ctx.server.gui
         with gui.add_folder("Compare & accept", expand_by_default=False):
             self.overlay = gui.add_checkbox("Overlay enhanced", False)
+            self.overlay_sim = gui.add_checkbox("Overlay enhanced, simulated", False)
+            self.simulate = gui.add_button("Simulate enhanced")
+            self.sim_status = gui.add_markdown("")
             self.table = gui.add_markdown("*no enhanced motion yet*")
             self.accept = gui.add_button("Accept")
             self.accept_new = gui.add_button("Accept as new document")
@@ -51,7 +57,14 @@ class ComparePanel:
         self.robot_view = RobotView(
             ctx.server, ctx.robot, root="/enhanced", color=ENHANCED_COLOR, opacity=0.45
         )
-        self._root.visible = False
+        self._sim_root = ctx.server.scene.add_frame("/enhanced_sim", show_axes=False)
+        self.sim_view = RobotView(
+            ctx.server, ctx.robot, root="/enhanced_sim", color=ENHANCED_SIM_COLOR, opacity=0.35
+        )
+        self._root.visible = self._sim_root.visible = False
+        self.simulate.on_click(lambda e: self.simulate_candidate())
+        for box in (self.overlay, self.overlay_sim):
+            box.on_update(lambda e: wake())
         self._parsed: tuple[str, Motion] | None = None
         self._track: tuple[Motion, np.ndarray] | None = None
         self._shown: tuple[Motion, Motion] | None = None
@@ -68,6 +81,27 @@ class ComparePanel:
             self._parsed = (rec.job.best_motion_json, rec.job.best_motion)
         return job_id, self._parsed[1]
 
+    def simulate_candidate(self) -> bool:
+        """Simulate the shown job's motion in the background (False if there is none)."""
+        cand = self.candidate()
+        if cand is None:
+            return False
+        self.sim_status.content = "*simulating the enhanced motion…*"
+        self.preview.request(cand[0], cand[1])
+        return True
+
+    def sim_text(self, original) -> str:
+        """Markdown: the enhanced simulation beside the document's (``original``: Simulated)."""
+        r = self.preview.result
+        if r is None:
+            return ""
+        what = f"fell at {r.fall_time:.2f} s" if r.fell else "stood"
+        text = f"enhanced, simulated: {what}; mean segment error {1000 * r.mean_error:.1f} mm"
+        if original is not None:
+            was = f"fell at {original.fall_time:.2f} s" if original.fell else "stood"
+            text += f"  \nas drawn, simulated: {was}; {1000 * original.mean_error:.1f} mm"
+        return text
+
     def accept_selected(self, client=None, as_new: bool = False) -> bool:
         """Accept the shown job's motion into the document; False (with a notice) if none."""
         cand = self.candidate()
@@ -82,12 +116,21 @@ class ComparePanel:
         notify(self._ctx.server, client, "Accepted", f"the result of job {cand[0]}")
         return True
 
-    def draw(self, t: float, document: Motion) -> None:
-        """Refresh the table when the candidate changes; pose the overlay at t [s]."""
+    def draw(self, t: float, document: Motion, original=None) -> None:
+        """Refresh the table when the candidate changes; pose the overlays at t [s]."""
         cand = self.candidate()
         if cand is None:
-            self._root.visible = False
+            self._root.visible = self._sim_root.visible = False
             return
+        r = self.preview.result
+        sim_ok = r is not None and r.motion is cand[1]
+        self._sim_root.visible = bool(self.overlay_sim.value) and sim_ok
+        if sim_ok:
+            if self.overlay_sim.value:
+                self.sim_view.show(r.Ts_dyn[r.index_at(t)])
+            text = self.sim_text(original if original is not None else None)
+            if self.sim_status.content != text:
+                self.sim_status.content = text
         if self._shown is None or self._shown[0] is not cand[1] or self._shown[1] is not document:
             self._shown = (cand[1], document)
             self.table.content = change_table(self._ctx.robot, document, cand[1])
@@ -102,3 +145,7 @@ class ComparePanel:
 
     def show(self, view) -> None:
         """Nothing per document change (``draw`` follows the document)."""
+
+    def stop(self) -> None:
+        """End the background simulation thread."""
+        self.preview.stop()

@@ -52,6 +52,7 @@ class DynamicsPanel:
         self._drawn_result: Simulated | None = None
         self._last_motion = ctx.session.motion
         self.simulate.on_click(lambda e: self.run())
+        self.show_ghost.on_update(lambda e: wake())
         ctx.session.subscribe(self._edited)
 
     def run(self) -> None:
