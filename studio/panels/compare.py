@@ -74,7 +74,7 @@ class ComparePanel:
     def candidate(self) -> tuple[int, Motion] | None:
         """(job id, motion) of the shown job's finished result or best motion so far."""
         job_id = self._jobs_panel.selected
-        rec = None if job_id is None else self._jobs_panel._jobs.record(job_id)
+        rec = None if job_id is None else self._jobs_panel.jobs.record(job_id)
         if rec is None or rec.job.best_motion_json is None:
             return None
         if self._parsed is None or self._parsed[0] is not rec.job.best_motion_json:

@@ -58,8 +58,8 @@ class DynamicsPanel:
     def run(self) -> None:
         """Simulate the session's current motion now (in the background)."""
         s = self._ctx.session
-        with s._lock:
-            version, motion = s.version, s.motion
+        v = s.view()  # one consistent (version, motion)
+        version, motion = v.version, v.motion
         self.status.content = "*simulating…*"
         self.preview.request(version, motion)
 

@@ -59,6 +59,11 @@ class JobsPanel:
         self.selected = ids[0] if ids else None
         self.refresh()
 
+    @property
+    def jobs(self) -> JobsView:
+        """The job store view the panel shows."""
+        return self._jobs
+
     def select(self, job_id: int) -> None:
         """Show job ``job_id``."""
         with self._lock:
