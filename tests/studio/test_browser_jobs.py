@@ -3,7 +3,7 @@
 and a worker SIGKILLed under a browser-launched job.
 
 The motion is short (2 phases, 0.5 s: both arms swung out and back) and the enhancer budgets tiny
-(keyframe 1's angles, 6–8 iterations of ~0.5 s), so the whole file runs in about a minute.
+(6–8 iterations of ~1 s), so the whole file runs in a minute or two.
 """
 
 from __future__ import annotations
@@ -33,7 +33,8 @@ pytestmark = [
     pytest.mark.skipif(not CHROMIUM.exists(), reason="/usr/bin/chromium missing (`make browser`)"),
 ]
 
-JOB_FORM = {"Max iterations": "8", "Free keyframes": "1", "Free intervals": "none"}
+# keyframes 1-2 and both τ free: 44 simulations (~1 s) per iteration, so a job is caught running
+JOB_FORM = {"Max iterations": "8", "Free keyframes": "1-2", "Free intervals": ""}
 
 
 @pytest.fixture(scope="module")
@@ -240,7 +241,7 @@ def test_cancel_a_second_job(page, studio, worker):
     first = studio.part2.jobs_panel.selected
     job_id = launch(page, studio, {**JOB_FORM, "Max iterations": "60"})
     store = studio.part2.jobs.store
-    wait_until(lambda: len(store.history(job_id)) >= 2, timeout_s=90, what="the job running")
+    wait_until(lambda: len(store.history(job_id)) >= 1, timeout_s=90, what="the job running")
     click(page, "Cancel job")
     wait_until(lambda: store.get(job_id).state == JobState.CANCELLED, timeout_s=60, what="cancel")
     wait_until(lambda: f"job {job_id} cancelled" in status_text(page), what="cancelled shown")
