@@ -34,7 +34,8 @@ def change_table(robot, before: Motion, after: Motion) -> str:
     for k in range(before.n_phases + 1):
         j = int(np.argmax(np.abs(d[k])))
         tau = "" if k == 0 else f"{before.tau[k - 1]:.3f} → {after.tau[k - 1]:.3f}"
-        rows.append(f"| {k} | {d[k, j]:+.2f} | {robot.joints.names[j]} | {tau} |")
+        joint = robot.joints.names[j] if d[k, j] != 0 else "—"
+        rows.append(f"| {k} | {d[k, j]:+.2f} | {joint} | {tau} |")
     return "\n".join(rows)
 
 
