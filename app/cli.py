@@ -25,6 +25,7 @@ COMMANDS = [
     "app.commands.simulate",
     "app.commands.jobs",
     "app.commands.worker",
+    "app.commands.bench",
 ]
 
 
