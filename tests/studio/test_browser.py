@@ -42,8 +42,8 @@ def studio(tmp_path_factory):
     st.stop()
 
 
-@pytest.fixture(scope="module")
-def context(tmp_path_factory):
+def chromium_context(tmp_path_factory, height: int = 1000):
+    """Yield a fresh headless Chromium (Debian's) context with downloads enabled."""
     sync_api = pytest.importorskip("playwright.sync_api")
     with sync_api.sync_playwright() as p:
         ctx = p.chromium.launch_persistent_context(
@@ -51,11 +51,16 @@ def context(tmp_path_factory):
             executable_path=str(CHROMIUM),
             headless=True,
             args=CHROMIUM_ARGS,
-            viewport={"width": 1400, "height": 1000},
+            viewport={"width": 1400, "height": height},
             accept_downloads=True,
         )
         yield ctx
         ctx.close()
+
+
+@pytest.fixture(scope="module")
+def context(tmp_path_factory):
+    yield from chromium_context(tmp_path_factory)
 
 
 def _open(context, studio):

@@ -21,7 +21,7 @@ from tests.jobs.procs import arm_motion, kill_started, start_worker
 from tests.studio.test_browser import (
     ARTIFACTS,
     CHROMIUM,
-    CHROMIUM_ARGS,
+    chromium_context,
     click,
     select_keyframe,
     set_slider,
@@ -63,18 +63,7 @@ def worker(data_dir, studio):
 
 @pytest.fixture(scope="module")
 def context(tmp_path_factory):
-    sync_api = pytest.importorskip("playwright.sync_api")
-    with sync_api.sync_playwright() as p:
-        ctx = p.chromium.launch_persistent_context(
-            str(tmp_path_factory.mktemp("chromium-profile")),
-            executable_path=str(CHROMIUM),
-            headless=True,
-            args=CHROMIUM_ARGS,
-            viewport={"width": 1400, "height": 1100},
-            accept_downloads=True,
-        )
-        yield ctx
-        ctx.close()
+    yield from chromium_context(tmp_path_factory, height=1100)
 
 
 def _wait_loaded(page) -> None:
