@@ -81,7 +81,7 @@ def run_claimed(
         log.warning("job %d failed: %s", job.id, e)
         store.finish(claim, JobState.FAILED, error=f"{type(e).__name__}: {e}")
         return JobState.FAILED
-    except Exception as e:
+    except Exception as e:  # a bug must fail the job with its reason, not kill the worker
         log.exception("job %d: internal error", job.id)
         store.finish(claim, JobState.FAILED, error=f"internal error: {type(e).__name__}: {e}")
         return JobState.FAILED
