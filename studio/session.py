@@ -64,6 +64,7 @@ class Session:
         self._history: History[DocState] = History()
         self._version = 0
         self._poses_cache: tuple[int, np.ndarray] | None = None
+        self._poser = world.KeyframePoser(robot)
         self._clipboard: np.ndarray | None = None
         self._ik_notice = ""
         self._solver = None
@@ -104,7 +105,7 @@ class Session:
         """World poses (K+1, J+1, 4, 4) [m] of every keyframe of the current motion (cached)."""
         with self._lock:
             if self._poses_cache is None or self._poses_cache[0] != self._version:
-                Ts = world.keyframe_poses(self.robot, self._state.motion)
+                Ts = self._poser.poses(self._state.motion)
                 self._poses_cache = (self._version, Ts)
             return self._poses_cache[1]
 
