@@ -10,6 +10,7 @@ import viser
 
 from engine.errors import StudioError
 from studio.panels import notify
+from studio.scene import PoseSender
 from studio.session import POSE_TARGETS, Session, View
 
 log = logging.getLogger(__name__)
@@ -35,6 +36,8 @@ class Gizmos:
             )
             h.on_update(self._callback(name))
             self.handles[name] = h
+        self._segments = [session.robot.segment_index(n) for n in POSE_TARGETS]
+        self._poses = PoseSender(list(self.handles.values()))
 
     @property
     def dragging(self) -> str | None:
@@ -49,14 +52,9 @@ class Gizmos:
 
     def show(self, view: View) -> None:
         """Put every gizmo (except the one being dragged) on its segment in the selected key."""
-        Ts = view.Ts_world_key[view.selected]
-        robot = self._session.robot
-        for name, h in self.handles.items():
-            if name == self._dragging:
-                continue
-            T = Ts[robot.segment_index(name)]
-            h.position = T[:3, 3]
-            h.wxyz = viser.transforms.SO3.from_matrix(T[:3, :3]).wxyz
+        Ts = view.Ts_world_key[view.selected][self._segments]
+        skip = POSE_TARGETS.index(self._dragging) if self._dragging in POSE_TARGETS else None
+        self._poses.send(Ts, skip)
 
     def _callback(self, name: str):
         async def callback(event: viser.TransformControlsEvent) -> None:

@@ -8,6 +8,9 @@ import viser
 
 from engine.robot import Robot
 
+POSITION_TOL_M = 1e-6  # m: a node that moved less is not re-sent (far below a pixel)
+ROTATION_TOL = 1e-6  # largest change of a rotation matrix entry (≈ rad) that is not re-sent
+
 
 class RobotView:
     """The robot's segment meshes as viser scene nodes under ``root``; ``show`` poses them."""
@@ -42,7 +45,7 @@ class RobotView:
                 self._meshes[seg.name].append(handle)
             self._frames.append(frame)
         self._highlighted: tuple[str, ...] = ()
-        self._last: np.ndarray | None = None
+        self._poses = PoseSender(self._frames)
 
     def highlight(self, segments: tuple[str, ...], color: tuple[int, int, int]) -> None:
         """Colour ``segments`` (e.g. the support foot) with ``color``; the others as built."""
@@ -55,17 +58,8 @@ class RobotView:
 
     def show(self, Ts_world_segment: np.ndarray) -> None:
         """Pose every segment: ``Ts_world_segment`` (J+1, 4, 4) in world coordinates [m]."""
-        Ts = np.asarray(Ts_world_segment, dtype=float)
-        last = self._last if self._last is not None else np.full_like(Ts, np.nan)
-        changed = np.flatnonzero(np.any(Ts != last, axis=(1, 2)))  # only send what moved
-        if changed.size == 0:
-            return
-        wxyz = viser.transforms.SO3.from_matrix(Ts[changed, :3, :3]).wxyz  # (n, 4), one batch
         with self._server.atomic():
-            for i, q in zip(changed, wxyz, strict=True):
-                self._frames[i].position = Ts[i, :3, 3]
-                self._frames[i].wxyz = q
-        self._last = Ts.copy()
+            self._poses.send(np.asarray(Ts_world_segment, dtype=float))
 
     def show_qpos(self, qpos: np.ndarray) -> None:
         """Pose the robot from a MuJoCo-ordered qpos (7+J,)."""
@@ -77,3 +71,47 @@ class RobotView:
 
 def _matrix(wxyz: np.ndarray) -> np.ndarray:
     return viser.transforms.SO3(np.asarray(wxyz, dtype=float)).as_matrix()
+
+
+class PoseSender:
+    """Poses scene nodes from transforms, sending a position or an orientation message only for
+    the nodes where it changed since the last send (compared in one batch, not per node)."""
+
+    def __init__(self, handles: list) -> None:
+        self._handles = list(handles)
+        self._T = np.full((len(self._handles), 4, 4), np.nan)  # last sent, [m]
+
+    def send(self, Ts: np.ndarray, skip: int | None = None) -> None:
+        """Pose node i at Ts[i] (n, 4, 4) [m]; node ``skip`` is left alone (and re-sent later)."""
+        diff = np.abs(Ts - self._T)  # NaN (never sent) compares as changed below
+        moved = ~(diff[:, :3, 3].max(axis=1) <= POSITION_TOL_M)
+        turned = ~(diff[:, :3, :3].max(axis=(1, 2)) <= ROTATION_TOL)
+        if skip is not None:
+            moved[skip] = turned[skip] = False
+        self._T[moved, :3, 3] = Ts[moved, :3, 3]
+        self._T[turned, :3, :3] = Ts[turned, :3, :3]
+        if skip is not None:
+            self._T[skip] = np.nan  # whoever moved it (a drag), the next send puts it back
+        for i in np.flatnonzero(moved):
+            _set_pose(self._handles[i], "position", Ts[i, :3, 3])
+        i_turned = np.flatnonzero(turned)
+        if i_turned.size:
+            wxyz = viser.transforms.SO3.from_matrix(Ts[i_turned, :3, :3]).wxyz  # (n, 4), one batch
+            for i, q in zip(i_turned, wxyz, strict=True):
+                _set_pose(self._handles[i], "wxyz", q)
+
+
+_POSE_MESSAGES = {"position": "SetPositionMessage", "wxyz": "SetOrientationMessage"}
+
+
+def _set_pose(handle, attr: str, value: np.ndarray) -> None:
+    """``handle.<attr> = value`` without the setter's per-call np.allclose (PoseSender compared
+    already): the same message viser's setter queues (viser 1.1); the public setter otherwise."""
+    impl = getattr(handle, "_impl", None)
+    message = getattr(viser._messages, _POSE_MESSAGES[attr], None)
+    current = getattr(impl, attr, None)
+    if message is None or not isinstance(current, np.ndarray):
+        setattr(handle, attr, value)
+        return
+    current[:] = value
+    impl.api._queue_scene_message(message(impl.name, tuple(current.tolist())))
