@@ -90,7 +90,8 @@ class Studio:
             if v.version != self._drawn_version:
                 for panel in self.panels:
                     panel.show(v)
-                self.overlays.show_paths(v.motion, v.version)
+            self.overlays.show_paths(v.motion, v.version)  # throttled while a drag streams edits
+            self.part2.export.refresh()  # likewise
             t = self.playback.time_s()
             if t is None:
                 Ts, support = v.Ts_world_key[v.selected], world.key_support(v.motion, v.selected)
@@ -130,8 +131,8 @@ class Studio:
             if self.playback.playing:
                 next_frame = max(next_frame + 1.0 / PLAYBACK_FPS, time.monotonic() - 0.1)
                 timeout = max(next_frame - time.monotonic(), 0.0)
-            elif self.overlays.paths_stale(self._drawn_version):
-                timeout = PATH_PERIOD_S  # draw the throttled feet paths once the drag rests
+            elif self.overlays.paths_stale(self._drawn_version) or self.part2.export.stale():
+                timeout = PATH_PERIOD_S  # draw the throttled paths and report once a drag rests
             else:
                 timeout = None
             self._dirty.wait(timeout)

@@ -5,7 +5,10 @@ from __future__ import annotations
 
 import logging
 import tempfile
+import time
 from pathlib import Path
+
+import numpy as np
 
 from engine.errors import StudioError
 from engine.motion import Motion
@@ -15,6 +18,7 @@ from studio.session import View
 log = logging.getLogger(__name__)
 
 FORMATS = ("hth-csv", "rcb3", "json")
+REPORT_PERIOD_S = 0.25  # s: while edits stream in, the report is recomputed at most this often
 SUFFIX = {"hth-csv": ".csv", "rcb3": ".RCB", "json": ".json"}
 
 
@@ -60,12 +64,30 @@ class ExportPanel:
             self.report = gui.add_markdown("")
             self.download = gui.add_button("Download export")
         self._shown: tuple[Motion, str] | None = None
+        self._latest: Motion | None = None  # the document last given to show
+        self._time = -np.inf  # monotonic time [s] of the last report computed by show
         self.format.on_update(lambda e: self._update(self._ctx.session.motion))
         self.download.on_click(lambda e: self.send(e.client))
 
     def show(self, view: View) -> None:
-        """Recompute the error report for a changed document."""
-        self._update(view.motion)
+        """Recompute the error report for a changed document, at most every REPORT_PERIOD_S
+        (a drag streams edits); ``stale`` says when the shown report lags the document."""
+        self._latest = view.motion
+        if time.monotonic() - self._time >= REPORT_PERIOD_S:
+            self._time = time.monotonic()
+            self._update(view.motion)
+
+    def stale(self) -> bool:
+        """Whether the report shown is of an older document than the last one shown."""
+        return self._latest is not None and (
+            self._shown is None or self._shown[0] is not self._latest
+        )
+
+    def refresh(self) -> None:
+        """Bring a stale report up to date (once the throttle period has passed)."""
+        if self.stale() and time.monotonic() - self._time >= REPORT_PERIOD_S:
+            self._time = time.monotonic()
+            self._update(self._latest)
 
     def _update(self, motion: Motion) -> None:
         fmt = str(self.format.value)
