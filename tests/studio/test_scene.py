@@ -1,0 +1,70 @@
+"""Scene posing on a real viser server: PoseSender sends only what changed, as viser's setters."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import viser
+
+from studio.scene import PoseSender
+
+
+@pytest.fixture
+def server():
+    s = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+    yield s
+    s.stop()
+
+
+def _pose(angle_rad: float, x_m: float) -> np.ndarray:
+    T = np.eye(4)
+    c, s = np.cos(angle_rad), np.sin(angle_rad)
+    T[:2, :2] = [[c, -s], [s, c]]
+    T[0, 3] = x_m
+    return T
+
+
+def _sent(server, monkeypatch) -> list:
+    log: list = []
+    queue = server.scene._queue_scene_message
+    monkeypatch.setattr(server.scene, "_queue_scene_message", lambda m: (log.append(m), queue(m)))
+    return log
+
+
+def test_pose_sender_poses_nodes_like_the_setters_and_resends_only_changes(server, monkeypatch):
+    frames = [server.scene.add_frame(f"/n{i}", show_axes=False) for i in range(3)]
+    sender = PoseSender(frames)
+    Ts = np.stack([_pose(0.1 * i, 0.01 * i) for i in range(3)])
+    log = _sent(server, monkeypatch)
+    sender.send(Ts)
+    assert len(log) == 6  # a position and an orientation per node, first time
+    for f, T in zip(frames, Ts, strict=True):
+        np.testing.assert_allclose(f.position, T[:3, 3])
+        wxyz = viser.transforms.SO3.from_matrix(T[:3, :3]).wxyz
+        np.testing.assert_allclose(f.wxyz, wxyz)
+    log.clear()
+    Ts2 = Ts.copy()
+    Ts2[1, 0, 3] += 0.002  # node 1 moves, nothing turns
+    Ts2[2] = _pose(0.5, 0.02)  # node 2 turns (same position)
+    sender.send(Ts2)
+    assert [(type(m).__name__, m.name) for m in log] == [
+        ("SetPositionMessage", "/n1"),
+        ("SetOrientationMessage", "/n2"),
+    ]
+    np.testing.assert_allclose(frames[1].position, Ts2[1, :3, 3])
+    log.clear()
+    sender.send(Ts2)
+    assert log == []
+
+
+def test_a_skipped_node_is_left_alone_and_put_back_on_the_next_send(server, monkeypatch):
+    frames = [server.scene.add_frame(f"/g{i}", show_axes=False) for i in range(2)]
+    sender = PoseSender(frames)
+    Ts = np.stack([_pose(0.0, 0.0), _pose(0.2, 0.05)])
+    sender.send(Ts)
+    frames[1].position = (0.3, 0.0, 0.0)  # a drag moved it
+    log = _sent(server, monkeypatch)
+    sender.send(Ts, skip=1)
+    assert log == [] and frames[1].position[0] == pytest.approx(0.3)
+    sender.send(Ts)
+    np.testing.assert_allclose(frames[1].position, Ts[1, :3, 3])
