@@ -10,6 +10,7 @@ import numpy as np
 from engine.enhance.backend import Backend
 from engine.enhance.optimise import optimise
 from engine.enhance.problem import SimulationEvaluator
+from engine.enhance.refine import subdivide
 from engine.enhance.result import EnhanceResult, IterLog
 from engine.enhance.settings import EnhanceSettings
 from engine.enhance.space import build_space
@@ -36,16 +37,20 @@ def enhance(
     so far, status CANCELLED); ``backend`` runs the batches (default: local MuJoCo threads).
     ``start`` (a variant of ``motion``: same joints, phases and supports) is where the search
     begins, e.g. a resumed job's best motion so far; χ is always measured against Γ_Kin of the
-    authored ``motion``, so a resumed history keeps its meaning.
+    authored ``motion``, so a resumed history keeps its meaning. With ``settings.subdivide`` p > 1
+    the search runs on the refined motion (p·K phases; a start with K phases is refined too).
     """
     settings.validate()
     if tuple(motion.joints) != tuple(robot.joints.names):
         raise EnhanceError(
             f"motion joints {list(motion.joints)} differ from robot {robot.name}'s joints"
         )
+    work = subdivide(motion, settings.subdivide)
     if start is None:
-        start = motion
-    elif start.joints != motion.joints or start.support != motion.support:
+        start = work
+    elif start.joints == motion.joints and start.support == motion.support:
+        start = subdivide(start, settings.subdivide)
+    if start.joints != work.joints or start.support != work.support:
         raise EnhanceError("the start motion is not a variant of the authored motion")
     space = build_space(start, robot.joints.lower, robot.joints.upper, settings)
     if backend is None:

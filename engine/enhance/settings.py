@@ -28,6 +28,10 @@ class EnhanceSettings:
     ``settle_time`` [s] every ``sample_dt`` [s]; ``weights`` is {"position": 1/m, "orientation":
     1/rad, "groups": {group: [position, orientation]}} (default 1 and 0.1, the paper's).
 
+    ``subdivide`` p: refine the motion first, each interval split into p equal ones with
+    linearly interpolated keyframes (same servo targets, same χ; more free keyframes), so the
+    result has p·K phases; masks then index the refined motion. Linear motions only.
+
     ``export_aware``: simulate the motion as the board will play it after export to
     ``export_format`` (default ``hth-csv``): whole degrees, the board's intervals; needs
     ``fd_step_theta`` of at least one degree. ``check_derivatives``: compare forward with central
@@ -61,6 +65,7 @@ class EnhanceSettings:
     threads: int | None = None
     settle_time: float = 0.2
     sample_dt: float = 0.01
+    subdivide: int = 1
 
     def __post_init__(self) -> None:
         for name in ("free_keyframes", "free_joints", "free_intervals"):
@@ -89,6 +94,12 @@ class EnhanceSettings:
             raise EnhanceError(
                 f"line_search_points must be an integer >= 1, got {self.line_search_points!r}"
             )
+        if (
+            not isinstance(self.subdivide, int)
+            or isinstance(self.subdivide, bool)
+            or (self.subdivide < 1)
+        ):
+            raise EnhanceError(f"subdivide must be an integer >= 1, got {self.subdivide!r}")
         if self.threads is not None and (not isinstance(self.threads, int) or self.threads < 1):
             raise EnhanceError(f"threads must be an integer >= 1 or None, got {self.threads!r}")
         if self.export_aware and self.fd_step_theta < math.radians(1.0) - 1e-12:

@@ -5,7 +5,9 @@ length error and yaw error of each foot, fall, iterations, simulations and wall 
 the same run on the 3 cm step: simulated steps/s inside one enhancer gradient versus raw batched
 MuJoCo rollout on all cores (goal ≥ 0.9), and the simulated steps of one gradient with prefix
 reuse versus without (goal ≤ 0.6). Environment: BENCH_ENHANCE_LENGTHS (cm, comma separated),
-BENCH_ENHANCE_MAX_ITER (lm; nlcg gets 3×), BENCH_ENHANCE_TIME_LIMIT [s] per run.
+BENCH_ENHANCE_MAX_ITER (lm; nlcg gets 3×), BENCH_ENHANCE_TIME_LIMIT [s] per run,
+BENCH_ENHANCE_SUBDIVIDE (default 2; 1 or empty: off): also lm on the motion refined to that many
+parts per interval (method ``lm/subP``; docs/enhancer-goals.md).
 """
 
 from __future__ import annotations
@@ -21,6 +23,11 @@ import numpy as np
 log = logging.getLogger(__name__)
 
 REPEATS = 3
+
+
+def _subdivide() -> int:
+    text = os.environ.get("BENCH_ENHANCE_SUBDIVIDE", "2").strip()
+    return int(text) if text else 1
 
 
 def _config() -> tuple[list[float], int, float | None]:
@@ -77,11 +84,14 @@ def _experiment(robot, lengths, max_iter, limit) -> list[dict]:
         base = EnhanceSettings(time_limit=limit)
         rows.append(_row("authored", length, "-", authored, authored, robot, base))
         log.info("%.1f cm: authored chi %.5g", length * 100, rows[-1]["chi"])
-        for method, iters in (("lm", max_iter), ("nlcg", 3 * max_iter)):
-            s = base.replace(method=method, max_iter=iters)
+        runs = [("lm", "lm", max_iter, 1), ("nlcg", "nlcg", 3 * max_iter, 1)]
+        if _subdivide() > 1:
+            runs.append((f"lm/sub{_subdivide()}", "lm", max_iter, _subdivide()))
+        for label, method, iters, parts in runs:
+            s = base.replace(method=method, max_iter=iters, subdivide=parts)
             res = enhance(robot, authored, s)
-            rows.append(_row("enhanced", length, method, res.motion, authored, robot, s, res))
-            log.info("%.1f cm %s: chi %.5g -> %.5g, %d sims, %.0f s", length * 100, method,
+            rows.append(_row("enhanced", length, label, res.motion, authored, robot, s, res))
+            log.info("%.1f cm %s: chi %.5g -> %.5g, %d sims, %.0f s", length * 100, label,
                      res.chi_initial, res.chi_final, res.simulations, res.wall_time)  # fmt: skip
     return rows
 
