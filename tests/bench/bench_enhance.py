@@ -6,7 +6,7 @@ the same run on the 3 cm step: simulated steps/s inside one enhancer gradient ve
 MuJoCo rollout on all cores (goal ≥ 0.9), and the simulated steps of one gradient with prefix
 reuse versus without (goal ≤ 0.6). Environment: BENCH_ENHANCE_LENGTHS (cm, comma separated),
 BENCH_ENHANCE_MAX_ITER (lm; nlcg gets 3×), BENCH_ENHANCE_TIME_LIMIT [s] per run,
-BENCH_ENHANCE_SUBDIVIDE (default 3; 1 or empty: off): also lm on the motion refined to that many
+BENCH_ENHANCE_SUBDIVIDE (default 4; 1 or empty: off): also lm on the motion refined to that many
 parts per interval (method ``lm/subP``; docs/enhancer-goals.md).
 """
 
@@ -26,7 +26,7 @@ REPEATS = 3
 
 
 def _subdivide() -> int:
-    text = os.environ.get("BENCH_ENHANCE_SUBDIVIDE", "3").strip()
+    text = os.environ.get("BENCH_ENHANCE_SUBDIVIDE", "4").strip()
     return int(text) if text else 1
 
 
