@@ -90,8 +90,11 @@ def test_the_nominal_pickles(setup):
     np.testing.assert_array_equal(again.saved_rows, nominal.saved_rows)
 
 
-def test_prefix_reuse_of_a_falling_nominal_equals_full_simulation(setup):
-    robot, model, motion, rollout, nominal, ref = setup
+@pytest.mark.parametrize("stop_on_fall", [True, False])
+def test_prefix_reuse_of_a_falling_nominal_equals_full_simulation(setup, stop_on_fall):
+    robot, model, motion, rollout, _, ref = setup
+    if not stop_on_fall:
+        model = DynamicModel(robot, SimSettings(stop_on_fall=False))
     theta = motion.theta.copy()
     theta[2:4] = np.clip(theta[2:4] + 0.6, robot.joints.lower, robot.joints.upper)
     falling = Motion(motion.robot, motion.joints, theta, motion.tau, motion.support)
@@ -102,20 +105,7 @@ def test_prefix_reuse_of_a_falling_nominal_equals_full_simulation(setup):
     pre = simulate_norm(model, variants, ref, prefix=fell_nominal)
     np.testing.assert_allclose(pre.chi, full.chi, rtol=0, atol=1e-9)
     np.testing.assert_array_equal(pre.fall_time, full.fall_time)
-    assert full.fell.all() and pre.steps.sum() < full.steps.sum()
-
-
-def test_prefix_reuse_without_stopping_at_falls_equals_full_simulation(setup):
-    robot, _, motion, rollout, _, ref = setup
-    model = DynamicModel(robot, SimSettings(stop_on_fall=False))
-    theta = motion.theta.copy()
-    theta[2:4] = np.clip(theta[2:4] + 0.6, robot.joints.lower, robot.joints.upper)
-    falling = Motion(motion.robot, motion.joints, theta, motion.tau, motion.support)
-    fell_rollout, fell_nominal = record_nominal(model, falling, rollout.times)
-    assert fell_rollout.fell[0]
-    variants = variants_of(falling)
-    full = simulate_norm(model, variants, ref)
-    pre = simulate_norm(model, variants, ref, prefix=fell_nominal)
-    np.testing.assert_allclose(pre.chi, full.chi, rtol=0, atol=1e-9)
-    np.testing.assert_array_equal(pre.fall_time, full.fall_time)
-    assert full.steps.min() == full.steps.max()  # nobody stopped early
+    if stop_on_fall:
+        assert full.fell.all() and pre.steps.sum() < full.steps.sum()
+    else:
+        assert full.steps.min() == full.steps.max()  # nobody stopped early
