@@ -25,6 +25,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--log", help="write one JSON object per iteration to this file (JSONL)")
     p.add_argument("--settings", help="JSON file of EnhanceSettings (flags override it)")
     p.add_argument("--threads", type=int, default=None, help="simulation threads (default all)")
+    p.add_argument(
+        "--subdivide",
+        type=int,
+        default=None,
+        help="split every interval into this many with interpolated keyframes first (default 1)",
+    )
     p.add_argument("--quiet", action="store_true", help="no progress lines")
     p.set_defaults(func=cmd_enhance)
 
@@ -41,6 +47,8 @@ def settings_from_args(args: argparse.Namespace) -> EnhanceSettings:
     changes = {"method": args.method, "max_iter": args.max_iter, "time_limit": args.time_limit}
     if args.threads is not None:
         changes["threads"] = args.threads
+    if getattr(args, "subdivide", None) is not None:
+        changes["subdivide"] = args.subdivide
     return base.replace(**changes).validate()
 
 

@@ -1,9 +1,11 @@
-"""χ of simulated motions against a kinematic reference, reduced chunk by chunk (method.md §4).
+"""χ of simulated motions against a kinematic reference, scored as the samples come (method.md §4).
 
-χ and the residuals are ``engine.norm.chi``'s own (``residuals``, then √Σr² per simulation),
-applied a few simulations at a time: bit-identical to scoring each rollout with engine.norm,
-without the large temporaries of a whole batch. A gradient is ~200 simulations; their poses
-are reduced one chunk at a time, so memory stays at one chunk's poses.
+The residuals are ``engine.norm.pq.residuals_pq`` of the simulated positions and quaternions
+(the matrix form ``engine.norm.residuals`` to rounding), χ = √Σr² per simulation. Inside
+``simulate_norm`` each block's samples are scored on the calling thread while MuJoCo simulates
+the next block, so scoring costs little wall time; samples taken from a prefix-reuse nominal
+reuse the nominal's residuals, and a fallen simulation is scored again on its held poses.
+Memory stays at one chunk's poses and residuals.
 """
 
 from __future__ import annotations
@@ -15,22 +17,21 @@ import numpy as np
 from engine.dynamics.model import DynamicModel
 from engine.dynamics.prefix import Nominal
 from engine.dynamics.rollout import Rollout, poses_from_pq
+from engine.dynamics.runner import ChunkResult
 from engine.dynamics.simulate import Evaluation, _as_list, _chunks, _fall_fields
 from engine.motion import Motion
-from engine.norm.chi import residuals as norm_residuals
+from engine.norm.pq import PQReference, chi_of_residuals, residuals_pq
 
 _SUB = 4  # simulations scored at a time (cache-sized temporaries)
 
 
 def score(
-    times: np.ndarray,
-    Ts_ref: np.ndarray,
+    ref: PQReference,
     positions: np.ndarray,
     quaternions: np.ndarray,
-    weights=None,
     residuals_out: np.ndarray | None = None,
 ) -> np.ndarray:
-    """χ (B,) of poses (B, N, J+1, 3) [m] / (B, N, J+1, 4) against Ts_ref (N, J+1, 4, 4).
+    """χ (B,) of poses (B, N, J+1, 3) [m] / (B, N, J+1, 4) against ``ref`` (N samples).
 
     Writes the residual vectors (B, N·(J+1)·6) into ``residuals_out`` if given.
     """
@@ -38,9 +39,8 @@ def score(
     chi = np.empty(B)
     for lo in range(0, B, _SUB):
         s = slice(lo, min(lo + _SUB, B))
-        Ts = poses_from_pq(positions[s], quaternions[s])
-        r = norm_residuals(Ts_ref, Ts, times, weights)  # (b, R)
-        chi[s] = np.sqrt(np.sum(r * r, axis=1))
+        r = residuals_pq(ref, positions[s], quaternions[s]).reshape(s.stop - lo, -1)
+        chi[s] = chi_of_residuals(r)
         if residuals_out is not None:
             residuals_out[s] = r
     return chi
@@ -48,11 +48,42 @@ def score(
 
 def evaluate_rollout(rollout: Rollout, reference, weights=None, with_residuals: bool = False):
     """χ (B,) and, if asked, residuals (B, N·(J+1)·6) of a rollout against ``reference``."""
-    Ts_ref = np.asarray(reference.Ts_world_segment, dtype=float)
-    times = np.asarray(reference.times, dtype=float)
-    B = rollout.n_sims
-    res = np.empty((B, Ts_ref[..., 0, 0].size * 6)) if with_residuals else None
-    return score(times, Ts_ref, rollout.positions, rollout.quaternions, weights, res), res
+    ref = PQReference.of(reference, weights)
+    res = np.empty((rollout.n_sims, ref.n_residuals)) if with_residuals else None
+    return score(ref, rollout.positions, rollout.quaternions, res), res
+
+
+class _ResidualSink:
+    """The residuals (B, N, J+1, 6) of one chunk, filled block by block by the runner.
+
+    ``out``: (B, N·(J+1)·6) rows to fill in place (the caller's residual array), else its own.
+    """
+
+    def __init__(self, ref, B: int, nominal_residuals, out: np.ndarray | None = None) -> None:
+        self.ref, self.nominal_residuals = ref, nominal_residuals
+        shape = (B,) + ref.scale.shape
+        self.r = np.empty(shape) if out is None else out.reshape(shape)
+
+    def __call__(self, act, idx, positions, quaternions) -> None:
+        """Score samples ``idx`` (n,) of simulations ``act`` (b,) (see runner.run's sink)."""
+        r = residuals_pq(self.ref, positions, quaternions, idx)
+        if act.size and np.all(np.diff(act) == 1) and np.all(np.diff(idx) == 1):
+            self.r[act[0] : act[-1] + 1, idx[0] : idx[-1] + 1] = r
+        else:
+            self.r[act[:, None], idx[None, :]] = r
+
+    def finish(self, res: ChunkResult, start, copy, sample_steps) -> None:
+        """Fill what the blocks did not score: nominal samples, and fallen (held) simulations."""
+        fell = res.fall_sample >= 0
+        for i in np.flatnonzero((copy | (start > 0)) & ~fell):
+            before = np.ones(sample_steps.shape, bool) if copy[i] else sample_steps < start[i]
+            self.r[i, before] = self.nominal_residuals[before]
+        for i in np.flatnonzero(fell):
+            self.r[i] = residuals_pq(self.ref, res.positions[i], res.quaternions[i])
+
+    def chi(self) -> np.ndarray:
+        """χ (B,) of the chunk."""
+        return chi_of_residuals(self.r.reshape(self.r.shape[0], -1))
 
 
 def simulate_norm(
@@ -76,17 +107,24 @@ def simulate_norm(
     """
     ms = _as_list(motions)
     times = np.asarray(reference.times, dtype=float)
-    Ts_ref = np.asarray(reference.Ts_world_segment, dtype=float)
+    ref = PQReference.of(reference, weights)
+    r_nom = None if prefix is None else residuals_pq(ref, prefix.positions, prefix.quaternions)
     B = len(ms)
     chi = np.empty(B)
-    final = np.empty((B, Ts_ref.shape[1], 4, 4))
+    final = np.empty((B, ref.scale.shape[1], 4, 4))
     fell, fall_time, steps = np.zeros(B, bool), np.full(B, np.nan), np.zeros(B, np.int64)
     reasons: list[str] = [""] * B
-    res_all = np.empty((B, Ts_ref[..., 0, 0].size * 6)) if with_residuals else None
-    for lo, res in _chunks(model, ms, times, prefix):
+    res_all = np.empty((B, ref.n_residuals)) if with_residuals else None
+
+    done = [0]  # simulations before the chunk being made
+
+    def sink(b: int) -> _ResidualSink:
+        lo, done[0] = done[0], done[0] + b
+        return _ResidualSink(ref, b, r_nom, None if res_all is None else res_all[lo : lo + b])
+
+    for lo, res, scored in _chunks(model, ms, times, prefix, sink_factory=sink):
         hi = lo + res.positions.shape[0]
-        out = None if res_all is None else res_all[lo:hi]
-        chi[lo:hi] = score(times, Ts_ref, res.positions, res.quaternions, weights, out)
+        chi[lo:hi] = scored.chi()
         final[lo:hi] = poses_from_pq(res.positions[:, -1], res.quaternions[:, -1])
         f, ft, why = _fall_fields(model, times, res)
         fell[lo:hi], fall_time[lo:hi], steps[lo:hi] = f, ft, res.steps

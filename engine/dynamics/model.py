@@ -1,4 +1,4 @@
-"""The dynamic model Ψ_Dyn's fixed parts: the MuJoCo model, its batch, initial states, controls.
+"""The dynamic model Ψ_Dyn's fixed parts: the MuJoCo model, its batches, initial states, controls.
 
 The robot starts at rest in keyframe 0: joints at Θ_0, the trunk placed by
 ``engine.kinematics.placement.initial_trunk_pose`` so the support sole is level on the floor,
@@ -9,6 +9,7 @@ zero velocity, the servo targets at Θ_0. The servo targets at physics step m (a
 from __future__ import annotations
 
 import logging
+import os
 import threading
 from functools import cached_property
 
@@ -30,8 +31,8 @@ STATE_SPEC = mujoco.mjtState.mjSTATE_INTEGRATION  # full physics + warmstart + i
 class DynamicModel:
     """One robot's simulation model with its settings; holds the reusable MuJoCo batches.
 
-    Thread-safe: calls that use a batch hold the model's lock (one batch run at a time; each run
-    already uses all cores).
+    Thread-safe: calls that use its batches hold the model's lock (one run at a time; each run
+    already uses all cores, one lane per core).
     """
 
     def __init__(self, robot, settings: SimSettings | None = None) -> None:
@@ -47,6 +48,7 @@ class DynamicModel:
             )
         self.lock = threading.Lock()
         self._batches: dict[int, Batch] = {}
+        self._records: dict[int, tuple[np.ndarray, np.ndarray]] = {}  # slot → flat buffers
         self._initial: dict[tuple[bytes, str], np.ndarray] = {}  # keyframe 0 → state row
 
     @cached_property
@@ -59,11 +61,36 @@ class DynamicModel:
         """Length of one saved state row (mjSTATE_INTEGRATION)."""
         return int(mujoco.mj_stateSize(self.mj_model, STATE_SPEC))
 
-    def batch(self, nsim: int) -> Batch:
-        """A cached MuJoCo batch of ``nsim`` simulations on the configured threads."""
-        if nsim not in self._batches:
-            self._batches[nsim] = Batch(self.mj_model, nsim, self.settings.nthread)
-        return self._batches[nsim]
+    @cached_property
+    def threads(self) -> int:
+        """Simulation threads (lanes) a run uses: settings.nthread, or all cores if 0."""
+        return int(self.settings.nthread or os.cpu_count() or 1)
+
+    def lane_batch(self, slot: int, nsim: int) -> Batch:
+        """The single-threaded MuJoCo batch of lane ``slot`` with room for ``nsim`` simulations."""
+        have = self._batches.get(slot)
+        if have is None or have.nsim < nsim:
+            have = Batch(self.mj_model, nsim, 1)
+            self._batches[slot] = have
+        return have
+
+    def record_buffers(self, slot: int, n: int, nstep: int) -> dict[str, np.ndarray]:
+        """Reused arrays for one rollout call's records: xpos (n, nstep, nbody, 3) [m], xquat.
+
+        One set per ``slot`` (two per lane: one block is stepped while the last one is read),
+        kept and grown, so records do not touch fresh memory at every block. Lock held.
+        """
+        nbody = self.mj_model.nbody
+        size = n * nstep * nbody
+        have = self._records.get(slot)
+        if have is None or have[0].size < size * 3:
+            have = (np.empty(size * 3), np.empty(size * 4))
+            self._records[slot] = have
+        shape = (n, nstep, nbody)
+        return {
+            "xpos": have[0][: size * 3].reshape(shape + (3,)),
+            "xquat": have[1][: size * 4].reshape(shape + (4,)),
+        }
 
     def check_motion(self, motion: Motion) -> None:
         """Raise MotionError unless ``motion`` is for this robot and its joints, finite."""

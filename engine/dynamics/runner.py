@@ -1,8 +1,9 @@
-"""The batched rollout loop: many simulations, block by block, on MuJoCo's GIL-free batch.
+"""The batched rollout loop: many simulations, block by block, on MuJoCo's GIL-free batches.
 
-One ``run`` call advances every simulation of a chunk through the same block boundaries with
-``mujoco.batch.Batch.rollout`` (all cores, GIL released), records segment poses only at the
-sample steps, checks falls after each block and drops fallen simulations from later blocks.
+One ``run`` call advances every simulation of a chunk block by block with
+``mujoco.batch.Batch.rollout`` on one lane per core (``engine.dynamics.lanes``: no barrier
+between cores), records segment poses only at the sample steps, checks falls after each block
+and drops fallen simulations from later blocks (from the next block but one).
 A simulation may start late, from a saved state row at a block boundary (prefix reuse); its
 samples before that are left unset for the caller to fill from the nominal.
 """
@@ -10,16 +11,13 @@ samples before that are left unset for the caller to fill from the nominal.
 from __future__ import annotations
 
 import logging
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 
-import mujoco
-import mujoco.batch
 import numpy as np
 
 from engine.dynamics.falls import check_samples
+from engine.dynamics.lanes import Block, Job, Lane, drive, split
 from engine.dynamics.model import DynamicModel
-from engine.errors import SimulationError
 
 log = logging.getLogger(__name__)
 
@@ -57,6 +55,7 @@ def run(
     trunk_height0: np.ndarray,
     boundaries: np.ndarray,
     save: np.ndarray | None = None,
+    sink=None,
 ) -> ChunkResult:
     """Simulate B ≤ settings.chunk simulations.
 
@@ -68,6 +67,10 @@ def run(
         trunk_height0: initial trunk height of each simulation (B,) [m] (fall criterion).
         boundaries: extra block boundary steps (where states may be saved).
         save: which simulations keep their state rows at every boundary (B,) bool.
+        sink: called as ``sink(sims (b,), samples (n,), positions (b, n, J+1, 3) [m],
+            quaternions (b, n, J+1, 4))`` for every block's new samples, on this thread while
+            MuJoCo runs the next block (e.g. to score them as they come); samples held after a
+            fall are not passed.
     """
     B, N = rows.shape[0], sample_steps.shape[0]
     nb = len(model.robot.segment_names)
@@ -80,12 +83,26 @@ def run(
         steps=np.zeros(B, np.int64),
     )
     save = np.zeros(B, bool) if save is None else np.asarray(save, bool)
-    out.saved = {int(i): {} for i in np.flatnonzero(save)}
+    out.saved = {int(i): {int(start[i]): rows[i].copy()} for i in np.flatnonzero(save)}
+    job = Job(rows, start, ctrl, out.saved, np.ones(B, bool))
+    M = int(sample_steps[-1]) + 1
+    ranges = split(M - start, model.threads)
+    lanes = [
+        Lane(k, lo, hi, _edges(model, start[lo:hi], sample_steps, boundaries))
+        for k, (lo, hi) in enumerate(ranges)
+    ]
+    pending = np.zeros(B, bool)  # MuJoCo's warnings rose, not yet reported at a sample
+
+    def process(block: Block) -> None:
+        out.steps[block.sims] += block.b - block.a
+        pending[block.sims] |= block.unstable if block.unstable is not None else False
+        if block.records is not None:
+            _process(model, out, job, pending, sample_steps, trunk_height0, block, sink)
+
     with model.lock:
-        batch = model.batch(model.settings.chunk if B <= model.settings.chunk else B)
-        batch.state[:B] = rows
-        _edges_loop(model, batch, out, start, ctrl, sample_steps, trunk_height0, boundaries)
+        drive(model, job, lanes, process)
     if model.settings.stop_on_fall:
+        _drop_saves_after_falls(out, sample_steps)
         _hold_after_fall(out)
     return out
 
@@ -98,12 +115,6 @@ def _edges(model: DynamicModel, start, sample_steps, boundaries) -> np.ndarray:
     return edges[(edges >= int(np.min(start))) & (edges <= end)]
 
 
-def _groups(n: int) -> list[np.ndarray]:
-    """Two halves (one is processed while the other simulates), or one group if n < 4."""
-    idx = np.arange(n)
-    return [idx] if n < 4 else [idx[: n // 2], idx[n // 2 :]]
-
-
 def _as_index(a: np.ndarray) -> slice | np.ndarray:
     """A slice for an evenly spaced increasing index array (cheaper indexing), else the array."""
     if a.size == 0:
@@ -114,74 +125,21 @@ def _as_index(a: np.ndarray) -> slice | np.ndarray:
     return a
 
 
-def _edges_loop(model, batch, out, start, ctrl, sample_steps, trunk_height0, boundaries) -> None:
-    """Advance all simulations block by block, recording samples and checking falls.
-
-    The simulations are split into two groups that alternate: while MuJoCo's threads run one
-    group's block (GIL released, in a helper thread), this thread records and checks the other
-    group's previous block. Results do not depend on the grouping.
-    """
-    edges = _edges(model, start, sample_steps, boundaries)
-    st = _LoopState(np.ones(len(start), bool), np.zeros(len(start), bool))
-    for sim, rows in out.saved.items():
-        rows[int(start[sim])] = batch.state[sim].copy()
-    groups = _groups(len(start))
-    items = [(a, b, g) for a, b in zip(edges[:-1], edges[1:], strict=True) for g in groups]
-    pending = None
-    with ThreadPoolExecutor(max_workers=1, thread_name_prefix="rollout") as pool:
-        for a, b, g in items:
-            if pending is not None and pending[4] is g:  # one group: no overlap possible
-                _process(model, out, st, sample_steps, trunk_height0, *pending[:4])
-                pending = None
-            act = g[(start[g] <= a) & st.alive[g]]
-            fut = None
-            if act.size:
-                warn0 = batch.warning[act, :, 0].copy()
-                u = ctrl[:, a:b] if act.size == ctrl.shape[0] else ctrl[act, a:b]
-                fut = pool.submit(_rollout, batch, int(b - a), u, act, a, b)
-            if pending is not None:
-                _process(model, out, st, sample_steps, trunk_height0, *pending[:4])
-                pending = None
-            if fut is not None:
-                rec = fut.result()
-                out.steps[act] += b - a
-                st.unstable[act] |= np.any(batch.warning[act, :, 0] > warn0, axis=1)
-                for sim in act:
-                    if int(sim) in out.saved:  # dropped again if it turns out to have fallen
-                        out.saved[int(sim)][int(b)] = batch.state[sim].copy()
-                pending = (a, b, act, rec, g)
-        if pending is not None:
-            _process(model, out, st, sample_steps, trunk_height0, *pending[:4])
-
-
-@dataclass
-class _LoopState:
-    alive: np.ndarray  # (B,) still simulated
-    unstable: np.ndarray  # (B,) MuJoCo's warnings rose, not yet reported at a sample
-
-
-def _rollout(batch, nstep: int, u: np.ndarray, act: np.ndarray, a: int, b: int) -> dict:
-    try:
-        return batch.rollout(nstep, u, record=("xpos", "xquat"), ids=act.astype(np.int32))
-    except mujoco.batch.SimulationError as e:  # mju_error inside MuJoCo, not a fall
-        raise SimulationError(f"MuJoCo failed between steps {a} and {b}: {e}") from e
-
-
-def _process(model, out, st, sample_steps, trunk_height0, a, b, act, rec) -> None:
-    """Record block [a, b)'s samples of simulations ``act``, check falls, update liveness."""
+def _process(model, out, job, pending, sample_steps, trunk_height0, block, sink) -> None:
+    """Record block [a, b)'s samples of the simulations that ran, check falls, update liveness."""
+    a, b, act, rec = block.a, block.b, block.sims, block.records
     idx = np.flatnonzero((sample_steps >= a) & (sample_steps < b))
     if idx.size:
         bodies = _as_index(model.robot.mj_body_ids)
         off = _as_index(sample_steps[idx] - a)
         pos = rec["xpos"][:, off][:, :, bodies]
         quat = rec["xquat"][:, off][:, :, bodies]
-        _record(model, out, act, idx, pos, quat, trunk_height0[act], st.unstable[act])
-        st.unstable[act] = False
-    fell = act[out.fall_sample[act] >= 0]
+        _record(model, out, act, idx, pos, quat, trunk_height0[act], pending[act])
+        pending[act] = False
+        if sink is not None:
+            sink(act, idx, pos, quat)
     if model.settings.stop_on_fall:
-        st.alive[fell] = False
-        for sim in fell:
-            out.saved.get(int(sim), {}).pop(int(b), None)
+        job.alive[act[out.fall_sample[act] >= 0]] = False
 
 
 def _record(model, out, act, idx, pos, quat, h0, unstable) -> None:
@@ -202,6 +160,15 @@ def _record(model, out, act, idx, pos, quat, h0, unstable) -> None:
         code = int(check.reason[i, first])
         out.reason[act[i]] = code if code else UNSTABLE
         log.debug("simulation %d fell at sample %d (code %d)", act[i], idx[first], code)
+
+
+def _drop_saves_after_falls(out: ChunkResult, sample_steps: np.ndarray) -> None:
+    """A fallen simulation keeps only the states saved up to its fall (for prefix reuse)."""
+    for sim, rows in out.saved.items():
+        f = out.fall_sample[sim]
+        if f >= 0:
+            for step in [k for k in rows if k > sample_steps[f]]:
+                del rows[step]
 
 
 def _hold_after_fall(out: ChunkResult) -> None:

@@ -43,16 +43,17 @@ class SimSettings:
         sample_dt: spacing of the sample grid on which poses are recorded [s] (a multiple of the
             model's timestep; the motion's end time is always a sample).
         block_steps: physics steps per batched rollout call; the saved states for prefix reuse
-            sit at block boundaries and at the keyframe times.
-        chunk: simulations per batch (bounds memory: poses are reduced chunk by chunk).
-        nthread: rollout threads, 0 = all cores.
+            sit at block boundaries and at the keyframe times; a fall found in one block stops
+            its simulation from the next block but one (``engine.dynamics.lanes``).
+        chunk: simulations per run (bounds memory: poses are reduced chunk by chunk).
+        nthread: simulation threads (lanes), 0 = all cores.
         stop_on_fall: stop simulating a fallen robot; its later samples repeat the fall pose.
         falls: the fall criteria.
     """
 
     sample_dt: float = 0.02
-    block_steps: int = 50
-    chunk: int = 64
+    block_steps: int = 100
+    chunk: int = 256
     nthread: int = 0
     stop_on_fall: bool = True
     falls: FallCriteria = field(default_factory=FallCriteria)

@@ -101,8 +101,14 @@ def _chunks(
     times: np.ndarray,
     prefix: Nominal | None = None,
     save: bool = False,
-) -> Iterator[tuple[int, ChunkResult]]:
-    """Simulate ``motions`` chunk by chunk; yield (first index, filled chunk result)."""
+    sink_factory=None,
+) -> Iterator[tuple[int, ChunkResult, object]]:
+    """Simulate ``motions`` chunk by chunk; yield (first index, filled chunk result, sink).
+
+    ``sink_factory(b)`` makes each chunk's block sink (see ``runner.run``); after the chunk, the
+    sink's ``finish(result, start (b,), copy (b,), sample_steps (N,))`` is called, once the
+    samples taken from the nominal and those held after falls are in the result.
+    """
     steps = model.steps_of(times)
     if prefix is not None and not np.array_equal(prefix.sample_steps, steps):
         raise SimulationError("prefix reuse needs the nominal's sample grid")
@@ -114,26 +120,34 @@ def _chunks(
         bounds = np.zeros(0, np.int64)  # the saved states' extra block edges
         if save:
             bounds = np.concatenate([prefix_mod.keyframe_boundaries(model, m) for m in ms])
+        sink = None if sink_factory is None else sink_factory(len(ms))
         sel = np.flatnonzero(~copy)
         if sel.size == len(ms):
-            full = run(model, rows, start, ctrl, steps, h0, bounds, np.full(len(ms), save))
+            full = run(model, rows, start, ctrl, steps, h0, bounds, np.full(len(ms), save), sink)
         else:
             full = _empty_like_chunk(model, len(ms), len(steps))
         if 0 < sel.size < len(ms):
+            part_sink = None if sink is None else _Remapped(sink, sel)
+            flags = np.full(sel.size, save)
             part = run(
-                model,
-                rows[sel],
-                start[sel],
-                ctrl[sel],
-                steps,
-                h0[sel],
-                bounds,
-                np.full(sel.size, save),
+                model, rows[sel], start[sel], ctrl[sel], steps, h0[sel], bounds, flags, part_sink
             )
             _scatter(full, part, sel)
         if prefix is not None:
             _fill_from_nominal(full, prefix, steps, start, copy)
-        yield lo, full
+        if sink is not None:
+            sink.finish(full, start, copy, steps)
+        yield lo, full, sink
+
+
+class _Remapped:
+    """A sink for a run over the chunk's simulations ``sel``: indices mapped back to the chunk."""
+
+    def __init__(self, sink, sel: np.ndarray) -> None:
+        self.sink, self.sel = sink, sel
+
+    def __call__(self, act, idx, positions, quaternions) -> None:
+        self.sink(self.sel[act], idx, positions, quaternions)
 
 
 def _empty_like_chunk(model: DynamicModel, B: int, N: int) -> ChunkResult:
@@ -206,7 +220,7 @@ def simulate(
     """
     ms = _as_list(motions)
     t = _grid(model, ms, times)
-    parts = [res for _, res in _chunks(model, ms, t, prefix)]
+    parts = [res for _, res, _ in _chunks(model, ms, t, prefix)]
     res = parts[0] if len(parts) == 1 else _concat(parts)
     return _to_rollout(model, t, res)
 
@@ -221,7 +235,7 @@ def record_nominal(
 ) -> tuple[Rollout, Nominal]:
     """Simulate ``motion`` once, keeping its states for prefix reuse: (rollout, nominal)."""
     t = _grid(model, [motion], times)
-    ((_, res),) = list(_chunks(model, [motion], t, save=True))
+    ((_, res, _),) = list(_chunks(model, [motion], t, save=True))
     saved = res.saved[0]
     keys = np.array(sorted(saved), np.int64)
     nominal = Nominal(

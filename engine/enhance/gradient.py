@@ -23,7 +23,7 @@ class FDResult:
 
     Attributes:
         grad: dχ/dz (n,); 0 where dropped.
-        jac: dr/dz (m, n) or None; columns 0 where dropped.
+        jac: dr/dz (m, n) (a column-major view) or None; columns 0 where dropped.
         flipped: (n,) components whose forward step fell and used −h.
         dropped: (n,) components whose steps fell both ways.
         probes: every evaluated probe point.
@@ -66,11 +66,12 @@ def fd_gradient(
     jac = None
     if point.residuals is not None:
         r0 = point.residuals
-        cols = [
-            np.zeros_like(r0) if p.fell else (p.residuals - r0) / s
-            for p, s in zip(probes, step, strict=True)
-        ]
-        jac = np.stack(cols, axis=1)
+        jac_t = np.zeros((n, r0.size))  # row i = column i of the Jacobian (contiguous writes)
+        for i, (p, s) in enumerate(zip(probes, step, strict=True)):
+            if not p.fell:
+                np.subtract(p.residuals, r0, out=jac_t[i])
+                jac_t[i] /= s
+        jac = jac_t.T
     return FDResult(grad, jac, flipped, dropped, tuple(used))
 
 

@@ -37,6 +37,7 @@ class SimulationEvaluator:
         self.simulations = 0
         self.simulated_steps = 0
         self._nominal: tuple[bytes, object] | None = None
+        self._pq = None  # the reference as positions/quaternions, made on first use
 
     def motion(self, z: np.ndarray) -> Motion:
         """The motion simulated for z (n,)."""
@@ -63,15 +64,15 @@ class SimulationEvaluator:
 
     def _recorded(self, z: np.ndarray) -> Point:
         """Simulate z alone with its states kept; scored exactly as simulate_norm scores it."""
-        from engine.dynamics import poses_from_pq
-        from engine.norm.chi import residuals
+        from engine.norm.pq import PQReference, chi_of_residuals, residuals_pq
 
+        if self._pq is None:
+            self._pq = PQReference.of(self.reference, self.weights)
         rollout, nom = self._record(z)
-        Ts = poses_from_pq(rollout.positions, rollout.quaternions)
-        r = residuals(self.reference.Ts_world_segment, Ts, self.reference.times, self.weights)[0]
+        r = residuals_pq(self._pq, rollout.positions, rollout.quaternions).reshape(1, -1)
         fell = bool(rollout.fell[0])
-        chi = np.inf if fell else float(np.sqrt(np.sum(r[None] * r[None], axis=1))[0])
-        return Point(np.array(z, dtype=float), chi, fell, r)
+        chi = np.inf if fell else float(chi_of_residuals(r)[0])
+        return Point(np.array(z, dtype=float), chi, fell, r[0])
 
     def _record(self, z: np.ndarray):
         rollout, nom = self.backend.record_nominal(

@@ -98,7 +98,7 @@ def main(results_dir: Path) -> None:
     result = {
         "robot": robot.name,
         "motion": step.name,
-        "threads": model.batch(model.settings.chunk).nthread,
+        "threads": model.threads,
         "cpus": os.cpu_count(),
         "timestep_s": model.timestep,
         "steps_per_simulation": nstep,

@@ -7,7 +7,8 @@ MuJoCo rollout on all cores (goal ≥ 0.9), and the simulated steps of one gradi
 reuse versus without (goal ≤ 0.6). Environment: BENCH_ENHANCE_LENGTHS (cm, comma separated),
 BENCH_ENHANCE_MAX_ITER (lm; nlcg gets 3×), BENCH_ENHANCE_TIME_LIMIT [s] per run,
 BENCH_ENHANCE_SUBDIVIDE (default 4; 1 or empty: off): also lm on the motion refined to that many
-parts per interval (method ``lm/subP``; docs/enhancer-goals.md).
+parts per interval (method ``lm/subP``, BENCH_ENHANCE_SUB_MAX_ITER iterations, default 15;
+docs/enhancer-goals.md), and the prefix-reuse ratio of that refined problem.
 """
 
 from __future__ import annotations
@@ -22,7 +23,7 @@ import numpy as np
 
 log = logging.getLogger(__name__)
 
-REPEATS = 3
+REPEATS = 5
 
 
 def _subdivide() -> int:
@@ -86,7 +87,8 @@ def _experiment(robot, lengths, max_iter, limit) -> list[dict]:
         log.info("%.1f cm: authored chi %.5g", length * 100, rows[-1]["chi"])
         runs = [("lm", "lm", max_iter, 1), ("nlcg", "nlcg", 3 * max_iter, 1)]
         if _subdivide() > 1:
-            runs.append((f"lm/sub{_subdivide()}", "lm", max_iter, _subdivide()))
+            sub_iter = int(os.environ.get("BENCH_ENHANCE_SUB_MAX_ITER", "15"))
+            runs.append((f"lm/sub{_subdivide()}", "lm", sub_iter, _subdivide()))
         for label, method, iters, parts in runs:
             s = base.replace(method=method, max_iter=iters, subdivide=parts)
             res = enhance(robot, authored, s)
@@ -123,8 +125,9 @@ def _gradient_ratios(robot) -> dict:
     spec = mujoco.mjtState.mjSTATE_INTEGRATION
     phys = _physics(robot, np.stack([model.initial_state(m)] * n), spec)
     datas = [mujoco.MjData(robot.mj_model) for _ in range(os.cpu_count() or 1)]
+    state, sensor = _raw_outputs(robot, n, nsteps)  # reused: no fresh memory in the timed runs
     walls = {"full": [], "reuse": [], "raw": []}
-    for _ in range(REPEATS):  # alternate, keep the best of each: the cores are shared
+    for _ in range(REPEATS + 1):  # alternate; the first round warms up and is not counted
         for reuse in (False, True):
             key = "reuse" if reuse else "full"
             ev = SimulationEvaluator(robot, space, backend, ref, make_weights(robot, s), sim, reuse)
@@ -134,15 +137,60 @@ def _gradient_ratios(robot) -> dict:
             walls[key].append(time.perf_counter() - t0)
             out[f"gradient_steps_{key}"] = ev.simulated_steps - steps0
         t0 = time.perf_counter()
-        rollout.rollout(robot.mj_model, datas, phys, ctrl)  # raw batched MuJoCo, nothing else
+        rollout.rollout(robot.mj_model, datas, phys, ctrl, state=state, sensordata=sensor)
         walls["raw"].append(time.perf_counter() - t0)
+    walls = {k: v[1:] for k, v in walls.items()}
     out |= {f"wall_s_{k}": min(v) for k, v in walls.items()}
     raw_wall = out["wall_s_raw"]
     out["raw_steps_per_s"] = n * nsteps / raw_wall
     out["gradient_steps_per_s"] = out["gradient_steps_full"] / out["wall_s_full"]
     out["ratio_steps_per_s"] = out["gradient_steps_per_s"] / out["raw_steps_per_s"]
+    pairs = [r * out["gradient_steps_full"] / (n * nsteps * g)
+             for g, r in zip(walls["full"], walls["raw"], strict=True)]  # fmt: skip
+    out["ratio_steps_per_s_pairs"] = pairs
+    out["ratio_steps_per_s_median_pair"] = float(np.median(pairs))
     out["ratio_prefix_steps"] = out["gradient_steps_reuse"] / out["gradient_steps_full"]
     return out
+
+
+def _prefix_steps(robot, parts: int) -> dict:
+    """Simulated steps of one gradient with / without prefix reuse, 3 cm step in ``parts``."""
+    from engine.enhance import EnhanceSettings
+    from engine.enhance.driver import make_reference, make_weights
+    from engine.enhance.evaluate import Budget
+    from engine.enhance.gradient import fd_gradient
+    from engine.enhance.local import LocalBackend
+    from engine.enhance.problem import SimulationEvaluator
+    from engine.enhance.refine import subdivide
+    from engine.enhance.space import build_space
+    from engine.gaits.step import forward_step
+
+    m = forward_step(robot, 0.03, "right")
+    s = EnhanceSettings(subdivide=parts).validate()
+    space = build_space(subdivide(m, parts), robot.joints.lower, robot.joints.upper, s)
+    sim, ref = make_reference(robot, m, s)  # scored against the authored motion, as enhance does
+    steps = {}
+    for reuse in (False, True):
+        ev = SimulationEvaluator(
+            robot, space, LocalBackend(), ref, make_weights(robot, s), sim, reuse
+        )
+        p = ev(np.zeros((1, space.n)))[0]
+        s0 = ev.simulated_steps
+        fd_gradient(ev, space, p, Budget(None))
+        steps[reuse] = ev.simulated_steps - s0
+    ratio = steps[True] / steps[False]
+    return {"parts": parts, "free_variables": space.n, "with": steps[True],
+            "without": steps[False], "ratio": ratio}  # fmt: skip
+
+
+def _raw_outputs(robot, n: int, nsteps: int) -> tuple[np.ndarray, np.ndarray]:
+    """Output arrays for mujoco.rollout of n × nsteps, touched once so the timing is MuJoCo's."""
+    import mujoco
+
+    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    state = np.zeros((n, nsteps, mujoco.mj_stateSize(robot.mj_model, spec)))
+    sensor = np.zeros((n, nsteps, robot.mj_model.nsensordata))
+    return state, sensor
 
 
 def _physics(robot, rows: np.ndarray, spec) -> np.ndarray:
@@ -174,14 +222,52 @@ def _table(rows: list[dict], ratios: dict) -> str:
     lines.append(
         f"One gradient of the 3 cm step ({ratios['free_variables']} free variables): "
         f"{ratios['gradient_steps_per_s']:.0f} steps/s inside the gradient vs "
-        f"{ratios['raw_steps_per_s']:.0f} raw batched rollout, ratio "
-        f"**{ratios['ratio_steps_per_s']:.2f}** (goal ≥ 0.9); simulated steps with/without "
+        f"{ratios['raw_steps_per_s']:.0f} raw batched rollout (best of {REPEATS} each), ratio "
+        f"**{ratios['ratio_steps_per_s']:.2f}** (goal ≥ 0.9; median of the {REPEATS} "
+        f"back-to-back pairs {ratios['ratio_steps_per_s_median_pair']:.2f}); "
+        f"simulated steps with/without "
         f"prefix reuse {ratios['gradient_steps_reuse']}/{ratios['gradient_steps_full']} = "
         f"**{ratios['ratio_prefix_steps']:.2f}** (goal ≤ 0.6); gradient wall time "
         f"{ratios['wall_s_reuse']:.1f} s with, {ratios['wall_s_full']:.1f} s without reuse "
         f"(best of {REPEATS})."
     )
+    sub = ratios.get("prefix_subdivided")
+    if sub:
+        lines.append(
+            f"The same step refined to {sub['parts']} parts per interval ({sub['free_variables']} "
+            f"free variables): simulated steps with/without prefix reuse "
+            f"{sub['with']}/{sub['without']} = **{sub['ratio']:.2f}** (goal ≤ 0.6)."
+        )
     return "\n".join(lines)
+
+
+def goals(rows: list[dict]) -> list[dict]:
+    """Per length and method: authored χ / final χ (goal ≥ 5), left foot ≤ 3 mm, ≤ 1°, no fall."""
+    out = []
+    for r in rows:
+        if r["motion"] != "enhanced":
+            continue
+        authored = next(
+            a for a in rows if a["motion"] == "authored" and a["length_cm"] == r["length_cm"]
+        )
+        gain = authored["chi"] / r["chi"]
+        met = {
+            "chi_5x": gain >= 5.0,
+            "left_3mm": abs(r["left_pos_mm"]) <= 3.0,
+            "left_1deg": abs(r["left_yaw_deg"]) <= 1.0,
+            "no_fall": not r["fell"],
+        }
+        out.append({"length_cm": r["length_cm"], "method": r["method"], "gain": gain} | met)
+    return out
+
+
+def _goal_lines(rows: list[dict]) -> list[str]:
+    lines = ["", "Goals (authored χ / final χ ≥ 5; left foot ≤ 3 mm and ≤ 1°; no fall):"]
+    for g in goals(rows):
+        flags = ", ".join(f"{k} {'yes' if g[k] else 'NO'}" for k in
+                          ("chi_5x", "left_3mm", "left_1deg", "no_fall"))  # fmt: skip
+        lines.append(f"- {g['length_cm']:g} cm {g['method']}: ×{g['gain']:.2f}; {flags}")
+    return lines
 
 
 def lm_vs_nlcg(rows: list[dict]) -> list[dict]:
@@ -207,15 +293,19 @@ def main(results_dir: Path) -> None:
     robot = load_robot("khr1-21")
     lengths, max_iter, limit = _config()
     ratios = _gradient_ratios(robot)
+    if _subdivide() > 1:
+        ratios["prefix_subdivided"] = _prefix_steps(robot, _subdivide())
     rows = _experiment(robot, lengths, max_iter, limit)
     versus = lm_vs_nlcg(rows)
-    text = _table(rows, ratios) + "\n\nlm vs nlcg (simulations to reach nlcg's final χ / nlcg's):"
+    text = _table(rows, ratios) + "\n".join(_goal_lines(rows))
+    text += "\n\nlm vs nlcg (simulations to reach nlcg's final χ / nlcg's):"
     for v in versus:
         ratio = "not reached" if v["ratio"] is None else f"{v['ratio']:.2f}"
         text += f"\n- {v['length_cm']:g} cm: {ratio} (goal ≤ 0.33)"
     results_dir = Path(results_dir)
     results_dir.mkdir(parents=True, exist_ok=True)
     (results_dir / "bench_enhance.md").write_text(text + "\n")
-    data = {"rows": rows, "ratios": ratios, "lm_vs_nlcg": versus, "cpus": os.cpu_count()}
+    data = {"rows": rows, "ratios": ratios, "lm_vs_nlcg": versus, "goals": goals(rows),
+            "cpus": os.cpu_count()}  # fmt: skip
     (results_dir / "bench_enhance.json").write_text(json.dumps(data, indent=2))
     print(text)

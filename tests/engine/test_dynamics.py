@@ -95,7 +95,7 @@ def test_batch_equals_single_simulations(robot, model):
 
 
 def test_blocks_chunks_and_groups_do_not_change_the_result(robot, model):
-    motions = [wobble(robot, s) for s in range(5)]  # two alternating groups vs one per chunk
+    motions = [wobble(robot, s) for s in range(5)]  # one lane per core vs one lane per chunk
     times = model.sample_times(1.0)
     base = simulate(model, motions, times)
     other = DynamicModel(robot, SimSettings(block_steps=7, chunk=2, nthread=1))

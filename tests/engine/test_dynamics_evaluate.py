@@ -1,4 +1,4 @@
-"""simulate_norm's χ and residuals are engine.norm's, bit for bit, chunked or not."""
+"""simulate_norm's χ and residuals: engine.norm's to rounding, evaluate_rollout's bit for bit."""
 
 from __future__ import annotations
 
@@ -36,13 +36,14 @@ def test_simulate_norm_equals_the_norm_of_the_rollout(case):
     for w in (None, weights):
         ev = simulate_norm(model, motions, ref, w, with_residuals=True)
         r = residuals(ref.Ts_world_segment, rollout.Ts_world_segment, ref.times, w)
-        np.testing.assert_array_equal(ev.residuals, r)  # bit-identical: the same function
-        np.testing.assert_array_equal(ev.chi, np.sqrt(np.sum(r * r, axis=1)))
+        # the quaternion form (engine.norm.pq) of the matrix form: equal to rounding
+        np.testing.assert_allclose(ev.residuals, r, rtol=0, atol=1e-15)
+        np.testing.assert_allclose(ev.chi, np.sqrt(np.sum(r * r, axis=1)), rtol=1e-13)
         np.testing.assert_allclose(
             ev.chi, chi(ref.Ts_world_segment, rollout.Ts_world_segment, ref.times, w), rtol=1e-12
         )
-        c, rr = evaluate_rollout(rollout, ref, w, with_residuals=True)
-        np.testing.assert_array_equal(c, ev.chi)
+        c, rr = evaluate_rollout(rollout, ref, w, with_residuals=True)  # scored at once
+        np.testing.assert_array_equal(c, ev.chi)  # bit-identical to scoring block by block
         np.testing.assert_array_equal(rr, ev.residuals)
     chunked = DynamicModel(robot, SimSettings(chunk=2))
     np.testing.assert_array_equal(simulate_norm(chunked, motions, ref, weights).chi, ev.chi)
