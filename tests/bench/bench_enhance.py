@@ -262,7 +262,7 @@ def goals(rows: list[dict]) -> list[dict]:
 
 
 def _goal_lines(rows: list[dict]) -> list[str]:
-    lines = ["", "Goals (authored χ / final χ ≥ 5; left foot ≤ 3 mm and ≤ 1°; no fall):"]
+    lines = ["", "", "Goals (authored χ / final χ ≥ 5; left foot ≤ 3 mm and ≤ 1°; no fall):"]
     for g in goals(rows):
         flags = ", ".join(f"{k} {'yes' if g[k] else 'NO'}" for k in
                           ("chi_5x", "left_3mm", "left_1deg", "no_fall"))  # fmt: skip
