@@ -62,6 +62,7 @@ def settings_from_form(robot: Robot, form: dict[str, Any]) -> dict[str, Any]:
         "free_intervals": parse_indices(form["free_intervals"], "free intervals"),
         "export_aware": bool(form["export_aware"]),
         "ftol": float(form["ftol"]),
+        "subdivide": int(form.get("subdivide", 1)),
         "weights": {
             "position": 1.0,
             "orientation": 0.1,
@@ -94,6 +95,10 @@ class EnhancePanel:
             self.feet_weight = gui.add_number("Feet weight", 1.0, min=0.0, step=0.1)
             self.head_weight = gui.add_number("Head weight", 1.0, min=0.0, step=0.1)
             self.export_aware = gui.add_checkbox("Export-aware (hth-csv)", False)
+            self.subdivide = gui.add_number(
+                "Parts per interval", 1, min=1, max=8, step=1,
+                hint="subdivide: >1 splits every interval first (more keyframes, lower χ)",
+            )  # fmt: skip
             self.ftol = gui.add_number(
                 "Stop below rel. gain", 1e-4, min=0.0, step=1e-4, hint="ftol: 0 uses the budget"
             )
@@ -104,6 +109,7 @@ class EnhancePanel:
         """The form's current values."""
         names = ("method", "max_iter", "time_limit", "free_keyframes", "limb", "joints")
         names += ("free_intervals", "feet_weight", "head_weight", "export_aware", "ftol")
+        names += ("subdivide",)
         return {n: getattr(self, n).value for n in names}
 
     def launch_job(self, client=None) -> int | None:

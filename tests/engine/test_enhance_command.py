@@ -87,3 +87,16 @@ def test_bad_input_is_a_clear_error_and_nothing_is_overwritten(files, capsys):
     assert main(["enhance", str(src), "-o", str(files / "x.json"), "--max-iter", "-1"]) == 2
     assert "max_iter must be an integer >= 0, got -1" in capsys.readouterr().err
     assert not (files / "x.json").exists()
+
+
+def test_subdivide_flag_refines_the_motion_first(files, capsys):
+    out = files / "refined.json"
+    argv = ["enhance", str(files / "arm.json"), "-o", str(out), "--settings", str(files / "s.json")]
+    assert main([*argv, "--max-iter", "1", "--subdivide", "2", "--quiet"]) == 0
+    capsys.readouterr()
+    refined = load_motion(out)
+    assert refined.theta.shape == (7, 21) and len(refined.tau) == 6  # 3 intervals → 6
+    authored = load_motion(files / "arm.json")
+    np.testing.assert_array_equal(refined.theta[[0, -1]], authored.theta[[0, -1]])  # ends fixed
+    assert main([*argv, "-o", str(files / "bad.json"), "--subdivide", "0"]) == 2
+    assert "subdivide" in capsys.readouterr().err and not (files / "bad.json").exists()

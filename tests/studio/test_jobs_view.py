@@ -78,6 +78,11 @@ def test_form_values_become_enhancer_settings(robot):
     assert full["max_iter"] == 2
     aware = settings_from_form(robot, {**FORM, "export_aware": True})
     assert aware["export_format"] == "hth-csv" and aware["fd_step_theta"] >= np.radians(1.0)
+    assert s["subdivide"] == 1  # a form without the field: the paper's keyframes
+    refined = settings_from_form(robot, {**FORM, "subdivide": 3, "free_keyframes": ""})
+    assert prepare(arm_motion(robot), refined)[1]["subdivide"] == 3
+    with pytest.raises(EnhanceError, match="subdivide"):
+        prepare(arm_motion(robot), settings_from_form(robot, {**FORM, "subdivide": 0}))
 
 
 def test_form_parsing_and_refusals(robot):
