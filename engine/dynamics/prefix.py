@@ -6,7 +6,7 @@ nominal's trajectory exactly up to m*. It is therefore started from the nominal'
 row (mjSTATE_INTEGRATION: physics, warmstart and inputs) saved at the latest saved step ≤ m*,
 and its earlier samples are the nominal's. MuJoCo is deterministic, so the result equals full
 re-simulation bit for bit. The nominal saves its state at every block boundary and just after
-every keyframe time.
+every keyframe time (``save_steps``).
 """
 
 from __future__ import annotations
@@ -59,6 +59,19 @@ def keyframe_boundaries(model: DynamicModel, motion: Motion) -> np.ndarray:
     """Steps just after each keyframe time t_0…t_{K−1} (K,): where variants of phase k diverge."""
     t = motion.times[:-1]
     return np.floor(t / model.timestep + 1e-9).astype(np.int64) + 1
+
+
+def save_steps(model: DynamicModel, motion: Motion, nsteps: int) -> np.ndarray:
+    """Where a nominal saves its state: the keyframe boundaries and every settings.save_steps.
+
+    The regular saves serve variants whose targets first differ later than a keyframe time
+    (e.g. a longer hold phase: its τ moves only the later keyframes).
+    """
+    regular = np.arange(0, nsteps, model.settings.save_steps, dtype=np.int64)
+    after = keyframe_boundaries(model, motion)
+    # a keyframe time on the step grid, e.g. 1.9 s = 950 steps, may be rounded so that step 950's
+    # target is already a hair into the next phase: save one step earlier as well
+    return np.union1d(np.union1d(after, after - 1), regular)
 
 
 @dataclass(frozen=True)

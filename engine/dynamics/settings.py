@@ -45,6 +45,8 @@ class SimSettings:
         block_steps: physics steps per batched rollout call; the saved states for prefix reuse
             sit at block boundaries and at the keyframe times; a fall found in one block stops
             its simulation from the next block but one (``engine.dynamics.lanes``).
+        save_steps: physics steps between the states a nominal saves for prefix reuse, besides
+            those just after every keyframe time.
         chunk: simulations per run (bounds memory: poses are reduced chunk by chunk).
         nthread: simulation threads (lanes), 0 = all cores.
         stop_on_fall: stop simulating a fallen robot; its later samples repeat the fall pose.
@@ -53,6 +55,7 @@ class SimSettings:
 
     sample_dt: float = 0.02
     block_steps: int = 100
+    save_steps: int = 50
     chunk: int = 256
     nthread: int = 0
     stop_on_fall: bool = True
@@ -61,7 +64,7 @@ class SimSettings:
     def __post_init__(self) -> None:
         if not (np.isfinite(self.sample_dt) and self.sample_dt > 0.0):
             raise SimulationError(f"sample_dt must be > 0 s, got {self.sample_dt!r}")
-        for name in ("block_steps", "chunk"):
+        for name in ("block_steps", "save_steps", "chunk"):
             value = getattr(self, name)
             if not isinstance(value, int | np.integer) or value < 1:
                 raise SimulationError(f"{name} must be an integer >= 1, got {value!r}")

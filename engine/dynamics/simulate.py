@@ -119,7 +119,7 @@ def _chunks(
         ctrl, rows, start, h0, copy = _prepare(model, ms, M, prefix)
         bounds = np.zeros(0, np.int64)  # the saved states' extra block edges
         if save:
-            bounds = np.concatenate([prefix_mod.keyframe_boundaries(model, m) for m in ms])
+            bounds = np.concatenate([prefix_mod.save_steps(model, m, M) for m in ms])
         sink = None if sink_factory is None else sink_factory(len(ms))
         sel = np.flatnonzero(~copy)
         if sel.size == len(ms):

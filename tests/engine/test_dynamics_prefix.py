@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from engine.dynamics import DynamicModel, SimSettings, record_nominal, simulate, simulate_norm
+from engine.dynamics.prefix import save_steps
 from engine.errors import SimulationError
 from engine.kinematics import kinematic_reference
 from engine.motion import Motion
@@ -109,3 +110,22 @@ def test_prefix_reuse_of_a_falling_nominal_equals_full_simulation(setup, stop_on
         assert full.fell.all() and pre.steps.sum() < full.steps.sum()
     else:
         assert full.steps.min() == full.steps.max()  # nobody stopped early
+
+
+def test_a_keyframe_time_rounded_into_its_step_starts_variants_there(setup):
+    robot, model, *_ = setup
+    home = robot.joints.home
+    theta = np.array([home, home + 0.05, home - 0.05, home + 0.05, home, home])
+    tau = [0.6, 0.4, 0.5, 0.4, 0.3]  # keyframe 4 at 0.6+0.4+0.5+0.4 = 1.9000000000000001 s
+    m = Motion(robot.name, robot.joints.names, theta, tau, ["left_foot"] * 5)
+    M = int(model.steps_of(model.sample_times(m.duration))[-1]) + 1
+    ctrl = model.controls(m, M)
+    later = m.theta.copy()
+    later[5, 0] += 0.01
+    moved = model.controls(Motion(m.robot, m.joints, later, m.tau, m.support), M)
+    m_star = int(np.argmax(np.any(moved != ctrl, axis=1)))
+    assert m_star == 950  # step 950 (1.9 s) is already a hair into phase 5 in floating point
+    saved = save_steps(model, m, M)
+    assert 950 in saved and 951 in saved and set(range(0, M, 50)) <= set(saved.tolist())
+    with pytest.raises(SimulationError, match="save_steps"):
+        SimSettings(save_steps=0)
