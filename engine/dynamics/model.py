@@ -63,8 +63,11 @@ class DynamicModel:
 
     @cached_property
     def threads(self) -> int:
-        """Simulation threads (lanes) a run uses: settings.nthread, or all cores if 0."""
-        return int(self.settings.nthread or os.cpu_count() or 1)
+        """Simulation threads (lanes) a run uses: settings.nthread, or the usable cores if 0."""
+        if self.settings.nthread:
+            return int(self.settings.nthread)
+        usable = os.sched_getaffinity(0) if hasattr(os, "sched_getaffinity") else None
+        return len(usable) if usable else (os.cpu_count() or 1)
 
     def lane_batch(self, slot: int, nsim: int) -> Batch:
         """The single-threaded MuJoCo batch of lane ``slot`` with room for ``nsim`` simulations."""
