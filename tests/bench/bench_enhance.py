@@ -8,7 +8,8 @@ reuse versus without (goal ≤ 0.6). Environment: BENCH_ENHANCE_LENGTHS (cm, com
 BENCH_ENHANCE_MAX_ITER (lm; nlcg gets 3×), BENCH_ENHANCE_TIME_LIMIT [s] per run,
 BENCH_ENHANCE_SUBDIVIDE (default 4; 1 or empty: off): also lm on the motion refined to that many
 parts per interval (method ``lm/subP``, BENCH_ENHANCE_SUB_MAX_ITER iterations, default 15;
-docs/enhancer-goals.md), and the prefix-reuse ratio of that refined problem.
+docs/enhancer-goals.md) and nlcg on it with 3× those (``nlcg/subP``; BENCH_ENHANCE_SUB_NLCG=0:
+not), and the prefix-reuse ratio of that refined problem.
 """
 
 from __future__ import annotations
@@ -87,8 +88,10 @@ def _experiment(robot, lengths, max_iter, limit) -> list[dict]:
         log.info("%.1f cm: authored chi %.5g", length * 100, rows[-1]["chi"])
         runs = [("lm", "lm", max_iter, 1), ("nlcg", "nlcg", 3 * max_iter, 1)]
         if _subdivide() > 1:
-            sub_iter = int(os.environ.get("BENCH_ENHANCE_SUB_MAX_ITER", "15"))
-            runs.append((f"lm/sub{_subdivide()}", "lm", sub_iter, _subdivide()))
+            p, sub_iter = _subdivide(), int(os.environ.get("BENCH_ENHANCE_SUB_MAX_ITER", "15"))
+            runs.append((f"lm/sub{p}", "lm", sub_iter, p))
+            if os.environ.get("BENCH_ENHANCE_SUB_NLCG", "1") != "0":
+                runs.append((f"nlcg/sub{p}", "nlcg", 3 * sub_iter, p))
         for label, method, iters, parts in runs:
             s = base.replace(method=method, max_iter=iters, subdivide=parts)
             res = enhance(robot, authored, s)
@@ -271,18 +274,20 @@ def _goal_lines(rows: list[dict]) -> list[str]:
 
 
 def lm_vs_nlcg(rows: list[dict]) -> list[dict]:
-    """Per length: simulations lm needed to reach nlcg's final χ, over nlcg's simulations."""
+    """Per length and problem: simulations lm needed to reach nlcg's final χ, over nlcg's."""
     out = []
     for length in sorted({r["length_cm"] for r in rows}):
         by = {r["method"]: r for r in rows if r["length_cm"] == length and "trace_chi" in r}
-        if "lm" not in by or "nlcg" not in by:
-            continue
-        target = by["nlcg"]["chi"]
-        sims = [s for c, s in zip(by["lm"]["trace_chi"], by["lm"]["trace_sims"], strict=True)
-                if c <= target]  # fmt: skip
-        reached = sims[0] if sims else None
-        ratio = None if reached is None else reached / by["nlcg"]["simulations"]
-        out.append({"length_cm": length, "lm_sims_to_nlcg_chi": reached, "ratio": ratio})
+        for suffix in sorted({m.partition("/")[2] for m in by}):
+            lm, nlcg = (by.get(m + ("/" + suffix if suffix else "")) for m in ("lm", "nlcg"))
+            if lm is None or nlcg is None:
+                continue
+            sims = [s for c, s in zip(lm["trace_chi"], lm["trace_sims"], strict=True)
+                    if c <= nlcg["chi"]]  # fmt: skip
+            reached = sims[0] if sims else None
+            ratio = None if reached is None else reached / nlcg["simulations"]
+            out.append({"length_cm": length, "problem": suffix or "paper",
+                        "lm_sims_to_nlcg_chi": reached, "ratio": ratio})  # fmt: skip
     return out
 
 
@@ -301,7 +306,7 @@ def main(results_dir: Path) -> None:
     text += "\n\nlm vs nlcg (simulations to reach nlcg's final χ / nlcg's):"
     for v in versus:
         ratio = "not reached" if v["ratio"] is None else f"{v['ratio']:.2f}"
-        text += f"\n- {v['length_cm']:g} cm: {ratio} (goal ≤ 0.33)"
+        text += f"\n- {v['length_cm']:g} cm, {v['problem']}: {ratio} (goal ≤ 0.33)"
     results_dir = Path(results_dir)
     results_dir.mkdir(parents=True, exist_ok=True)
     (results_dir / "bench_enhance.md").write_text(text + "\n")
