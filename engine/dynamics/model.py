@@ -129,13 +129,14 @@ class DynamicModel:
     def cached_initial_state(self, motion: Motion) -> np.ndarray:
         """``initial_state`` without the checks, read-only, cached by keyframe 0 and support."""
         key = (motion.theta[0].tobytes(), motion.support[0])
-        if key not in self._initial:
+        row = self._initial.get(key)
+        if row is None:
             if len(self._initial) > 64:
                 self._initial.clear()
             row = self._initial_row(motion)
             row.setflags(write=False)
             self._initial[key] = row
-        return self._initial[key]
+        return row
 
     def _initial_row(self, motion: Motion) -> np.ndarray:
         T = self.initial_trunk_pose(motion)

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import logging
 from collections.abc import Iterator, Sequence
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
@@ -74,24 +75,39 @@ def _grid(model: DynamicModel, motions: list[Motion], times) -> np.ndarray:
 
 
 def _prepare(model, ms, M, prefix: Nominal | None):
-    """Initial rows, start steps, trunk heights, controls and copy flags of one chunk."""
-    ctrl = np.empty((len(ms), M, model.mj_model.nu))
-    for i, m in enumerate(ms):
+    """Initial rows, start steps, trunk heights, controls and copy flags of one chunk.
+
+    The motions' servo targets and prefix plans are made on ``model.threads`` threads (NumPy
+    releases the GIL in its array loops): this runs before any simulation of the chunk can.
+    """
+    for m in ms:
         model.check_motion(m)
-        ctrl[i] = model.controls(m, M)
+        model.cached_initial_state(m)  # made here, once per start pose: FK is not thread-safe
+    ctrl = np.empty((len(ms), M, model.mj_model.nu))
     rows = np.empty((len(ms), model.nstate))
     start = np.zeros(len(ms), np.int64)
     h0 = np.empty(len(ms))
     copy = np.zeros(len(ms), bool)
-    for i, m in enumerate(ms):
+
+    def one(i: int) -> None:
+        m = ms[i]
+        ctrl[i] = model.controls(m, M)
         p = prefix_mod.plan(model, prefix, m, ctrl[i]) if prefix is not None else None
         if p is not None and (p.copy or p.step > 0):
             copy[i], start[i], h0[i] = p.copy, p.step, prefix.trunk_height0
             if p.row is not None:
                 rows[i] = p.row
-            continue
+            return
         rows[i] = model.cached_initial_state(m)  # the motion was checked above
         h0[i] = model.initial_trunk_height(m)
+
+    workers = min(model.threads, len(ms))
+    if workers < 2:
+        for i in range(len(ms)):
+            one(i)
+    else:
+        with ThreadPoolExecutor(workers, thread_name_prefix="prepare") as pool:
+            list(pool.map(one, range(len(ms))))
     return ctrl, rows, start, h0, copy
 
 
