@@ -66,20 +66,25 @@ class _ResidualSink:
 
     def __call__(self, act, idx, positions, quaternions) -> None:
         """Score samples ``idx`` (n,) of simulations ``act`` (b,) (see runner.run's sink)."""
-        r = residuals_pq(self.ref, positions, quaternions, idx)
         if act.size and np.all(np.diff(act) == 1) and np.all(np.diff(idx) == 1):
-            self.r[act[0] : act[-1] + 1, idx[0] : idx[-1] + 1] = r
+            view = self.r[act[0] : act[-1] + 1, idx[0] : idx[-1] + 1]  # written in place
+            residuals_pq(self.ref, positions, quaternions, slice(idx[0], idx[-1] + 1), view)
         else:
-            self.r[act[:, None], idx[None, :]] = r
+            self.r[act[:, None], idx[None, :]] = residuals_pq(self.ref, positions, quaternions, idx)
 
-    def finish(self, res: ChunkResult, start, copy, sample_steps) -> None:
-        """Fill what the blocks did not score: nominal samples, and fallen (held) simulations."""
-        fell = res.fall_sample >= 0
-        for i in np.flatnonzero((copy | (start > 0)) & ~fell):
-            before = np.ones(sample_steps.shape, bool) if copy[i] else sample_steps < start[i]
+    def finish(self, res: ChunkResult, start, copy, sample_steps, held: bool = True) -> None:
+        """Fill what the blocks did not score: nominal samples, and (``held``) poses after falls."""
+        for i in np.flatnonzero(copy):
+            self.r[i] = self.nominal_residuals
+        for i in np.flatnonzero(~copy & (start > 0)):
+            before = sample_steps < start[i]
             self.r[i, before] = self.nominal_residuals[before]
-        for i in np.flatnonzero(fell):
-            self.r[i] = residuals_pq(self.ref, res.positions[i], res.quaternions[i])
+        N = len(sample_steps)
+        fell = (res.fall_sample >= 0) & (res.fall_sample < N - 1) & held
+        for i in np.flatnonzero(~copy & fell):
+            f = int(res.fall_sample[i])
+            held = [np.broadcast_to(a[i], (N - f - 1,) + a[i].shape) for a in res.at_fall]
+            self.r[i, f + 1 :] = residuals_pq(self.ref, *held, slice(f + 1, N))
 
     def chi(self) -> np.ndarray:
         """χ (B,) of the chunk."""
@@ -122,10 +127,10 @@ def simulate_norm(
         lo, done[0] = done[0], done[0] + b
         return _ResidualSink(ref, b, r_nom, None if res_all is None else res_all[lo : lo + b])
 
-    for lo, res, scored in _chunks(model, ms, times, prefix, sink_factory=sink):
-        hi = lo + res.positions.shape[0]
+    for lo, res, scored in _chunks(model, ms, times, prefix, sink_factory=sink, keep=False):
+        hi = lo + res.fall_sample.shape[0]
         chi[lo:hi] = scored.chi()
-        final[lo:hi] = poses_from_pq(res.positions[:, -1], res.quaternions[:, -1])
+        final[lo:hi] = poses_from_pq(*res.final)
         f, ft, why = _fall_fields(model, times, res)
         fell[lo:hi], fall_time[lo:hi], steps[lo:hi] = f, ft, res.steps
         reasons[lo:hi] = why

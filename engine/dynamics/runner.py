@@ -22,6 +22,9 @@ from engine.dynamics.model import DynamicModel
 log = logging.getLogger(__name__)
 
 UNSTABLE = -1  # reason code: MuJoCo's warning counters rose (divergence), treated as a fall
+# More lanes than cores: the steps are balanced, their cost is not (contacts, the caller's own
+# work on a shared core), so with one lane per core one core idles while the last lane ends.
+LANES_PER_THREAD = 2
 
 
 @dataclass(eq=False)
@@ -29,21 +32,41 @@ class ChunkResult:
     """Raw outputs of one chunk of B simulations on N samples (mutable while being filled).
 
     Attributes:
-        positions, quaternions: (B, N, J+1, 3) [m], (B, N, J+1, 4); unset before a late start.
-        contact: sole contact flags (B, N, S).
+        positions, quaternions: (B, N, J+1, 3) [m], (B, N, J+1, 4); unset before a late start;
+            None when the samples are not kept (scoring only: a sink saw them).
+        contact: sole contact flags (B, N, S), None when the samples are not kept.
         fall_sample: index of the sample where each fell (B,), −1 if it did not.
         reason: fall reason code (B,) (``falls.check_samples``; −1 unstable).
         steps: physics steps simulated (B,).
+        final: positions (B, J+1, 3) [m] and quaternions (B, J+1, 4) at the last sample (held
+            after a fall), always kept.
+        at_fall: the same at each one's fall sample (unset where it did not fall).
         saved: per simulation asked to save, {boundary step: state row (nstate,)}.
     """
 
-    positions: np.ndarray
-    quaternions: np.ndarray
-    contact: np.ndarray
+    positions: np.ndarray | None
+    quaternions: np.ndarray | None
+    contact: np.ndarray | None
     fall_sample: np.ndarray
     reason: np.ndarray
     steps: np.ndarray
+    final: tuple[np.ndarray, np.ndarray]
+    at_fall: tuple[np.ndarray, np.ndarray]
     saved: dict[int, dict[int, np.ndarray]] = field(default_factory=dict)
+
+
+def empty_chunk(B: int, N: int, nb: int, ns: int, keep: bool = True) -> ChunkResult:
+    """A ChunkResult of B simulations, N samples, nb segments and ns soles, to be filled."""
+    return ChunkResult(
+        positions=np.empty((B, N, nb, 3)) if keep else None,
+        quaternions=np.empty((B, N, nb, 4)) if keep else None,
+        contact=np.zeros((B, N, ns), bool) if keep else None,
+        fall_sample=np.full(B, -1),
+        reason=np.zeros(B, int),
+        steps=np.zeros(B, np.int64),
+        final=(np.empty((B, nb, 3)), np.empty((B, nb, 4))),
+        at_fall=(np.empty((B, nb, 3)), np.empty((B, nb, 4))),
+    )
 
 
 def run(
@@ -56,6 +79,7 @@ def run(
     boundaries: np.ndarray,
     save: np.ndarray | None = None,
     sink=None,
+    keep: bool = True,
 ) -> ChunkResult:
     """Simulate B ≤ settings.chunk simulations.
 
@@ -71,22 +95,16 @@ def run(
             quaternions (b, n, J+1, 4))`` for every block's new samples, on this thread while
             MuJoCo runs the next block (e.g. to score them as they come); samples held after a
             fall are not passed.
+        keep: keep every sample's poses and contacts (else only ``final`` and ``at_fall``).
     """
     B, N = rows.shape[0], sample_steps.shape[0]
-    nb = len(model.robot.segment_names)
-    out = ChunkResult(
-        positions=np.empty((B, N, nb, 3)),  # every sample is written (or held, or the nominal's)
-        quaternions=np.empty((B, N, nb, 4)),
-        contact=np.zeros((B, N, len(model.geometry.sole_names)), bool),
-        fall_sample=np.full(B, -1),
-        reason=np.zeros(B, int),
-        steps=np.zeros(B, np.int64),
-    )
+    nb, ns = len(model.robot.segment_names), len(model.geometry.sole_names)
+    out = empty_chunk(B, N, nb, ns, keep)
     save = np.zeros(B, bool) if save is None else np.asarray(save, bool)
     out.saved = {int(i): {int(start[i]): rows[i].copy()} for i in np.flatnonzero(save)}
     job = Job(rows, start, ctrl, out.saved, np.ones(B, bool))
     M = int(sample_steps[-1]) + 1
-    ranges = split(M - start, model.threads)
+    ranges = split(M - start, LANES_PER_THREAD * model.threads)
     lanes = [
         Lane(k, lo, hi, _edges(model, start[lo:hi], sample_steps, boundaries))
         for k, (lo, hi) in enumerate(ranges)
@@ -134,7 +152,8 @@ def _process(model, out, job, pending, sample_steps, trunk_height0, block, sink)
         off = _as_index(sample_steps[idx] - a)
         pos = rec["xpos"][:, off][:, :, bodies]
         quat = rec["xquat"][:, off][:, :, bodies]
-        _record(model, out, act, idx, pos, quat, trunk_height0[act], pending[act])
+        last = len(sample_steps) - 1
+        _record(model, out, act, idx, pos, quat, trunk_height0[act], pending[act], last)
         pending[act] = False
         if sink is not None:
             sink(act, idx, pos, quat)
@@ -142,21 +161,25 @@ def _process(model, out, job, pending, sample_steps, trunk_height0, block, sink)
         job.alive[act[out.fall_sample[act] >= 0]] = False
 
 
-def _record(model, out, act, idx, pos, quat, h0, unstable) -> None:
-    """Store the samples ``idx`` of simulations ``act`` and note first falls."""
-    rows, cols = _as_index(act), _as_index(idx)
-    if isinstance(rows, np.ndarray) or isinstance(cols, np.ndarray):
-        rows, cols = act[:, None], idx[None, :]
-    out.positions[rows, cols] = pos
-    out.quaternions[rows, cols] = quat
+def _record(model, out, act, idx, pos, quat, h0, unstable, last: int) -> None:
+    """Store the samples ``idx`` of simulations ``act`` and note first falls (``last``: N − 1)."""
     check = check_samples(model.geometry, model.settings.falls, h0[:, None], pos, quat)
-    out.contact[rows, cols] = check.sole_contact
+    if out.positions is not None:
+        rows, cols = _as_index(act), _as_index(idx)
+        if isinstance(rows, np.ndarray) or isinstance(cols, np.ndarray):
+            rows, cols = act[:, None], idx[None, :]
+        out.positions[rows, cols] = pos
+        out.quaternions[rows, cols] = quat
+        out.contact[rows, cols] = check.sole_contact
+    if idx[-1] == last:
+        out.final[0][act], out.final[1][act] = pos[:, -1], quat[:, -1]
     fallen = check.fallen.copy()
     fallen[unstable, 0] = True
     new = np.flatnonzero((out.fall_sample[act] < 0) & fallen.any(axis=1))
     for i in new:
         first = int(np.argmax(fallen[i]))
         out.fall_sample[act[i]] = idx[first]
+        out.at_fall[0][act[i]], out.at_fall[1][act[i]] = pos[i, first], quat[i, first]
         code = int(check.reason[i, first])
         out.reason[act[i]] = code if code else UNSTABLE
         log.debug("simulation %d fell at sample %d (code %d)", act[i], idx[first], code)
@@ -174,6 +197,9 @@ def _drop_saves_after_falls(out: ChunkResult, sample_steps: np.ndarray) -> None:
 def _hold_after_fall(out: ChunkResult) -> None:
     """After a fall, every later sample repeats the fall sample's poses and contacts."""
     for sim in np.flatnonzero(out.fall_sample >= 0):
+        out.final[0][sim], out.final[1][sim] = out.at_fall[0][sim], out.at_fall[1][sim]
+        if out.positions is None:
+            continue
         f = out.fall_sample[sim]
         out.positions[sim, f + 1 :] = out.positions[sim, f]
         out.quaternions[sim, f + 1 :] = out.quaternions[sim, f]

@@ -23,7 +23,7 @@ from engine.dynamics.falls import reason_text
 from engine.dynamics.model import DynamicModel
 from engine.dynamics.prefix import Nominal
 from engine.dynamics.rollout import Rollout
-from engine.dynamics.runner import ChunkResult, run
+from engine.dynamics.runner import ChunkResult, empty_chunk, run
 from engine.errors import SimulationError
 from engine.motion import Motion
 
@@ -118,11 +118,13 @@ def _chunks(
     prefix: Nominal | None = None,
     save: bool = False,
     sink_factory=None,
+    keep: bool = True,
 ) -> Iterator[tuple[int, ChunkResult, object]]:
     """Simulate ``motions`` chunk by chunk; yield (first index, filled chunk result, sink).
 
+    ``keep``: keep every sample's poses (else only the final and fall poses: see ChunkResult).
     ``sink_factory(b)`` makes each chunk's block sink (see ``runner.run``); after the chunk, the
-    sink's ``finish(result, start (b,), copy (b,), sample_steps (N,))`` is called, once the
+    sink's ``finish(result, start (b,), copy (b,), sample_steps (N,), held)`` is called, once the
     samples taken from the nominal and those held after falls are in the result.
     """
     steps = model.steps_of(times)
@@ -139,20 +141,23 @@ def _chunks(
         sink = None if sink_factory is None else sink_factory(len(ms))
         sel = np.flatnonzero(~copy)
         if sel.size == len(ms):
-            full = run(model, rows, start, ctrl, steps, h0, bounds, np.full(len(ms), save), sink)
+            flags = np.full(len(ms), save)
+            full = run(model, rows, start, ctrl, steps, h0, bounds, flags, sink, keep)
         else:
-            full = _empty_like_chunk(model, len(ms), len(steps))
+            nb, ns = len(model.robot.segment_names), len(model.geometry.sole_names)
+            full = empty_chunk(len(ms), len(steps), nb, ns, keep)
         if 0 < sel.size < len(ms):
             part_sink = None if sink is None else _Remapped(sink, sel)
             flags = np.full(sel.size, save)
             part = run(
-                model, rows[sel], start[sel], ctrl[sel], steps, h0[sel], bounds, flags, part_sink
-            )
+                model, rows[sel], start[sel], ctrl[sel], steps, h0[sel], bounds, flags, part_sink,
+                keep,
+            )  # fmt: skip
             _scatter(full, part, sel)
         if prefix is not None:
             _fill_from_nominal(full, prefix, steps, start, copy)
         if sink is not None:
-            sink.finish(full, start, copy, steps)
+            sink.finish(full, start, copy, steps, held=model.settings.stop_on_fall)
         yield lo, full, sink
 
 
@@ -166,21 +171,15 @@ class _Remapped:
         self.sink(self.sel[act], idx, positions, quaternions)
 
 
-def _empty_like_chunk(model: DynamicModel, B: int, N: int) -> ChunkResult:
-    nb = len(model.robot.segment_names)
-    return ChunkResult(
-        positions=np.empty((B, N, nb, 3)),
-        quaternions=np.empty((B, N, nb, 4)),
-        contact=np.zeros((B, N, len(model.geometry.sole_names)), bool),
-        fall_sample=np.full(B, -1),
-        reason=np.zeros(B, int),
-        steps=np.zeros(B, np.int64),
-    )
+_PER_SIM = ("positions", "quaternions", "contact", "fall_sample", "reason", "steps")
 
 
 def _scatter(full: ChunkResult, part: ChunkResult, sel: np.ndarray) -> None:
-    for name in ("positions", "quaternions", "contact", "fall_sample", "reason", "steps"):
-        getattr(full, name)[sel] = getattr(part, name)
+    for name in _PER_SIM:
+        if getattr(full, name) is not None:
+            getattr(full, name)[sel] = getattr(part, name)
+    for mine, theirs in ((full.final, part.final), (full.at_fall, part.at_fall)):
+        mine[0][sel], mine[1][sel] = theirs
     full.saved = {int(sel[i]): rows for i, rows in part.saved.items()}
 
 
@@ -188,12 +187,17 @@ def _fill_from_nominal(full: ChunkResult, nom: Nominal, steps, start, copy) -> N
     """Samples before a late start (or all of them, for a copy) are the nominal's."""
     for i in np.flatnonzero(copy | (start > 0)):
         before = steps < start[i] if not copy[i] else np.ones(steps.shape, bool)
-        full.positions[i, before] = nom.positions[before]
-        full.quaternions[i, before] = nom.quaternions[before]
-        full.contact[i, before] = nom.contact[before]
+        if full.positions is not None:
+            full.positions[i, before] = nom.positions[before]
+            full.quaternions[i, before] = nom.quaternions[before]
+            full.contact[i, before] = nom.contact[before]
+        if copy[i]:
+            full.final[0][i], full.final[1][i] = nom.positions[-1], nom.quaternions[-1]
         fell_before = nom.fall_sample >= 0 and steps[nom.fall_sample] < start[i]
         if copy[i] or fell_before:
             full.fall_sample[i], full.reason[i] = nom.fall_sample, nom.reason
+            f = max(nom.fall_sample, 0)
+            full.at_fall[0][i], full.at_fall[1][i] = nom.positions[f], nom.quaternions[f]
 
 
 def _fall_fields(model: DynamicModel, times: np.ndarray, res: ChunkResult):
@@ -242,8 +246,12 @@ def simulate(
 
 
 def _concat(parts: list[ChunkResult]) -> ChunkResult:
-    names = ("positions", "quaternions", "contact", "fall_sample", "reason", "steps")
-    return ChunkResult(*[np.concatenate([getattr(p, n) for p in parts]) for n in names])
+    per_sim = [np.concatenate([getattr(p, n) for p in parts]) for n in _PER_SIM]
+    pairs = [
+        tuple(np.concatenate([getattr(p, n)[k] for p in parts]) for k in (0, 1))
+        for n in ("final", "at_fall")
+    ]
+    return ChunkResult(*per_sim, *pairs)
 
 
 def record_nominal(

@@ -54,14 +54,20 @@ class PQReference:
 
 
 def residuals_pq(
-    ref: PQReference, positions: np.ndarray, quaternions: np.ndarray, samples=slice(None)
+    ref: PQReference,
+    positions: np.ndarray,
+    quaternions: np.ndarray,
+    samples=slice(None),
+    out: np.ndarray | None = None,
 ) -> np.ndarray:
     """Residuals (..., n, J+1, 6) of poses (..., n, J+1, 3) [m] and (..., n, J+1, 4) (w x y z).
 
-    ``samples`` selects the n reference samples the poses belong to (a slice or index array).
-    Σ r² over a whole grid is χ²; the orientation part is the rotation vector of R_refᵀ R_dyn.
+    ``samples`` selects the n reference samples the poses belong to (a slice or index array);
+    ``out``: an array (or view) of the result's shape to write into. Σ r² over a whole grid is
+    χ²; the orientation part is the rotation vector of R_refᵀ R_dyn.
     """
-    out = np.empty(np.shape(positions)[:-1] + (6,))
+    if out is None:
+        out = np.empty(np.shape(positions)[:-1] + (6,))
     np.subtract(positions, ref.positions[samples], out=out[..., :3])
     a = ref.conj_quaternions[samples]
     b = np.asarray(quaternions, dtype=float)

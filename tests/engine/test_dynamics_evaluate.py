@@ -49,3 +49,26 @@ def test_simulate_norm_equals_the_norm_of_the_rollout(case):
     np.testing.assert_array_equal(simulate_norm(chunked, motions, ref, weights).chi, ev.chi)
     np.testing.assert_allclose(ev.final_Ts_world_segment, rollout.final_poses(), atol=1e-15)
     assert ev.steps.tolist() == rollout.steps.tolist()
+
+
+@pytest.mark.parametrize("stop_on_fall", [True, False])
+def test_a_falling_robot_is_scored_as_its_rollout(case, stop_on_fall):
+    robot, _, motions, _ = case
+    home = robot.joints.home
+    far = np.where(robot.joints.upper - home > home - robot.joints.lower, robot.joints.upper,
+                   robot.joints.lower)  # fmt: skip
+    violent = Motion(
+        robot.name, robot.joints.names, [home, far, far], [0.1, 0.9], ["left_foot"] * 2
+    )
+    model = DynamicModel(robot, SimSettings(stop_on_fall=stop_on_fall))
+    batch = [motions[0], violent, motions[1]]
+    times = model.sample_times(1.0)
+    ref = kinematic_reference(robot, motions[0], times)
+    rollout = simulate(model, batch, times)
+    assert rollout.fell.tolist() == [False, True, False]
+    ev = simulate_norm(model, batch, ref, with_residuals=True)
+    c, r = evaluate_rollout(rollout, ref, with_residuals=True)  # held poses, if held, scored too
+    np.testing.assert_array_equal(ev.residuals, r)
+    np.testing.assert_array_equal(ev.chi, c)
+    np.testing.assert_array_equal(ev.final_Ts_world_segment, rollout.final_poses())
+    assert ev.fell.tolist() == [False, True, False]
