@@ -101,24 +101,45 @@ def _experiment(robot, lengths, max_iter, limit) -> list[dict]:
     return rows
 
 
+def _step_problem(robot, parts: int = 1):
+    """The 3 cm step, its settings, decision space (refined to ``parts``), sim settings, Γ_Kin."""
+    from engine.enhance import EnhanceSettings
+    from engine.enhance.driver import make_reference
+    from engine.enhance.refine import subdivide
+    from engine.enhance.space import build_space
+    from engine.gaits.step import forward_step
+
+    m = forward_step(robot, 0.03, "right")
+    s = EnhanceSettings(subdivide=parts).validate()
+    space = build_space(subdivide(m, parts), robot.joints.lower, robot.joints.upper, s)
+    sim, ref = make_reference(robot, m, s)  # scored against the authored motion, as enhance does
+    return m, s, space, sim, ref
+
+
+def _one_gradient(robot, problem, backend, reuse: bool) -> tuple[int, float]:
+    """Simulated steps and wall time [s] of one FD gradient at the problem's start point."""
+    from engine.enhance.driver import make_weights
+    from engine.enhance.evaluate import Budget
+    from engine.enhance.gradient import fd_gradient
+    from engine.enhance.problem import SimulationEvaluator
+
+    _, s, space, sim, ref = problem
+    ev = SimulationEvaluator(robot, space, backend, ref, make_weights(robot, s), sim, reuse)
+    p = ev(np.zeros((1, space.n)))[0]
+    steps0, t0 = ev.simulated_steps, time.perf_counter()
+    fd_gradient(ev, space, p, Budget(None))
+    return ev.simulated_steps - steps0, time.perf_counter() - t0
+
+
 def _gradient_ratios(robot) -> dict:
     """Steps/s in one gradient vs raw rollout; steps with vs without prefix reuse (3 cm step)."""
     import mujoco
     from mujoco import rollout
 
-    from engine.enhance import EnhanceSettings
-    from engine.enhance.driver import make_reference, make_weights
-    from engine.enhance.evaluate import Budget
-    from engine.enhance.gradient import fd_gradient
     from engine.enhance.local import LocalBackend
-    from engine.enhance.problem import SimulationEvaluator
-    from engine.enhance.space import build_space
-    from engine.gaits.step import forward_step
 
-    m = forward_step(robot, 0.03, "right")
-    s = EnhanceSettings().validate()
-    space = build_space(m, robot.joints.lower, robot.joints.upper, s)
-    sim, ref = make_reference(robot, m, s)
+    problem = _step_problem(robot)
+    m, _, space, sim, ref = problem
     out = {"free_variables": space.n}
     backend = LocalBackend()
     model = backend.model(robot, sim)
@@ -133,12 +154,8 @@ def _gradient_ratios(robot) -> dict:
     for _ in range(REPEATS + 1):  # alternate; the first round warms up and is not counted
         for reuse in (False, True):
             key = "reuse" if reuse else "full"
-            ev = SimulationEvaluator(robot, space, backend, ref, make_weights(robot, s), sim, reuse)
-            p = ev(np.zeros((1, space.n)))[0]
-            steps0, t0 = ev.simulated_steps, time.perf_counter()
-            fd_gradient(ev, space, p, Budget(None))
-            walls[key].append(time.perf_counter() - t0)
-            out[f"gradient_steps_{key}"] = ev.simulated_steps - steps0
+            out[f"gradient_steps_{key}"], wall = _one_gradient(robot, problem, backend, reuse)
+            walls[key].append(wall)
         t0 = time.perf_counter()
         rollout.rollout(robot.mj_model, datas, phys, ctrl, state=state, sensordata=sensor)
         walls["raw"].append(time.perf_counter() - t0)
@@ -158,32 +175,12 @@ def _gradient_ratios(robot) -> dict:
 
 def _prefix_steps(robot, parts: int) -> dict:
     """Simulated steps of one gradient with / without prefix reuse, 3 cm step in ``parts``."""
-    from engine.enhance import EnhanceSettings
-    from engine.enhance.driver import make_reference, make_weights
-    from engine.enhance.evaluate import Budget
-    from engine.enhance.gradient import fd_gradient
     from engine.enhance.local import LocalBackend
-    from engine.enhance.problem import SimulationEvaluator
-    from engine.enhance.refine import subdivide
-    from engine.enhance.space import build_space
-    from engine.gaits.step import forward_step
 
-    m = forward_step(robot, 0.03, "right")
-    s = EnhanceSettings(subdivide=parts).validate()
-    space = build_space(subdivide(m, parts), robot.joints.lower, robot.joints.upper, s)
-    sim, ref = make_reference(robot, m, s)  # scored against the authored motion, as enhance does
-    steps = {}
-    for reuse in (False, True):
-        ev = SimulationEvaluator(
-            robot, space, LocalBackend(), ref, make_weights(robot, s), sim, reuse
-        )
-        p = ev(np.zeros((1, space.n)))[0]
-        s0 = ev.simulated_steps
-        fd_gradient(ev, space, p, Budget(None))
-        steps[reuse] = ev.simulated_steps - s0
-    ratio = steps[True] / steps[False]
-    return {"parts": parts, "free_variables": space.n, "with": steps[True],
-            "without": steps[False], "ratio": ratio}  # fmt: skip
+    problem = _step_problem(robot, parts)
+    steps = {reuse: _one_gradient(robot, problem, LocalBackend(), reuse)[0] for reuse in (0, 1)}
+    return {"parts": parts, "free_variables": problem[2].n, "with": steps[1],
+            "without": steps[0], "ratio": steps[1] / steps[0]}  # fmt: skip
 
 
 def _raw_outputs(robot, n: int, nsteps: int) -> tuple[np.ndarray, np.ndarray]:
