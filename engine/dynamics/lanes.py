@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import queue
 import threading
+from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 
@@ -22,6 +23,7 @@ import mujoco
 import mujoco.batch
 import numpy as np
 
+from engine.dynamics.model import DynamicModel
 from engine.errors import SimulationError
 
 
@@ -69,23 +71,34 @@ def split(work: np.ndarray, lanes: int) -> list[tuple[int, int]]:
 
 
 @dataclass(eq=False)
-class Job:
-    """What the lanes step: start rows, start steps, controls, and which rows keep states."""
+class LaneTask:
+    """What the lanes step: B simulations' start rows, start steps, controls, kept states.
 
-    rows: np.ndarray  # (B, nstate) state rows at each start step
-    start: np.ndarray  # (B,) start steps
-    ctrl: np.ndarray  # (B, M, nu) servo targets [rad]
-    saved: dict[int, dict[int, np.ndarray]]  # sim → {step: state row}, filled for saving sims
-    alive: np.ndarray  # (B,) still standing, as the caller's process() has found so far
+    Attributes:
+        rows: state rows (B, nstate) at each start step.
+        start: start steps (B,).
+        ctrl: servo targets (B, M, nu) [rad] for steps 0…M−1.
+        saved: simulation → {step: state row (nstate,)}, filled at every block edge for the
+            simulations it has keys for.
+        alive: (B,) still standing, as the caller's ``process`` has found so far.
+    """
+
+    rows: np.ndarray
+    start: np.ndarray
+    ctrl: np.ndarray
+    saved: dict[int, dict[int, np.ndarray]]
+    alive: np.ndarray
 
 
-def drive(model, job: Job, lanes: list[Lane], process) -> None:
+def drive(
+    model: DynamicModel, task: LaneTask, lanes: list[Lane], process: Callable[[Block], None]
+) -> None:
     """Step every lane on its own thread; call ``process(block)`` here for each block, in order."""
     q: queue.Queue = queue.Queue()
     stop = threading.Event()
     with ThreadPoolExecutor(len(lanes), thread_name_prefix="lane") as pool:
         for lane in lanes:
-            pool.submit(_lane_loop, model, job, lane, q, stop)
+            pool.submit(_lane_loop, model, task, lane, q, stop)
         try:
             for _ in range(sum(lane.n_blocks for lane in lanes)):
                 item = q.get()
@@ -93,7 +106,7 @@ def drive(model, job: Job, lanes: list[Lane], process) -> None:
                     raise item
                 process(item)
                 lane = item.lane
-                lane.alive_after[item.index] = job.alive[lane.lo : lane.hi].copy()
+                lane.alive_after[item.index] = task.alive[lane.lo : lane.hi].copy()
                 lane.free.release()
         finally:
             stop.set()
@@ -102,32 +115,43 @@ def drive(model, job: Job, lanes: list[Lane], process) -> None:
                     lane.free.release()
 
 
-def _lane_loop(model, job: Job, lane: Lane, q: queue.Queue, stop: threading.Event) -> None:
+def _lane_loop(
+    model: DynamicModel, task: LaneTask, lane: Lane, q: queue.Queue, stop: threading.Event
+) -> None:
     """The lane's thread: step its blocks, hand each one's records to the caller's queue."""
     try:
         n = lane.hi - lane.lo
         batch = model.lane_batch(lane.slot, n)
-        batch.state[:n] = job.rows[lane.lo : lane.hi]
-        start = job.start[lane.lo : lane.hi]
+        batch.state[:n] = task.rows[lane.lo : lane.hi]
+        start = task.start[lane.lo : lane.hi]
         for j, (a, b) in enumerate(zip(lane.edges[:-1], lane.edges[1:], strict=True)):
             lane.free.acquire()
             if stop.is_set():
                 return
             alive = lane.alive_after.pop(j - 2) if j >= 2 else True
             local = np.flatnonzero((start <= a) & alive)
-            q.put(_step(model, job, lane, batch, j, int(a), int(b), local))
+            q.put(_step(model, task, lane, batch, j, int(a), int(b), local))
     except BaseException as e:  # handed to the caller, which raises it
         q.put(e)
 
 
-def _step(model, job: Job, lane: Lane, batch, j: int, a: int, b: int, local) -> Block:
+def _step(
+    model: DynamicModel,
+    task: LaneTask,
+    lane: Lane,
+    batch: mujoco.batch.Batch,
+    j: int,
+    a: int,
+    b: int,
+    local: np.ndarray,
+) -> Block:
     """Step the lane's simulations ``local`` (lane-relative) through block [a, b)."""
     sims = local + lane.lo
     if not local.size:
         return Block(lane, j, a, b, sims, None, None)
     warn0 = batch.warning[local, :, 0].copy()
     contiguous = sims[-1] - sims[0] + 1 == sims.size
-    u = job.ctrl[sims[0] : sims[-1] + 1, a:b] if contiguous else job.ctrl[sims, a:b]
+    u = task.ctrl[sims[0] : sims[-1] + 1, a:b] if contiguous else task.ctrl[sims, a:b]
     out = model.record_buffers(2 * lane.slot + j % 2, sims.size, b - a)
     try:
         rec = batch.rollout(b - a, u, record=("xpos", "xquat"), ids=local.astype(np.int32), out=out)
@@ -135,6 +159,6 @@ def _step(model, job: Job, lane: Lane, batch, j: int, a: int, b: int, local) -> 
         raise SimulationError(f"MuJoCo failed between steps {a} and {b}: {e}") from e
     unstable = np.any(batch.warning[local, :, 0] > warn0, axis=1)
     for i, sim in zip(local, sims, strict=True):
-        if int(sim) in job.saved:
-            job.saved[int(sim)][b] = batch.state[i].copy()
+        if int(sim) in task.saved:
+            task.saved[int(sim)][b] = batch.state[i].copy()
     return Block(lane, j, a, b, sims, rec, unstable)

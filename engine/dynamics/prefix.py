@@ -75,15 +75,18 @@ def save_steps(model: DynamicModel, motion: Motion, nsteps: int) -> np.ndarray:
 
 
 @dataclass(frozen=True)
-class PrefixPlan:
-    """Where a variant starts: ``step`` (0: from rest), or ``copy`` the nominal entirely."""
+class PrefixStart:
+    """Where a variant starts: ``step`` (0: from rest) from state ``row`` (nstate,), or ``copy``
+    the nominal entirely."""
 
     step: int
     row: np.ndarray | None
     copy: bool
 
 
-def plan(model: DynamicModel, nominal: Nominal, motion: Motion, ctrl: np.ndarray) -> PrefixPlan:
+def plan_start(
+    model: DynamicModel, nominal: Nominal, motion: Motion, ctrl: np.ndarray
+) -> PrefixStart:
     """The latest saved nominal state a variant with servo targets ``ctrl`` (M, nu) can use."""
     same_start = (
         np.array_equal(motion.theta[0], nominal.motion.theta[0])
@@ -91,16 +94,16 @@ def plan(model: DynamicModel, nominal: Nominal, motion: Motion, ctrl: np.ndarray
         and ctrl.shape == nominal.ctrl.shape
     )
     if not same_start:
-        return PrefixPlan(0, None, False)
+        return PrefixStart(0, None, False)
     differs = np.any(ctrl != nominal.ctrl, axis=1)
     m_star = int(np.argmax(differs)) if differs.any() else ctrl.shape[0]
     fell_before = nominal.fall_sample >= 0 and m_star > nominal.sample_steps[nominal.fall_sample]
     if fell_before and model.settings.stop_on_fall:  # identical up to the fall, then held
-        return PrefixPlan(m_star, None, True)
+        return PrefixStart(m_star, None, True)
     if m_star >= ctrl.shape[0]:
-        return PrefixPlan(m_star, None, True)
+        return PrefixStart(m_star, None, True)
     c = int(np.searchsorted(nominal.saved_steps, m_star, side="right")) - 1
     step = int(nominal.saved_steps[c])
     if step == 0:
-        return PrefixPlan(0, None, False)
-    return PrefixPlan(step, nominal.saved_rows[c], False)
+        return PrefixStart(0, None, False)
+    return PrefixStart(step, nominal.saved_rows[c], False)

@@ -1,23 +1,25 @@
-"""The batched rollout loop: many simulations, block by block, on MuJoCo's GIL-free batches.
+"""The batched rollout loop: a chunk plan's simulations, block by block, on GIL-free batches.
 
-One ``run`` call advances every simulation of a chunk block by block with
-``mujoco.batch.Batch.rollout`` on one lane per core (``engine.dynamics.lanes``: no barrier
-between cores), records segment poses only at the sample steps, checks falls after each block
-and drops fallen simulations from later blocks (from the next block but one).
-A simulation may start late, from a saved state row at a block boundary (prefix reuse); its
-samples before that are left unset for the caller to fill from the nominal.
+``run_chunk`` advances the simulations of a ``ChunkPlan`` that are not copied from the nominal
+block by block with ``mujoco.batch.Batch.rollout`` on several lanes per core
+(``engine.dynamics.lanes``: no barrier between cores), records segment poses only at the
+sample steps, checks falls after each block and drops fallen simulations from later blocks
+(from the next block but one). A simulation may start late, from a saved state row at a block
+boundary (prefix reuse); its samples before that are left unset for
+``engine.dynamics.collect.complete`` to fill from the nominal.
 """
 
 from __future__ import annotations
 
 import logging
-from dataclasses import dataclass, field
 
 import numpy as np
 
+from engine.dynamics.collect import ChunkResult, ChunkSink
 from engine.dynamics.falls import check_samples
-from engine.dynamics.lanes import Block, Job, Lane, drive, split
+from engine.dynamics.lanes import Block, Lane, LaneTask, drive, split
 from engine.dynamics.model import DynamicModel
+from engine.dynamics.plan import ChunkPlan
 
 log = logging.getLogger(__name__)
 
@@ -27,105 +29,59 @@ UNSTABLE = -1  # reason code: MuJoCo's warning counters rose (divergence), treat
 LANES_PER_THREAD = 2
 
 
-@dataclass(eq=False)
-class ChunkResult:
-    """Raw outputs of one chunk of B simulations on N samples (mutable while being filled).
+def run_chunk(model: DynamicModel, chunk: ChunkPlan, sink: ChunkSink | None = None) -> ChunkResult:
+    """Simulate the chunk's simulations that are not copies; their results, chunk-indexed.
 
-    Attributes:
-        positions, quaternions: (B, N, J+1, 3) [m], (B, N, J+1, 4); unset before a late start;
-            None when the samples are not kept (scoring only: a sink saw them).
-        contact: sole contact flags (B, N, S), None when the samples are not kept.
-        fall_sample: index of the sample where each fell (B,), −1 if it did not.
-        reason: fall reason code (B,) (``falls.check_samples``; −1 unstable).
-        steps: physics steps simulated (B,).
-        final: positions (B, J+1, 3) [m] and quaternions (B, J+1, 4) at the last sample (held
-            after a fall), always kept.
-        at_fall: the same at each one's fall sample (unset where it did not fall).
-        saved: per simulation asked to save, {boundary step: state row (nstate,)}.
+    ``sink(sims, samples, positions, quaternions)`` (chunk indices, see ``ChunkSink``) is called
+    for every block's new samples, on this thread while MuJoCo runs the next block; samples
+    held after a fall are not passed. Copied simulations and samples before a late start are
+    left for ``collect.complete``.
     """
-
-    positions: np.ndarray | None
-    quaternions: np.ndarray | None
-    contact: np.ndarray | None
-    fall_sample: np.ndarray
-    reason: np.ndarray
-    steps: np.ndarray
-    final: tuple[np.ndarray, np.ndarray]
-    at_fall: tuple[np.ndarray, np.ndarray]
-    saved: dict[int, dict[int, np.ndarray]] = field(default_factory=dict)
-
-
-def empty_chunk(B: int, N: int, nb: int, ns: int, keep: bool = True) -> ChunkResult:
-    """A ChunkResult of B simulations, N samples, nb segments and ns soles, to be filled."""
-    return ChunkResult(
-        positions=np.empty((B, N, nb, 3)) if keep else None,
-        quaternions=np.empty((B, N, nb, 4)) if keep else None,
-        contact=np.zeros((B, N, ns), bool) if keep else None,
-        fall_sample=np.full(B, -1),
-        reason=np.zeros(B, int),
-        steps=np.zeros(B, np.int64),
-        final=(np.empty((B, nb, 3)), np.empty((B, nb, 4))),
-        at_fall=(np.empty((B, nb, 3)), np.empty((B, nb, 4))),
-    )
-
-
-def run(
-    model: DynamicModel,
-    rows: np.ndarray,
-    start: np.ndarray,
-    ctrl: np.ndarray,
-    sample_steps: np.ndarray,
-    trunk_height0: np.ndarray,
-    boundaries: np.ndarray,
-    save: np.ndarray | None = None,
-    sink=None,
-    keep: bool = True,
-) -> ChunkResult:
-    """Simulate B ≤ settings.chunk simulations.
-
-    Args:
-        rows: state rows (B, nstate) at each simulation's start step.
-        start: start step of each simulation (B,), a member of ``boundaries`` or 0.
-        ctrl: servo targets (B, M, nu) [rad] for steps 0…M−1, M = sample_steps[-1] + 1.
-        sample_steps: physics step of each sample (N,), increasing.
-        trunk_height0: initial trunk height of each simulation (B,) [m] (fall criterion).
-        boundaries: extra block boundary steps (where states may be saved).
-        save: which simulations keep their state rows at every boundary (B,) bool.
-        sink: called as ``sink(sims (b,), samples (n,), positions (b, n, J+1, 3) [m],
-            quaternions (b, n, J+1, 4))`` for every block's new samples, on this thread while
-            MuJoCo runs the next block (e.g. to score them as they come); samples held after a
-            fall are not passed.
-        keep: keep every sample's poses and contacts (else only ``final`` and ``at_fall``).
-    """
-    B, N = rows.shape[0], sample_steps.shape[0]
+    plan = chunk.plan
+    B, N = chunk.n_sims, plan.sample_steps.shape[0]
     nb, ns = len(model.robot.segment_names), len(model.geometry.sole_names)
-    out = empty_chunk(B, N, nb, ns, keep)
-    save = np.zeros(B, bool) if save is None else np.asarray(save, bool)
-    out.saved = {int(i): {int(start[i]): rows[i].copy()} for i in np.flatnonzero(save)}
-    job = Job(rows, start, ctrl, out.saved, np.ones(B, bool))
-    M = int(sample_steps[-1]) + 1
-    ranges = split(M - start, LANES_PER_THREAD * model.threads)
+    out = ChunkResult.empty(B, N, nb, ns, plan.keep)
+    sims = chunk.simulated  # (b,) chunk index of each simulation the lanes step
+    if not sims.size:
+        return out
+    whole = sims.size == B
+    task = LaneTask(
+        rows=chunk.rows if whole else chunk.rows[sims],
+        start=chunk.start if whole else chunk.start[sims],
+        ctrl=chunk.ctrl if whole else chunk.ctrl[sims],
+        saved={},
+        alive=np.ones(sims.size, bool),
+    )
+    if plan.save:
+        task.saved.update({i: {int(task.start[i]): task.rows[i].copy()} for i in range(sims.size)})
+    ranges = split(plan.n_steps - task.start, LANES_PER_THREAD * model.threads)
     lanes = [
-        Lane(k, lo, hi, _edges(model, start[lo:hi], sample_steps, boundaries))
+        Lane(k, lo, hi, _edges(model, task.start[lo:hi], plan.sample_steps, chunk.boundaries))
         for k, (lo, hi) in enumerate(ranges)
     ]
     pending = np.zeros(B, bool)  # MuJoCo's warnings rose, not yet reported at a sample
 
     def process(block: Block) -> None:
-        out.steps[block.sims] += block.b - block.a
-        pending[block.sims] |= block.unstable if block.unstable is not None else False
+        act = block.sims if whole else sims[block.sims]
+        out.steps[act] += block.b - block.a
+        pending[act] |= block.unstable if block.unstable is not None else False
         if block.records is not None:
-            _process(model, out, job, pending, sample_steps, trunk_height0, block, sink)
+            _process(model, chunk, out, pending, block, act, sink)
+            if model.settings.stop_on_fall:
+                task.alive[block.sims[out.fall_sample[act] >= 0]] = False
 
     with model.lock:
-        drive(model, job, lanes, process)
+        drive(model, task, lanes, process)
+    out.saved = {int(sims[i]): rows for i, rows in task.saved.items()}
     if model.settings.stop_on_fall:
-        _drop_saves_after_falls(out, sample_steps)
+        _drop_saves_after_falls(out, plan.sample_steps)
         _hold_after_fall(out)
     return out
 
 
-def _edges(model: DynamicModel, start, sample_steps, boundaries) -> np.ndarray:
+def _edges(
+    model: DynamicModel, start: np.ndarray, sample_steps: np.ndarray, boundaries: np.ndarray
+) -> np.ndarray:
     """Block edges: regular every block_steps, plus the given boundaries and starts."""
     end = int(sample_steps[-1]) + 1
     regular = np.arange(0, end, model.settings.block_steps)
@@ -143,9 +99,19 @@ def _as_index(a: np.ndarray) -> slice | np.ndarray:
     return a
 
 
-def _process(model, out, job, pending, sample_steps, trunk_height0, block, sink) -> None:
-    """Record block [a, b)'s samples of the simulations that ran, check falls, update liveness."""
-    a, b, act, rec = block.a, block.b, block.sims, block.records
+def _process(
+    model: DynamicModel,
+    chunk: ChunkPlan,
+    out: ChunkResult,
+    pending: np.ndarray,
+    block: Block,
+    act: np.ndarray,
+    sink: ChunkSink | None,
+) -> None:
+    """Record block [a, b)'s samples of the chunk's simulations ``act`` and note their falls."""
+    assert block.records is not None
+    sample_steps = chunk.plan.sample_steps
+    a, b, rec = block.a, block.b, block.records
     idx = np.flatnonzero((sample_steps >= a) & (sample_steps < b))
     if idx.size:
         bodies = _as_index(model.robot.mj_body_ids)
@@ -153,18 +119,27 @@ def _process(model, out, job, pending, sample_steps, trunk_height0, block, sink)
         pos = rec["xpos"][:, off][:, :, bodies]
         quat = rec["xquat"][:, off][:, :, bodies]
         last = len(sample_steps) - 1
-        _record(model, out, act, idx, pos, quat, trunk_height0[act], pending[act], last)
+        h0 = chunk.trunk_height0[act]
+        _record(model, out, act, idx, pos, quat, h0, pending[act], last)
         pending[act] = False
         if sink is not None:
             sink(act, idx, pos, quat)
-    if model.settings.stop_on_fall:
-        job.alive[act[out.fall_sample[act] >= 0]] = False
 
 
-def _record(model, out, act, idx, pos, quat, h0, unstable, last: int) -> None:
+def _record(
+    model: DynamicModel,
+    out: ChunkResult,
+    act: np.ndarray,
+    idx: np.ndarray,
+    pos: np.ndarray,
+    quat: np.ndarray,
+    h0: np.ndarray,
+    unstable: np.ndarray,
+    last: int,
+) -> None:
     """Store the samples ``idx`` of simulations ``act`` and note first falls (``last``: N − 1)."""
     check = check_samples(model.geometry, model.settings.falls, h0[:, None], pos, quat)
-    if out.positions is not None:
+    if out.positions is not None and out.quaternions is not None and out.contact is not None:
         rows, cols = _as_index(act), _as_index(idx)
         if isinstance(rows, np.ndarray) or isinstance(cols, np.ndarray):
             rows, cols = act[:, None], idx[None, :]
@@ -198,7 +173,7 @@ def _hold_after_fall(out: ChunkResult) -> None:
     """After a fall, every later sample repeats the fall sample's poses and contacts."""
     for sim in np.flatnonzero(out.fall_sample >= 0):
         out.final[0][sim], out.final[1][sim] = out.at_fall[0][sim], out.at_fall[1][sim]
-        if out.positions is None:
+        if out.positions is None or out.quaternions is None or out.contact is None:
             continue
         f = out.fall_sample[sim]
         out.positions[sim, f + 1 :] = out.positions[sim, f]
