@@ -11,6 +11,7 @@ from __future__ import annotations
 import logging
 import os
 import tempfile
+from collections.abc import Mapping
 from pathlib import Path
 
 from engine.errors import StudioError
@@ -60,7 +61,7 @@ def remove_stale_temporaries(path: Path) -> list[Path]:
 
 
 def write_atomic_files(
-    files: dict[Path, bytes | str], error: type[StudioError] = StudioError
+    files: Mapping[Path, bytes | str], error: type[StudioError] = StudioError
 ) -> list[Path]:
     """Write every ``path → data`` or none (str is written as UTF-8); raises ``error`` on failure.
 
@@ -73,7 +74,7 @@ def write_atomic_files(
     try:
         for path, data in zip(targets, files.values(), strict=True):
             if not path.parent.is_dir():
-                raise error(f"{path}: directory {path.parent} does not exist")
+                raise error(f"{path}: could not write: directory {path.parent} does not exist")
             remove_stale_temporaries(path)
             mode = path.stat().st_mode & 0o777 if path.is_file() else _umask_mode()
             fd, tmp = tempfile.mkstemp(
@@ -89,7 +90,7 @@ def write_atomic_files(
         for tmp, path in temps:
             os.replace(tmp, path)
     except OSError as e:
-        raise error(f"could not write {', '.join(str(p) for p in targets)}: {e}") from e
+        raise error(f"{', '.join(str(p) for p in targets)}: could not write: {e}") from e
     finally:
         for tmp, _ in temps:
             tmp.unlink(missing_ok=True)

@@ -11,6 +11,7 @@ import numpy as np
 import viser
 
 from engine.motion import Motion, phase_of
+from engine.paths import data_dir as resolve_data_dir
 from engine.robot import Robot, load_robot
 from studio import documents, world
 from studio.gizmos import Gizmos
@@ -181,20 +182,7 @@ def start_studio(
 
 def autosave_file(data_dir: str | Path | None, robot_name: str) -> Path:
     """Where the studio autosaves: <data dir>/autosave/<robot>.json."""
-    try:
-        from engine.paths import data_dir as resolve
-    except ImportError:  # the jobs helper's engine/paths.py is not merged: same rule here
-        resolve = _data_dir
-    return Path(resolve(data_dir)) / "autosave" / f"{robot_name}.json"
-
-
-def _data_dir(explicit: str | Path | None) -> Path:
-    import os
-
-    import platformdirs
-
-    raw = explicit or os.environ.get("GAITSTUDIO_DATA")
-    return Path(raw).expanduser() if raw else Path(platformdirs.user_data_dir("gaitstudio"))
+    return resolve_data_dir(data_dir) / "autosave" / f"{robot_name}.json"
 
 
 def serve_forever(**kwargs) -> None:

@@ -4,14 +4,13 @@ from __future__ import annotations
 
 import json
 import logging
-import os
-import tempfile
 import threading
 from pathlib import Path
 
 import numpy as np
 
 from engine.errors import FormatError, MotionError, StudioError
+from engine.fileio import write_atomic
 from engine.formats.native import motion_from_dict, motion_to_dict
 from engine.motion import Motion
 from engine.robot import Robot
@@ -86,19 +85,6 @@ def new_motion(robot: Robot) -> Motion:
     return Motion(robot.name, robot.joints.names, np.stack([home, home]), [0.5], ("left_foot",))
 
 
-def write_atomic(path: Path, data: bytes) -> None:
-    """Write ``data`` to ``path`` through a temporary file and a rename (never half-written)."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-
-
 class Autosaver:
     """Writes the latest motion to ``path`` at most every AUTOSAVE_PERIOD_S, from its own thread."""
 
@@ -135,8 +121,9 @@ class Autosaver:
 
     def _write(self, motion: Motion) -> None:
         try:
-            write_atomic(self.path, dump(motion))
-        except OSError as e:  # the studio keeps running; the user sees it in the log
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            write_atomic(self.path, dump(motion), StudioError)
+        except (OSError, StudioError) as e:  # the studio keeps running; the user sees it in the log
             log.error("autosave to %s failed: %s", self.path, e)
 
 

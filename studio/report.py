@@ -95,7 +95,7 @@ def _g(x: float | None) -> str:
 def job_report_html(store, job_id: int) -> str:
     """The report of job ``job_id`` in ``store`` as an HTML document (str)."""
     from engine.dynamics import DynamicModel
-    from engine.jobs.runner import cached_robot
+    from engine.robot import cached_robot
 
     job = store.get(job_id)
     history = [h.to_dict() for h in store.history(job_id)]

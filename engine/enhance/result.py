@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 import enum
-import math
 from dataclasses import dataclass
 
+from engine.jsonsafe import finite_or_none
 from engine.motion import Motion
 
 
@@ -39,10 +39,6 @@ MESSAGES = {
 }
 
 
-def _num(v: float) -> float | None:
-    return None if v is None or not math.isfinite(v) else float(v)
-
-
 @dataclass(frozen=True)
 class IterLog:
     """One iteration of the enhancer (iteration 0 is the initial motion).
@@ -71,9 +67,9 @@ class IterLog:
         """JSON-ready dict without the motion (NaN/inf become None)."""
         return {
             "iteration": self.iteration,
-            "chi": _num(self.chi),
-            "grad_norm": _num(self.grad_norm),
-            "step": _num(self.step),
+            "chi": finite_or_none(self.chi),
+            "grad_norm": finite_or_none(self.grad_norm),
+            "step": finite_or_none(self.step),
             "simulations": self.simulations,
             "wall_time": self.wall_time,
             "fell": self.fell,
@@ -101,8 +97,8 @@ class EnhanceResult:
         return {
             "status": self.status.value,
             "message": self.message,
-            "chi_initial": _num(self.chi_initial),
-            "chi_final": _num(self.chi_final),
+            "chi_initial": finite_or_none(self.chi_initial),
+            "chi_final": finite_or_none(self.chi_final),
             "iterations": self.iterations,
             "simulations": self.simulations,
             "simulated_steps": self.simulated_steps,

@@ -63,13 +63,6 @@ class DecisionSpace:
         tau[self.tau_idx] += x[self.n_theta :]
         return dataclasses.replace(self.base, theta=theta, tau=tau)
 
-    def z_of(self, motion: Motion) -> np.ndarray:
-        """The scaled vector (n,) of a motion with the same shape as base."""
-        k, j = self.theta_idx[:, 0], self.theta_idx[:, 1]
-        dtheta = motion.theta[k, j] - self.base.theta[k, j]
-        dtau = motion.tau[self.tau_idx] - self.base.tau[self.tau_idx]
-        return np.concatenate([dtheta, dtau]) / self.scale
-
     def project(self, z: np.ndarray) -> np.ndarray:
         """The nearest admissible z (n,): inside the bounds, Σ τ held if fixed_duration."""
         z = np.clip(np.asarray(z, dtype=float), self.lower, self.upper)

@@ -11,8 +11,7 @@
 
 Keyframe 0 is the start pose (no tau, no support); keyframe k ≥ 1 ends phase k after ``tau``
 seconds with segment ``support`` unyielding. Angles are degrees keyed by joint name. Saving is
-atomic: a temporary file in the same folder, then ``os.replace``; a failed save leaves the old
-file as it was.
+atomic (``engine.fileio``): a failed save leaves the old file as it was.
 """
 
 from __future__ import annotations
@@ -20,14 +19,13 @@ from __future__ import annotations
 import json
 import logging
 import math
-import os
-import tempfile
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from engine.errors import FormatError, ModelError, MotionError
+from engine.fileio import write_atomic
 from engine.motion import LINEAR, Motion, validate_motion
 
 if TYPE_CHECKING:
@@ -141,29 +139,8 @@ def save_motion(motion: Motion, path: str | Path, robot: Robot | None = None) ->
         text = json.dumps(motion_to_dict(motion), indent=2, ensure_ascii=False, allow_nan=False)
     except (TypeError, ValueError) as e:
         raise FormatError(f"{path}: not saved: the motion cannot be written as JSON: {e}") from e
-    write_atomic(path, text + "\n")
+    write_atomic(path, text + "\n", FormatError)
     log.info("saved motion %r (%d keyframes) to %s", motion.name, motion.n_phases + 1, path)
-
-
-def write_atomic(path: Path, text: str) -> None:
-    """Write ``text`` to ``path`` via a temporary file in the same folder and os.replace."""
-    tmp = None
-    try:
-        mode = path.stat().st_mode & 0o777 if path.is_file() else 0o644
-        fd, name = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-        tmp = Path(name)
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            f.write(text)
-            f.flush()
-            os.fsync(f.fileno())
-        os.chmod(tmp, mode)
-        os.replace(tmp, path)
-        tmp = None
-    except OSError as e:
-        raise FormatError(f"{path}: could not write: {e}") from e
-    finally:
-        if tmp is not None:
-            tmp.unlink(missing_ok=True)
 
 
 def _robot_for(name: str, robot: Robot | None, source: str) -> Robot:

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import math
 
 import numpy as np
 
@@ -40,11 +39,3 @@ def motion_from_json(text: str) -> Motion:
         )
     except (KeyError, TypeError, ValueError) as e:
         raise JobError(f"job store: stored motion is unreadable: {e}") from e
-
-
-def finite_or_none(x: float | None) -> float | None:
-    """``x`` as a float if finite, else None (JSON and SQLite have no NaN/inf)."""
-    if x is None:
-        return None
-    x = float(x)
-    return x if math.isfinite(x) else None

@@ -8,7 +8,8 @@ from dataclasses import dataclass, field
 from enum import StrEnum
 from typing import Any
 
-from engine.jobs.codec import finite_or_none, motion_from_json
+from engine.jobs.codec import motion_from_json
+from engine.jsonsafe import finite_or_none
 from engine.motion import Motion
 
 

@@ -16,27 +16,15 @@ from enum import Enum
 from typing import Any
 
 from engine.errors import StudioError
-from engine.jobs.codec import finite_or_none, motion_to_json
+from engine.jobs.codec import motion_to_json
 from engine.jobs.model import Claim, IterationRecord, Job, JobState
 from engine.jobs.store import JobStore
+from engine.jsonsafe import finite_or_none
 
 log = logging.getLogger(__name__)
 
 # Enhancer outcomes that mean the job could not do its work (the others are a finished run).
 FAILED_STATUSES = frozenset({"initial_fall"})
-
-_ROBOTS: dict[str, Any] = {}
-_ROBOTS_LOCK = threading.Lock()
-
-
-def cached_robot(name: str) -> Any:
-    """The loaded robot ``name``, loaded once per process (model compilation is not free)."""
-    from engine.robot import load_robot
-
-    with _ROBOTS_LOCK:
-        if name not in _ROBOTS:
-            _ROBOTS[name] = load_robot(name)
-        return _ROBOTS[name]
 
 
 class _Heartbeat:
@@ -133,6 +121,8 @@ def _run(
 
     def should_stop() -> bool:
         return beat.lost.is_set() or shutdown.is_set() or store.cancel_requested(claim)
+
+    from engine.robot import cached_robot  # pinocchio and MuJoCo: only where a job runs
 
     robot = cached_robot(job.robot)
     hooks = {"iter_callback": on_iteration, "should_stop": should_stop, "backend": backend}

@@ -21,7 +21,7 @@ log = logging.getLogger(__name__)
 def load_checked_motion(path: str | Path, robot_name: str | None = None) -> Motion:
     """Read a native motion file and validate it (for ``robot_name`` if given)."""
     from engine.formats.native import load_motion
-    from engine.jobs.runner import cached_robot
+    from engine.robot import cached_robot
 
     robot = cached_robot(robot_name) if robot_name else None  # ModelError lists known robots
     return load_motion(path, robot)
@@ -52,7 +52,7 @@ def checked_settings(values: dict[str, Any], motion: Motion, robot: Any) -> dict
 
 def prepare(motion: Motion, settings: dict[str, Any]) -> tuple[Motion, dict[str, Any]]:
     """(motion, full settings dict) ready to queue; raises the reason it cannot be queued."""
-    from engine.jobs.runner import cached_robot
+    from engine.robot import cached_robot
 
     robot = cached_robot(motion.robot)  # ModelError names the known robots
     validate_motion(motion, robot)

@@ -9,11 +9,11 @@ import pytest
 
 from app.cli import main
 from engine.formats.khr1 import quantise_motion
-from engine.formats.khr1.rcb1_board import PtyBoard
 from engine.formats.khr1.rcb1_serial import read_slot
 from engine.formats.native import load_motion, save_motion
 from engine.gaits.step import forward_step
 from tests.formats.conftest import sway_motion, two_pose_motion
+from tests.formats.rcb1_board import PtyBoard
 
 
 @pytest.fixture(scope="module")

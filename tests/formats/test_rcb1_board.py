@@ -9,9 +9,9 @@ import serial
 from engine.errors import FormatError
 from engine.formats.khr1 import BoardPoses, quantise_motion
 from engine.formats.khr1 import rcb1_protocol as p
-from engine.formats.khr1.rcb1_board import PtyBoard, Rcb1Chain
 from engine.formats.khr1.rcb1_serial import read_slot, upload
 from tests.formats.conftest import sway_motion
+from tests.formats.rcb1_board import PtyBoard, Rcb1Chain
 
 
 def test_upload_stream_reads_back_identical_from_the_board(khr1_21):

@@ -1,44 +1,12 @@
-"""Safe file access for the board formats: atomic writes and guarded reads."""
+"""Guarded reads for the board formats (writes go through ``engine.fileio``)."""
 
 from __future__ import annotations
 
-import os
-import tempfile
 from pathlib import Path
 
 from engine.errors import FormatError
 
 MAX_FILE_BYTES = 1 << 20  # 1 MiB: far above any 100-pose board file
-
-
-def write_atomic(files: dict[Path, bytes]) -> list[Path]:
-    """Write every ``path → data`` or none: temporaries first, then one rename per file.
-
-    An existing file is replaced only once all the new contents are on disk; on any failure the
-    temporaries are removed and every existing file is left as it was.
-    """
-    temps: list[tuple[Path, Path]] = []
-    try:
-        for path, data in files.items():
-            path = Path(path)
-            if not path.parent.is_dir():
-                raise FormatError(f"{path}: directory {path.parent} does not exist")
-            mode = path.stat().st_mode & 0o777 if path.is_file() else 0o644
-            fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-            temps.append((Path(tmp), path))
-            with os.fdopen(fd, "wb") as f:
-                f.write(data)
-                f.flush()
-                os.fsync(f.fileno())
-            os.chmod(tmp, mode)
-        for tmp, path in temps:
-            os.replace(tmp, path)
-    except OSError as e:
-        raise FormatError(f"could not write {', '.join(str(p) for p in files)}: {e}") from e
-    finally:
-        for tmp, _ in temps:
-            tmp.unlink(missing_ok=True)
-    return [Path(p) for p in files]
 
 
 def read_guarded(path: str | Path, max_bytes: int = MAX_FILE_BYTES) -> bytes:

@@ -20,8 +20,9 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from engine.errors import FormatError
+from engine.fileio import write_atomic_files
 from engine.formats.khr1.channels import N_CHANNELS, SERVO_MAX_DEG, SERVO_MIN_DEG, ChannelMap
-from engine.formats.khr1.fileio import decode_text, read_guarded, write_atomic
+from engine.formats.khr1.fileio import decode_text, read_guarded
 from engine.formats.khr1.quantise import (
     RCB1_UNUSED,
     BoardPoses,
@@ -104,7 +105,7 @@ def write_hth_csv(
             )
             for i, c in enumerate(chunks)
         }
-    return write_atomic(targets), report
+    return write_atomic_files(targets, FormatError), report
 
 
 def parse_hth_csv(text: str, cmap: ChannelMap, prof: TimingProfile, source: str) -> BoardPoses:

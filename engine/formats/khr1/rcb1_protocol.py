@@ -17,8 +17,9 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from engine.errors import FormatError
+from engine.fileio import write_atomic_files
 from engine.formats.khr1.channels import CHANNELS_PER_BOARD, N_CHANNELS
-from engine.formats.khr1.fileio import read_guarded, write_atomic
+from engine.formats.khr1.fileio import read_guarded
 from engine.formats.khr1.quantise import (
     BoardPoses,
     QuantiseReport,
@@ -190,7 +191,7 @@ def write_rcb1_upload(
     cmap, prof = resolve(robot, "rcb1-upload", profile, home)
     _, report = quantise_motion(motion, robot, "rcb1-upload", prof, cmap)
     data = b"".join(upload_frames(report.poses, slot))
-    return write_atomic({Path(path): data}), report
+    return write_atomic_files({Path(path): data}, FormatError), report
 
 
 def read_rcb1_upload(

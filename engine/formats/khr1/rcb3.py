@@ -17,8 +17,9 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from engine.errors import FormatError
+from engine.fileio import write_atomic_files
 from engine.formats.khr1.channels import N_CHANNELS, SERVO_MAX_DEG, SERVO_MIN_DEG
-from engine.formats.khr1.fileio import decode_text, read_guarded, write_atomic
+from engine.formats.khr1.fileio import decode_text, read_guarded
 from engine.formats.khr1.ini import IniFile, parse_ini
 from engine.formats.khr1.quantise import (
     RCB3_UNUSED,
@@ -78,7 +79,7 @@ def write_rcb3(
         raise FormatError(
             f"motion name {motion.name!r}: {text[e.start]!r} cannot be stored in Shift-JIS"
         ) from None
-    return write_atomic({Path(path): data}), report
+    return write_atomic_files({Path(path): data}, FormatError), report
 
 
 def parse_rcb3(text: str, cmap, prof, source: str) -> tuple[BoardPoses, str]:
