@@ -29,3 +29,7 @@ class JobError(StudioError):
 
 class FormatError(StudioError):
     """A keyframe file (native or a robot board's) could not be read or written."""
+
+
+class MeasureError(StudioError):
+    """A simulated motion could not be measured against its reference as asked."""

@@ -12,6 +12,7 @@ from pathlib import Path
 from engine.enhance.result import EnhanceResult, IterLog, Status
 from engine.enhance.settings import METHODS, EnhanceSettings
 from engine.errors import EnhanceError
+from engine.measure import Measurement
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -32,6 +33,11 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="split every interval into this many with interpolated keyframes first (default 1)",
     )
     p.add_argument("--quiet", action="store_true", help="no progress lines")
+    p.add_argument(
+        "--json",
+        action="store_true",
+        help="print only the summary, as one JSON object (no progress lines)",
+    )
     p.set_defaults(func=cmd_enhance)
 
 
@@ -83,8 +89,9 @@ class Progress:
 def cmd_enhance(args: argparse.Namespace) -> int:
     """Run the enhancer; Ctrl-C stops after the current batch and saves the best motion."""
     from engine.enhance import enhance
-    from engine.enhance.report import foot_errors
+    from engine.enhance.local import LocalBackend
     from engine.formats.native import load_motion, save_motion
+    from engine.measure import measure_motion, measure_sim_settings
     from engine.robot import load_robot
 
     settings = settings_from_args(args)
@@ -93,43 +100,82 @@ def cmd_enhance(args: argparse.Namespace) -> int:
     if Path(args.output).resolve() == Path(args.motion).resolve():
         raise EnhanceError(f"-o {args.output} would overwrite the input motion; choose another")
     stop = {"flag": False}
+    as_json = bool(getattr(args, "json", False))
 
     def on_sigint(signum, frame):
         if stop["flag"]:
             raise KeyboardInterrupt
         stop["flag"] = True
-        print("\ninterrupt: stopping after the current batch (Ctrl-C again to abort)", flush=True)
+        print(
+            "\ninterrupt: stopping after the current batch (Ctrl-C again to abort)",
+            file=sys.stderr if as_json else sys.stdout,
+            flush=True,
+        )
 
     previous = signal.signal(signal.SIGINT, on_sigint)
-    progress = Progress(args.log, args.quiet)
+    progress = Progress(args.log, args.quiet or as_json)
+    backend = LocalBackend()  # its dynamic model also measures the summary: one model here
     try:
         result = enhance(
-            robot, motion, settings, iter_callback=progress, should_stop=lambda: stop["flag"]
+            robot,
+            motion,
+            settings,
+            iter_callback=progress,
+            should_stop=lambda: stop["flag"],
+            backend=backend,
         )
     finally:
         signal.signal(signal.SIGINT, previous)
         progress.close()
     save_motion(result.motion, args.output, robot)
-    before = foot_errors(robot, motion, motion, settings)
-    after = foot_errors(robot, result.motion, motion, settings)
-    _summary(result, before, after, args.output)
+    model = backend.model(robot, measure_sim_settings(settings, settings.threads))
+    before = measure_motion(model, motion, settings=settings)
+    after = measure_motion(model, motion, result.motion, settings)
+    if as_json:
+        from app.output import print_json
+
+        print_json(summary_dict(result, before, after, args.output), out=sys.stdout)
+    else:
+        _summary(result, before, after, args.output)
     return 130 if result.status is Status.CANCELLED else 0
 
 
-def _summary(result: EnhanceResult, before: dict, after: dict, output: str) -> None:
+def summary_dict(result: EnhanceResult, before: Measurement, after: Measurement, output: str):
+    """The JSON of ``enhance --json``: the outcome and the measure before and after.
+
+    ``before``/``after`` are ``simulate --json``'s object plus "errors" (per foot: position_m,
+    yaw_deg, dx, dy, dz [m, deg]), both against the drawn (input) motion.
+    """
+    from engine.jobs.codec import finite_or_none
+
+    return {
+        "status": result.status.value,
+        "message": result.message,
+        "chi_initial": finite_or_none(result.chi_initial),
+        "chi_final": finite_or_none(result.chi_final),
+        "iterations": result.iterations,
+        "simulations": result.simulations,
+        "wall_time": result.wall_time,
+        "output": str(output),
+        "before": {**before.to_dict(), "errors": before.errors()},
+        "after": {**after.to_dict(), "errors": after.errors()},
+    }
+
+
+def _summary(result: EnhanceResult, before: Measurement, after: Measurement, output: str) -> None:
     out = sys.stdout
     out.write(f"\n{result.status.value}: {result.message}\n")
     out.write(f"chi: {result.chi_initial:.6g} -> {result.chi_final:.6g}")
     if result.chi_final > 0:
         out.write(f"  ({result.chi_initial / result.chi_final:.2f}x lower)")
     out.write("\n")
-    for foot, b in before.items():
-        a = after[foot]
+    for side, b in before.feet.items():
+        a = after.feet[side]
         out.write(
-            f"{foot} final error: position {1000 * b['position_m']:.2f} mm -> "
-            f"{1000 * a['position_m']:.2f} mm (x {1000 * b['dx']:+.2f} -> {1000 * a['dx']:+.2f} mm)"
-            f", yaw {b['yaw_deg']:+.2f} -> {a['yaw_deg']:+.2f} deg"
-            f"{'  (falls)' if a['fell'] else ''}\n"
+            f"{side}_sole final error: position {1000 * b.position_error:.2f} mm -> "
+            f"{1000 * a.position_error:.2f} mm (x {1000 * b.dx:+.2f} -> {1000 * a.dx:+.2f} mm)"
+            f", yaw {b.yaw_error_deg:+.2f} -> {a.yaw_error_deg:+.2f} deg"
+            f"{'  (falls)' if after.fell else ''}\n"
         )
     out.write(
         f"{result.iterations} iterations, {result.simulations} simulations, "

@@ -16,17 +16,16 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:
-    """Simulate the motion once and print the report."""
+    """Simulate the motion once and print its measure (χ against the drawn motion, fall, feet)."""
     from app.output import print_json, print_table
-    from engine.dynamics import DynamicModel
-    from engine.dynamics.report import simulation_report
     from engine.formats.native import load_motion
+    from engine.measure import measure_model, measure_motion
     from engine.robot import load_robot
 
-    motion = load_motion(args.motion)
-    robot = load_robot(motion.robot)
-    motion, exported = _as_exported(args, motion, robot)
-    report = simulation_report(DynamicModel(robot), motion)
+    drawn = load_motion(args.motion)
+    robot = load_robot(drawn.robot)
+    motion, exported = _as_exported(args, drawn, robot)
+    report = measure_motion(measure_model(robot), drawn, motion)
     if args.json:
         print_json({**report.to_dict(), **exported}, out=sys.stdout)
         return 0
@@ -55,8 +54,8 @@ def cmd_simulate(args: argparse.Namespace) -> int:
                 side,
                 "error",
                 f"{foot.position_error * 1000:.2f} mm",
-                "",
-                "",
+                f"dx {foot.dx * 1000:+.2f} mm",
+                f"dy {foot.dy * 1000:+.2f} mm",
                 f"{foot.yaw_error_deg:.2f}",
             ]
         )

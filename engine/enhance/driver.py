@@ -5,8 +5,7 @@ from __future__ import annotations
 import logging
 from collections.abc import Callable
 
-import numpy as np
-
+from engine.dynamics import DynamicModel
 from engine.enhance.backend import Backend
 from engine.enhance.optimise import optimise
 from engine.enhance.problem import SimulationEvaluator
@@ -14,7 +13,9 @@ from engine.enhance.refine import subdivide
 from engine.enhance.result import EnhanceResult, IterLog
 from engine.enhance.settings import EnhanceSettings
 from engine.enhance.space import build_space
-from engine.errors import EnhanceError, StudioError
+from engine.errors import EnhanceError, MeasureError, StudioError
+from engine.kinematics.reference import kinematic_reference
+from engine.measure import grid_times, measure_sim_settings, norm_weights
 from engine.motion import Motion
 
 log = logging.getLogger(__name__)
@@ -81,13 +82,10 @@ def enhance(
 
 
 def make_reference(robot, motion: Motion, settings: EnhanceSettings):
-    """(SimSettings, Γ_Kin of the authored motion on 0…T + settle_time) for the enhancer."""
-    from engine.dynamics import DynamicModel, SimSettings
-    from engine.kinematics.reference import kinematic_reference
-
+    """(SimSettings, Γ_Kin of the authored motion on 0…T + settle_time): the measure's grid."""
     try:
-        sim = SimSettings(sample_dt=settings.sample_dt, nthread=settings.threads or 0)
-        times = DynamicModel(robot, sim).sample_times(motion.duration + settings.settle_time)
+        sim = measure_sim_settings(settings, settings.threads)
+        times = grid_times(DynamicModel(robot, sim), motion.duration, settings)
     except StudioError as e:
         raise EnhanceError(f"sample_dt {settings.sample_dt} s: {e}") from e
     return sim, kinematic_reference(robot, motion, times)
@@ -95,23 +93,10 @@ def make_reference(robot, motion: Motion, settings: EnhanceSettings):
 
 def make_weights(robot, settings: EnhanceSettings):
     """The norm's weights W from settings.weights: {"position", "orientation", "groups"}."""
-    from engine.norm import Weights
-
-    spec = dict(settings.weights or {})
-    unknown = sorted(set(spec) - {"position", "orientation", "groups"})
-    if unknown:
-        raise EnhanceError(f"unknown weights key(s) {unknown}; keys: position, orientation, groups")
-    w = Weights.uniform(
-        robot.segment_names, spec.get("position", 1.0), spec.get("orientation", 0.1)
-    )
-    for group, (pos, ori) in dict(spec.get("groups", {})).items():
-        try:
-            w = w.group(group, float(pos), float(ori))
-        except ValueError as e:
-            raise EnhanceError(f"weights: {e}") from e
-    if not np.any(w.w > 0):
-        raise EnhanceError("weights are all zero: chi would be 0 for every motion")
-    return w
+    try:
+        return norm_weights(robot, settings)
+    except MeasureError as e:
+        raise EnhanceError(str(e)) from e
 
 
 def make_transform(robot, settings: EnhanceSettings):

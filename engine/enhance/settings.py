@@ -7,6 +7,7 @@ import math
 from dataclasses import dataclass, fields
 
 from engine.errors import EnhanceError
+from engine.measure.grid import MeasureSettings
 
 METHODS = ("lm", "nlcg")
 
@@ -63,8 +64,8 @@ class EnhanceSettings:
     check_derivatives: bool = False
     seed: int = 0
     threads: int | None = None
-    settle_time: float = 0.2
-    sample_dt: float = 0.01
+    settle_time: float = MeasureSettings.settle_time
+    sample_dt: float = MeasureSettings.sample_dt
     subdivide: int = 1
 
     def __post_init__(self) -> None:

@@ -41,27 +41,21 @@ def _config() -> tuple[list[float], int, float | None]:
 
 
 def _row(label, length, method, motion, authored, robot, settings, res=None) -> dict:
-    from engine.enhance.backend import SimBatch
-    from engine.enhance.driver import make_reference, make_weights
-    from engine.enhance.local import LocalBackend
-    from engine.enhance.report import foot_errors
+    from engine.measure import measure_model, measure_motion
 
-    feet = foot_errors(robot, motion, authored, settings)
-    sim, ref = make_reference(robot, authored, settings)
-    ev = LocalBackend().evaluate(
-        robot, SimBatch((motion,), ref, make_weights(robot, settings), sim)
-    )
+    m = measure_motion(measure_model(robot, settings, settings.threads), authored, motion, settings)
+    left, right = m.feet["left"], m.feet["right"]
     row = {
         "length_cm": length * 100,
         "motion": label,
         "method": method,
-        "chi": float(ev.chi[0]),
-        "fell": bool(ev.fell[0]),
-        "left_dx_mm": 1000 * feet["left_sole"]["dx"],
-        "left_pos_mm": 1000 * feet["left_sole"]["position_m"],
-        "left_yaw_deg": feet["left_sole"]["yaw_deg"],
-        "right_dx_mm": 1000 * feet["right_sole"]["dx"],
-        "right_yaw_deg": feet["right_sole"]["yaw_deg"],
+        "chi": m.chi,
+        "fell": m.fell,
+        "left_dx_mm": 1000 * left.dx,
+        "left_pos_mm": 1000 * left.position_error,
+        "left_yaw_deg": left.yaw_error_deg,
+        "right_dx_mm": 1000 * right.dx,
+        "right_yaw_deg": right.yaw_error_deg,
     }
     if res is not None:
         row |= {
