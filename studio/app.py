@@ -10,9 +10,10 @@ from pathlib import Path
 import numpy as np
 import viser
 
+from engine.kinematics import key_support, kinematic_reference
 from engine.motion import Motion, phase_of
 from engine.robot import Robot, load_robot
-from studio import documents, world
+from studio import documents
 from studio.gizmos import Gizmos
 from studio.overlays import PATH_PERIOD_S, Overlays
 from studio.panels import PanelContext, document, ik, joints, keyframes, playback
@@ -94,7 +95,7 @@ class Studio:
             self.part2.export.refresh()  # likewise
             t = self.playback.time_s()
             if t is None:
-                Ts, support = v.Ts_world_key[v.selected], world.key_support(v.motion, v.selected)
+                Ts, support = v.Ts_world_key[v.selected], key_support(v.motion, v.selected)
             else:
                 Ts, support = self._pose_at(v, t)
                 self.playback.show_time(t)
@@ -113,7 +114,10 @@ class Studio:
         """The reference pose (J+1, 4, 4) [m] nearest time t [s] (sampled once per version)."""
         if self._track is None or self._track[0] != v.version:
             grid = np.arange(0.0, v.motion.duration + 0.5 / TRACK_RATE_HZ, 1.0 / TRACK_RATE_HZ)
-            self._track = (v.version, world.reference_poses(self.robot, v.motion, grid))
+            self._track = (
+                v.version,
+                kinematic_reference(self.robot, v.motion, grid).Ts_world_segment,
+            )
         track = self._track[1]
         i = int(np.clip(round(t * TRACK_RATE_HZ), 0, len(track) - 1))
         return track[i], v.motion.support[int(phase_of(v.motion, np.array([t]))[0])]

@@ -7,9 +7,9 @@ import time
 import numpy as np
 import viser
 
+from engine.kinematics import com_world, kinematic_reference
 from engine.motion import Motion
 from engine.robot import Robot
-from studio import world
 
 FEET = ("left_foot", "right_foot")
 COM_COLOR = (230, 60, 40)
@@ -46,7 +46,7 @@ class Overlays:
 
     def show(self, Ts_world_segment: np.ndarray, support: str) -> None:
         """Draw CoM, projection and the support polygon for one pose (J+1, 4, 4) [m]."""
-        c = world.com_world(self._robot, Ts_world_segment)
+        c = com_world(self._robot, Ts_world_segment)
         self._com.position = c
         self._com_floor.position = (c[0], c[1], 0.0)
         self._com_line.points = np.array([[c, (c[0], c[1], 0.0)]], dtype=np.float32)
@@ -64,7 +64,9 @@ class Overlays:
             return
         self._paths_version, self._paths_time = version, time.monotonic()
         n = max(int(motion.duration * PATH_RATE_HZ), 2) + 1
-        Ts = world.reference_poses(self._robot, motion, np.linspace(0.0, motion.duration, n))
+        Ts = kinematic_reference(
+            self._robot, motion, np.linspace(0.0, motion.duration, n)
+        ).Ts_world_segment
         for foot, handle in self._paths.items():
             if foot not in self._soles:
                 continue

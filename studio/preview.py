@@ -1,8 +1,10 @@
-"""The dynamics preview: the current motion simulated in MuJoCo off the GUI threads.
+"""The dynamics preview: the current motion measured by the engine off the GUI threads.
 
-One background thread calls the engine's batched ``simulate`` once per request (MuJoCo's rollout
-releases the GIL); requests coalesce (only the latest motion is simulated) and, in auto mode, are
-debounced so a slider drag does not start a simulation per step.
+One background thread calls the engine's ``measure_motion`` (one batched simulation, scored as the
+enhancer scores it) once per request (MuJoCo's rollout releases the GIL); requests coalesce (only
+the latest motion is simulated) and, in auto mode, are debounced so a slider drag does not start
+a simulation per step. Only display concerns live here: which document version a result belongs
+to, the time lookup for the playhead, the wall time.
 """
 
 from __future__ import annotations
@@ -16,76 +18,86 @@ from dataclasses import dataclass
 import numpy as np
 
 from engine.errors import StudioError
+from engine.measure import Measurement, measure_model, measure_motion
 from engine.motion import Motion
 from engine.robot import Robot
-from studio import world
 
 log = logging.getLogger(__name__)
 
 DEBOUNCE_S = 0.4  # [s] quiet time after the last edit before an automatic re-simulation
-SETTLE_S = 0.3  # [s] simulated past the motion's end, so a late fall shows
 
 
 @dataclass(frozen=True, eq=False)
 class Simulated:
-    """One simulated motion beside its kinematic reference, on one grid.
+    """One measured simulation, for display.
+
+    The measure's world frame is the studio's display frame (both stand keyframe 0 of the drawn
+    motion on the floor by ``initial_trunk_pose``), so the poses are drawn as measured.
 
     Attributes:
-        version: the session version that was simulated; motion: that motion.
-        times: (N,) [s]; Ts_ref, Ts_dyn: (N, J+1, 4, 4) [m] reference and simulated poses.
-        fell, fall_time [s] (None if it stood), fall_reason; chi: mean segment position error
-        [m] over the grid (for display; the enhancer's χ is the job's).
+        version: the session version that was simulated; motion: the motion simulated (played);
+        drawn: the motion it was measured against; measurement: the engine's measure
+        (χ, feet, fall, per-segment errors, poses on the grid); wall_s: wall time [s].
     """
 
     version: int
     motion: Motion
-    times: np.ndarray
-    Ts_ref: np.ndarray
-    Ts_dyn: np.ndarray
-    fell: bool
-    fall_time: float | None
-    fall_reason: str
+    drawn: Motion
+    measurement: Measurement
     wall_s: float
+
+    @property
+    def times(self) -> np.ndarray:
+        """The grid (N,) [s], 0…T_drawn + settle_time."""
+        return self.measurement.times
+
+    @property
+    def Ts_ref(self) -> np.ndarray:
+        """Γ_Kin of the drawn motion (N, J+1, 4, 4) [m]."""
+        return self.measurement.Ts_ref
+
+    @property
+    def Ts_dyn(self) -> np.ndarray:
+        """The simulated poses (N, J+1, 4, 4) [m]."""
+        return self.measurement.Ts_dyn
+
+    @property
+    def chi(self) -> float:
+        """χ against the drawn motion (the enhancer's)."""
+        return self.measurement.chi
+
+    @property
+    def fell(self) -> bool:
+        """Whether the robot fell."""
+        return self.measurement.fell
+
+    @property
+    def fall_time(self) -> float | None:
+        """When it fell [s] (None if it stood)."""
+        return self.measurement.fall_time
+
+    @property
+    def fall_reason(self) -> str:
+        """Why it fell ("" if it stood)."""
+        return self.measurement.fall_reason
 
     def index_at(self, t: float) -> int:
         """The grid index nearest time t [s]."""
-        return int(np.clip(np.searchsorted(self.times, t), 0, len(self.times) - 1))
+        return self.measurement.index_at(t)
 
     def segment_error(self, t: float) -> np.ndarray:
         """Per-segment position error |p_dyn − p_ref| (J+1,) [m] at time t [s]."""
-        i = self.index_at(t)
-        return np.linalg.norm(self.Ts_dyn[i, :, :3, 3] - self.Ts_ref[i, :, :3, 3], axis=-1)
-
-    @property
-    def mean_error(self) -> float:
-        """Mean segment position error over the grid [m]."""
-        d = self.Ts_dyn[..., :3, 3] - self.Ts_ref[..., :3, 3]
-        return float(np.linalg.norm(d, axis=-1).mean())
+        return self.measurement.segment_error[self.index_at(t)]
 
 
-def simulate_motion(robot: Robot, model, motion: Motion, version: int = 0) -> Simulated:
-    """Simulate ``motion`` once (batched rollout) and sample its reference on the same grid."""
-    from engine.dynamics import simulate
-
+def simulate_motion(
+    model, drawn: Motion, played: Motion | None = None, version: int = 0
+) -> Simulated:
+    """Measure ``played`` (default ``drawn``) against ``drawn`` with the engine (one rollout)."""
     t0 = time.perf_counter()
-    times = model.sample_times(motion.duration + SETTLE_S)
-    rollout = simulate(model, motion, times)
-    Ts_dyn = rollout.Ts_world_segment[0]
-    Ts_ref = world.reference_poses(robot, motion, np.minimum(times, motion.duration))
-    # the studio draws the reference from its own start pose: put the simulation in that frame
-    T_ref_dyn = Ts_ref[0, 0] @ np.linalg.inv(Ts_dyn[0, 0])
-    Ts_dyn = np.einsum("ij,nsjk->nsik", T_ref_dyn, Ts_dyn)
-    fell = bool(rollout.fell[0])
+    m = measure_motion(model, drawn, played)
     return Simulated(
-        version,
-        motion,
-        np.asarray(rollout.times),
-        Ts_ref,
-        Ts_dyn,
-        fell,
-        float(rollout.fall_time[0]) if fell else None,
-        rollout.fall_reason[0],
-        time.perf_counter() - t0,
+        version, drawn if played is None else played, drawn, m, time.perf_counter() - t0
     )
 
 
@@ -96,7 +108,8 @@ class DynamicsPreview:
         self.robot = robot
         self._on_done = on_done
         self._cond = threading.Condition()
-        self._pending: tuple[int, Motion, float] | None = None  # (version, motion, not before)
+        # (version, motion, drawn or None, not before [monotonic s])
+        self._pending: tuple[int, Motion, Motion | None, float] | None = None
         self._result: Simulated | None = None
         self._error = ""
         self._busy = False
@@ -121,10 +134,13 @@ class DynamicsPreview:
         with self._cond:
             return self._busy or self._pending is not None
 
-    def request(self, version: int, motion: Motion, delay_s: float = 0.0) -> None:
-        """Simulate ``motion`` (session ``version``) after ``delay_s`` [s]; replaces one waiting."""
+    def request(
+        self, version: int, motion: Motion, delay_s: float = 0.0, drawn: Motion | None = None
+    ) -> None:
+        """Simulate ``motion`` (session ``version``) after ``delay_s`` [s], measured against
+        ``drawn`` (default: itself); replaces a request still waiting."""
         with self._cond:
-            self._pending = (version, motion, time.monotonic() + delay_s)
+            self._pending = (version, motion, drawn, time.monotonic() + delay_s)
             self._cond.notify_all()
 
     def wait(self, version: int, timeout_s: float = 30.0) -> Simulated | None:
@@ -144,15 +160,15 @@ class DynamicsPreview:
             self._stop = True
             self._cond.notify_all()
 
-    def _next(self) -> tuple[int, Motion] | None:
+    def _next(self) -> tuple[int, Motion, Motion | None] | None:
         with self._cond:
             while not self._stop:
                 if self._pending is not None:
-                    left = self._pending[2] - time.monotonic()
+                    left = self._pending[3] - time.monotonic()
                     if left <= 0:
-                        version, motion, _ = self._pending
+                        version, motion, drawn, _ = self._pending
                         self._pending, self._busy = None, True
-                        return version, motion
+                        return version, motion, drawn
                     self._cond.wait(left)
                 else:
                     self._cond.wait()
@@ -160,13 +176,14 @@ class DynamicsPreview:
 
     def _run(self) -> None:
         while (job := self._next()) is not None:
-            version, motion = job
+            version, motion, drawn = job
             try:
                 if self._model is None:
-                    from engine.dynamics import DynamicModel
-
-                    self._model = DynamicModel(self.robot)
-                result = simulate_motion(self.robot, self._model, motion, version)
+                    self._model = measure_model(self.robot)  # one model per preview
+                if drawn is None:
+                    result = simulate_motion(self._model, motion, version=version)
+                else:
+                    result = simulate_motion(self._model, drawn, motion, version)
                 error = ""
             except StudioError as e:
                 log.info("dynamics preview refused: %s", e)

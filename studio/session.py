@@ -18,9 +18,10 @@ import numpy as np
 
 from engine import motion_edit as edit
 from engine.errors import MotionError
+from engine.kinematics import KeyframePoser, key_support
 from engine.motion import Motion
 from engine.robot import Robot
-from studio import documents, world
+from studio import documents
 from studio.history import History
 
 log = logging.getLogger(__name__)
@@ -64,7 +65,7 @@ class Session:
         self._history: History[DocState] = History()
         self._version = 0
         self._poses_cache: tuple[int, np.ndarray] | None = None
-        self._poser = world.KeyframePoser(robot)
+        self._poser = KeyframePoser(robot)
         self._clipboard: np.ndarray | None = None
         self._ik_notice = ""
         self._solver = None
@@ -210,7 +211,7 @@ class Session:
 
         with self._lock:
             k = self.selected
-            support = world.key_support(self.motion, k)
+            support = key_support(self.motion, k)
             if segment == support:
                 raise MotionError(
                     f"{segment} supports keyframe {k} and is held; to move it, change the "

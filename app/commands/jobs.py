@@ -81,7 +81,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     r.add_argument("--best", action="store_true", help="accept the best so far if unfinished")
     r.set_defaults(func=cmd_result)
 
-    # studio2 hook: the self-contained HTML report of a job (studio/report.py)
+    # the self-contained HTML report of a job (engine/reporting)
     rp = jsub.add_parser("report", parents=[common], help="write a job's HTML report")
     rp.add_argument("id", type=int)
     rp.add_argument("-o", "--output", type=Path, required=True, help="HTML file to write")
@@ -293,7 +293,7 @@ def cmd_result(args: argparse.Namespace) -> int:
 
 def cmd_report(args: argparse.Namespace) -> int:
     """Write the job's report (χ per iteration, feet before/after, settings) as HTML."""
-    from studio.report import write_job_report
+    from engine.reporting import write_job_report
 
     with _store(args) as store:
         write_job_report(store, args.id, args.output)

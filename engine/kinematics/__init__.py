@@ -1,7 +1,15 @@
-"""Kinematics over the robot's forward kinematics: placement, reference Ψ_Kin, rotations."""
+"""Kinematics over the robot's forward kinematics: placement, reference Ψ_Kin, keyframe poses,
+centre of mass, rotations."""
 
+from engine.kinematics.com import com_world
+from engine.kinematics.keyframes import KeyframePoser, key_support
 from engine.kinematics.placement import initial_qpos, initial_trunk_pose, sole_frame_of, sole_poses
-from engine.kinematics.reference import Reference, kinematic_reference, reference_grid
+from engine.kinematics.reference import (
+    Reference,
+    anchor_chain,
+    kinematic_reference,
+    reference_grid,
+)
 from engine.kinematics.rotations import (
     exp_so3,
     invert_transforms,
@@ -12,11 +20,15 @@ from engine.kinematics.rotations import (
 )
 
 __all__ = [
+    "KeyframePoser",
     "Reference",
+    "anchor_chain",
+    "com_world",
     "exp_so3",
     "initial_qpos",
     "initial_trunk_pose",
     "invert_transforms",
+    "key_support",
     "kinematic_reference",
     "log_so3",
     "quaternion_wxyz",

@@ -125,9 +125,23 @@ def _phase_anchors(robot: Robot, motion: Motion, u: np.ndarray, T_world_trunk0: 
             f"T_world_trunk0 must be a finite (4, 4) pose, got {T_world_trunk0.shape}"
         )
     Ts_key = robot.segment_poses(motion.theta)  # (K+1, J+1, 4, 4), trunk at identity
-    anchors = np.empty((motion.n_phases, 4, 4))
-    T_world_trunk = T_world_trunk0
-    for k in range(motion.n_phases):
-        anchors[k] = T_world_trunk @ Ts_key[k, u[k]]
-        T_world_trunk = anchors[k] @ invert_transforms(Ts_key[k + 1, u[k]])
-    return anchors
+    return anchor_chain(Ts_key, u, T_world_trunk0)[0]
+
+
+def anchor_chain(
+    Ts_key_trunk: np.ndarray, u: np.ndarray, T_world_trunk0: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """The anchor chain: (A_k (K, 4, 4), T_world_trunk at every keyframe t_k (K+1, 4, 4)) [m].
+
+    ``Ts_key_trunk``: every keyframe's segment poses with the trunk at the identity
+    (K+1, J+1, 4, 4) [m]; ``u``: each phase's unyielding segment index (K,); ``T_world_trunk0``:
+    the trunk at t = 0 (4, 4) [m]. Keyframe k's trunk is where phase k's anchor puts it.
+    """
+    K = len(u)
+    anchors = np.empty((K, 4, 4))
+    T_world_trunk = np.empty((K + 1, 4, 4))
+    T_world_trunk[0] = T_world_trunk0
+    for k in range(K):
+        anchors[k] = T_world_trunk[k] @ Ts_key_trunk[k, u[k]]
+        T_world_trunk[k + 1] = anchors[k] @ invert_transforms(Ts_key_trunk[k + 1, u[k]])
+    return anchors, T_world_trunk

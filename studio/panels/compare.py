@@ -12,8 +12,8 @@ import logging
 import numpy as np
 
 from engine.errors import StudioError
+from engine.kinematics import kinematic_reference
 from engine.motion import Motion
-from studio import world
 from studio.panels import PanelContext, notify
 from studio.preview import DynamicsPreview
 from studio.scene import RobotView
@@ -88,19 +88,18 @@ class ComparePanel:
         if cand is None:
             return False
         self.sim_status.content = "*simulating the enhanced motion…*"
-        self.preview.request(cand[0], cand[1])
+        self.preview.request(cand[0], cand[1], drawn=self._ctx.session.motion)
         return True
 
     def sim_text(self, original) -> str:
-        """Markdown: the enhanced simulation beside the document's (``original``: Simulated)."""
+        """Markdown: the enhanced simulation beside the document's (``original``: Simulated),
+        both measured against the document as drawn (the engine's measure)."""
         r = self.preview.result
         if r is None:
             return ""
-        what = f"fell at {r.fall_time:.2f} s" if r.fell else "stood"
-        text = f"enhanced, simulated: {what}; mean segment error {1000 * r.mean_error:.1f} mm"
-        if original is not None:
-            was = f"fell at {original.fall_time:.2f} s" if original.fell else "stood"
-            text += f"  \nas drawn, simulated: {was}; {1000 * original.mean_error:.1f} mm"
+        text = f"enhanced, simulated: {r.measurement.summary()}"
+        if original is not None and original.drawn is r.drawn:
+            text += f"  \nas drawn, simulated: {original.measurement.summary()}"
         return text
 
     def accept_selected(self, client=None, as_new: bool = False) -> bool:
@@ -138,7 +137,10 @@ class ComparePanel:
         if self._track is None or self._track[0] is not cand[1]:
             motion = cand[1]
             grid = np.arange(0.0, motion.duration + 0.5 / TRACK_HZ, 1.0 / TRACK_HZ)
-            self._track = (motion, world.reference_poses(self._ctx.robot, motion, grid))
+            self._track = (
+                motion,
+                kinematic_reference(self._ctx.robot, motion, grid).Ts_world_segment,
+            )
         self._root.visible = bool(self.overlay.value)
         if self.overlay.value:
             track = self._track[1]

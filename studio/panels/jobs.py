@@ -164,7 +164,7 @@ class JobsPanel:
         notify(self._ctx.server, client, "Report", f"writing the report of job {job_id}…")
 
         def work() -> None:  # simulations: off the GUI's threads
-            from studio.report import job_report_html
+            from engine.reporting import job_report_html
 
             try:
                 html = job_report_html(self._jobs.store, job_id)

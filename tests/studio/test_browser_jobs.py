@@ -159,11 +159,11 @@ def test_dynamics_preview_ghost_moves(page, studio):
     page.get_by_text(re.compile("simulated in")).first.wait_for(timeout=60_000)
     r = dyn.preview.result
     assert r is not None and r.motion is studio.session.motion and not r.fell
-    from engine.dynamics import DynamicModel
-    from studio.preview import simulate_motion
+    from engine.measure import measure_model, measure_motion
 
-    again = simulate_motion(studio.robot, DynamicModel(studio.robot), studio.session.motion)
+    again = measure_motion(measure_model(studio.robot), studio.session.motion)
     np.testing.assert_allclose(r.Ts_dyn, again.Ts_dyn, atol=1e-12)  # the engine's simulation
+    assert r.chi == again.chi and f"χ {again.chi:.6g}" in status_text(page)
     click(page, "Play")
     seen = []
     deadline = time.monotonic() + 5.0

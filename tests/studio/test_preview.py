@@ -7,12 +7,12 @@ import threading
 import numpy as np
 import pytest
 
-from engine.dynamics import DynamicModel, simulate
+from engine.dynamics import simulate
+from engine.measure import measure_model, measure_motion
 from engine.motion import Motion
 from engine.robot import load_robot
-from studio import world
-from studio.panels.dynamics import _strip
-from studio.preview import SETTLE_S, DynamicsPreview, simulate_motion
+from studio.panels.dynamics import _status_text, _strip
+from studio.preview import DynamicsPreview, simulate_motion
 from tests.jobs.procs import arm_motion
 
 
@@ -23,7 +23,7 @@ def robot():
 
 @pytest.fixture(scope="module")
 def model(robot):
-    return DynamicModel(robot)
+    return measure_model(robot)
 
 
 def violent(robot) -> Motion:
@@ -34,23 +34,31 @@ def violent(robot) -> Motion:
     return Motion(robot.name, robot.joints.names, theta, [0.1, 0.9], ("left_foot",) * 2)
 
 
-def test_simulated_poses_are_the_engines_on_the_reference_grid(robot, model):
+def test_the_preview_shows_the_engines_measure(robot, model):
     m = arm_motion(robot)
-    r = simulate_motion(robot, model, m, version=7)
-    times = model.sample_times(m.duration + SETTLE_S)
-    direct = simulate(model, m, times)
-    np.testing.assert_array_equal(r.times, direct.times)
-    ref = world.reference_poses(robot, m, np.minimum(times, m.duration))
-    np.testing.assert_allclose(r.Ts_ref, ref, atol=1e-12)
-    # the studio's reference frame and the engine's start in the same place: no shift
-    np.testing.assert_allclose(r.Ts_dyn, direct.Ts_world_segment[0], atol=1e-9)
-    assert r.version == 7 and not r.fell and r.fall_time is None
+    r = simulate_motion(model, m, version=7)
+    engine = measure_motion(model, m)
+    assert r.chi == engine.chi and r.measurement.to_dict() == engine.to_dict()
+    np.testing.assert_array_equal(r.times, engine.times)
+    direct = simulate(model, m, engine.times)
+    np.testing.assert_allclose(r.Ts_dyn, direct.Ts_world_segment[0], atol=1e-12)
+    np.testing.assert_array_equal(r.Ts_ref, engine.Ts_ref)
+    assert r.version == 7 and r.motion is m and r.drawn is m and not r.fell and r.fall_time is None
     assert r.segment_error(0.0).max() < 1e-3  # at rest in keyframe 0 [m]
     assert r.segment_error(0.25).max() > r.segment_error(0.0).max()  # the arms lag the servos
+    assert f"χ {engine.chi:.6g}" in _status_text(r) and "simulated in" in _status_text(r)
+
+
+def test_a_played_motion_is_measured_against_the_drawn_one(robot, model):
+    drawn = arm_motion(robot)
+    played = Motion(drawn.robot, drawn.joints, drawn.theta, drawn.tau * 1.2, drawn.support)
+    r = simulate_motion(model, drawn, played)
+    assert r.motion is played and r.drawn is drawn
+    assert r.chi == measure_motion(model, drawn, played).chi != measure_motion(model, played).chi
 
 
 def test_a_fall_is_reported_with_its_time_and_marked_on_the_strip(robot, model):
-    r = simulate_motion(robot, model, violent(robot))
+    r = simulate_motion(model, violent(robot))
     direct = simulate(model, violent(robot), r.times)
     assert r.fell and r.fall_time == pytest.approx(float(direct.fall_time[0]))
     assert r.fall_reason == direct.fall_reason[0] != ""

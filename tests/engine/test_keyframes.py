@@ -1,4 +1,4 @@
-"""World poses for display: the incremental keyframe poser agrees with the kinematic reference."""
+"""Keyframe world poses: the incremental keyframe poser agrees with the kinematic reference."""
 
 from __future__ import annotations
 
@@ -7,9 +7,8 @@ import pytest
 
 from engine import motion_edit as edit
 from engine.gaits.step import forward_step
-from engine.kinematics.reference import kinematic_reference
+from engine.kinematics import KeyframePoser, com_world, kinematic_reference
 from engine.robot import load_robot
-from studio import world
 
 
 @pytest.fixture(scope="module")
@@ -22,7 +21,7 @@ def _reference(robot, motion) -> np.ndarray:
 
 
 def test_keyframe_poser_matches_the_kinematic_reference_through_successive_edits(robot):
-    poser = world.KeyframePoser(robot)
+    poser = KeyframePoser(robot)
     m = forward_step(robot, 0.03, "left")
     np.testing.assert_allclose(poser.poses(m), _reference(robot, m), atol=1e-9)
     knee = robot.joints.index("left_knee")
@@ -38,7 +37,7 @@ def test_keyframe_poser_matches_the_kinematic_reference_through_successive_edits
 
 
 def test_an_edit_of_one_keyframe_moves_only_it_and_the_later_ones(robot):
-    poser = world.KeyframePoser(robot)
+    poser = KeyframePoser(robot)
     m = forward_step(robot, 0.03, "left")
     before = poser.poses(m)
     q = np.array(m.theta[2])
@@ -46,3 +45,13 @@ def test_an_edit_of_one_keyframe_moves_only_it_and_the_later_ones(robot):
     after = poser.poses(edit.set_pose(m, 2, q))
     np.testing.assert_array_equal(after[:2], before[:2])
     assert np.abs(after[2:] - before[2:]).max() > 1e-3
+
+
+def test_com_is_the_mass_weighted_mean_and_follows_the_robot(robot):
+    m = forward_step(robot, 0.03, "left")
+    Ts = _reference(robot, m)[0]
+    c = com_world(robot, Ts)
+    assert c.shape == (3,) and 0.05 < c[2] < 0.4  # above the feet, below the head [m]
+    shifted = Ts.copy()
+    shifted[:, :3, 3] += [0.1, -0.2, 0.05]
+    np.testing.assert_allclose(com_world(robot, shifted), c + [0.1, -0.2, 0.05], atol=1e-12)
