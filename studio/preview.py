@@ -14,6 +14,7 @@ import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -21,6 +22,9 @@ from engine.errors import StudioError
 from engine.measure import Measurement, measure_model, measure_motion
 from engine.motion import Motion
 from engine.robot import Robot
+
+if TYPE_CHECKING:
+    from engine.dynamics import DynamicModel
 
 log = logging.getLogger(__name__)
 
@@ -91,7 +95,7 @@ class Simulated:
 
 
 def simulate_motion(
-    model, drawn: Motion, played: Motion | None = None, version: int = 0
+    model: DynamicModel, drawn: Motion, played: Motion | None = None, version: int = 0
 ) -> Simulated:
     """Measure ``played`` (default ``drawn``) against ``drawn`` with the engine (one rollout)."""
     t0 = time.perf_counter()
@@ -114,7 +118,7 @@ class DynamicsPreview:
         self._error = ""
         self._busy = False
         self._stop = False
-        self._model = None
+        self._model: DynamicModel | None = None
         self._thread = threading.Thread(target=self._run, name="studio-dynamics", daemon=True)
         self._thread.start()
 

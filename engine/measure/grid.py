@@ -7,7 +7,7 @@ motion measured here has the χ the enhancer reports for it.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Protocol
+from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 
@@ -16,6 +16,9 @@ from engine.errors import MeasureError
 from engine.kinematics.reference import Reference, kinematic_reference
 from engine.motion import Motion
 from engine.norm import Weights
+
+if TYPE_CHECKING:
+    from engine.robot import Robot
 
 
 class MeasureSpec(Protocol):
@@ -58,7 +61,7 @@ def measure_sim_settings(spec: MeasureSpec, threads: int | None = None) -> SimSe
 
 
 def measure_model(
-    robot,
+    robot: Robot,
     spec: MeasureSpec = MeasureSettings(),  # noqa: B008 - frozen, immutable default
     threads: int | None = None,
 ) -> DynamicModel:
@@ -91,7 +94,7 @@ def drawn_reference(model: DynamicModel, drawn: Motion, spec: MeasureSpec) -> Re
     return kinematic_reference(model.robot, drawn, grid_times(model, drawn.duration, spec))
 
 
-def norm_weights(robot, spec: MeasureSpec) -> Weights:
+def norm_weights(robot: Robot, spec: MeasureSpec) -> Weights:
     """The norm's weights W (J+1, 6) from ``spec.weights`` (MeasureError naming a bad key)."""
     raw = dict(spec.weights or {})
     unknown = sorted(set(raw) - {"position", "orientation", "groups"})

@@ -125,14 +125,18 @@ class Measurement:
         """Side → FootMeasure.errors() ({"position_m", "yaw_deg", "dx", "dy", "dz"})."""
         return {side: f.errors() for side, f in self.feet.items()}
 
-    def summary(self) -> str:
-        """One line: χ, each foot's final position [mm] and yaw [deg] error, the fall."""
+    def summary(self, fall: bool = True) -> str:
+        """One line: χ, each foot's final position [mm] and yaw [deg] error (and the fall)."""
         feet = "; ".join(
             f"{side} foot {1000 * f.position_error:.2f} mm, {f.yaw_error_deg:+.2f}°"
             for side, f in self.feet.items()
         )
-        fall = f"fell at {self.fall_time:.2f} s ({self.fall_reason})" if self.fell else "stood"
-        return f"χ {self.chi:.6g}; {feet}; {fall}"
+        text = f"χ {self.chi:.6g}; {feet}"
+        if fall:
+            text += (
+                f"; fell at {self.fall_time:.2f} s ({self.fall_reason})" if self.fell else "; stood"
+            )
+        return text
 
     def to_dict(self) -> dict:
         """The JSON object of ``gaitstudio simulate --json`` (chi, fell, fall_*, duration, feet)."""

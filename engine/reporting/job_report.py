@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import html
 import json
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -22,11 +23,17 @@ from engine.jobs.runner import cached_robot
 from engine.measure import Measurement, measure_model, measure_motion
 from engine.reporting.svg import svg_plot
 
+if TYPE_CHECKING:
+    from os import PathLike
+
+    from engine.jobs import JobStore
+    from engine.robot import Robot
+
 FEET = ("left_foot", "right_foot")
 COLORS = {"left_foot": "#1f6fd0", "right_foot": "#d07a1f"}
 
 
-def feet_plots(robot, m: Measurement, when: str) -> str:
+def feet_plots(robot: Robot, m: Measurement, when: str) -> str:
     """Two SVGs (forward x and height z [m] vs t [s]) of the feet, reference vs simulated."""
     out = []
     for axis, name in ((0, "x (forward) [m]"), (2, "z (height) [m]")):
@@ -77,7 +84,7 @@ def _g(x: float | None) -> str:
     return "-" if x is None else f"{x:.4g}"
 
 
-def job_report_html(store, job_id: int) -> str:
+def job_report_html(store: JobStore, job_id: int) -> str:
     """The report of job ``job_id`` in ``store`` as an HTML document (str)."""
     job = store.get(job_id)
     history = [h.to_dict() for h in store.history(job_id)]
@@ -122,6 +129,6 @@ table{{border-collapse:collapse}}td,th{{border:1px solid #ccc;padding:2px 6px}}<
 """
 
 
-def write_job_report(store, job_id: int, path) -> None:
+def write_job_report(store: JobStore, job_id: int, path: str | PathLike) -> None:
     """Write the report of job ``job_id`` to ``path`` atomically (JobError if no such job)."""
     write_atomic(path, job_report_html(store, job_id), JobError)

@@ -43,13 +43,13 @@ def svg_plot(series: list[tuple[str, np.ndarray, np.ndarray, str, bool]], title:
                  f"{html.escape(xlabel)}</text>")  # fmt: skip
     parts.append(f'<text x="12" y="{H / 2}" font-size="11" transform="rotate(-90 12 {H / 2})" '
                  f'text-anchor="middle">{html.escape(ylabel)}</text>')  # fmt: skip
-    for i, (label, x, y, color, dashed) in enumerate(series):
-        y = np.asarray(y, dtype=float)
-        good = np.isfinite(y) & ((y > 0) if log_y else True)
-        yt = np.where(good, np.log10(np.where(good, y, 1.0)) if log_y else y, np.nan)
+    for i, (label, sx, sy, color, dashed) in enumerate(series):
+        ys_i = np.asarray(sy, dtype=float)
+        good = np.isfinite(ys_i) & ((ys_i > 0) if log_y else True)
+        yt = np.where(good, np.log10(np.where(good, ys_i, 1.0)) if log_y else ys_i, np.nan)
         pts = " ".join(
             f"{a:.1f},{b:.1f}"
-            for a, b in (px(u, v) for u, v in zip(x, yt, strict=True))
+            for a, b in (px(u, v) for u, v in zip(np.asarray(sx, dtype=float), yt, strict=True))
             if math.isfinite(b)
         )
         dash = ' stroke-dasharray="5,3"' if dashed else ""

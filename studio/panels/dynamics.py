@@ -115,8 +115,11 @@ class DynamicsPanel:
 
 def _status_text(r: Simulated) -> str:
     """Markdown: the engine's measure (χ, feet, fall) and the wall time."""
-    what = f"**fell at {r.fall_time:.2f} s**" if r.fell else "**stood** to the end"
-    return f"{what}; {r.measurement.summary()}; simulated in {r.wall_s:.2f} s"
+    if r.fell:
+        what = f"**fell at {r.fall_time:.2f} s** ({r.fall_reason})"
+    else:
+        what = "**stood** to the end"
+    return f"{what}; {r.measurement.summary(fall=False)}; simulated in {r.wall_s:.2f} s"
 
 
 def _strip(r: Simulated, t: float) -> str:
