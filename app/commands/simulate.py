@@ -19,7 +19,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     """Simulate the motion once and print its measure (χ against the drawn motion, fall, feet)."""
     from app.output import print_json, print_table
     from engine.formats.native import load_motion
-    from engine.measure import measure_model, measure_motion
+    from engine.measure import MeasureSettings, measure_model, measure_motion
     from engine.robot import load_robot
 
     drawn = load_motion(args.motion)
@@ -39,7 +39,10 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         )
     out.write(f"{args.motion}: {motion.name or '(unnamed)'} for {motion.robot}, ")
     out.write(f"{report.duration:.3f} s\n")
-    out.write(f"chi = {report.chi:.6g}\n")
+    out.write(
+        f"chi = {report.chi:.6g}  (the enhancer's: against the drawn motion, "
+        f"0…T + {MeasureSettings().settle_time:g} s)\n"
+    )
     if report.fell:
         out.write(f"fell at t = {report.fall_time:.3f} s ({report.fall_reason})\n")
     else:
