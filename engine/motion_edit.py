@@ -125,7 +125,7 @@ def insert_after(motion: Motion, k: int, tau: float | None = None) -> Motion:
     and that phase is split into two halves, so the motion's timing and path are unchanged. After
     the last keyframe a copy of it is appended with interval ``tau`` [s] (default: the last one).
     """
-    _check_key(motion, k)
+    check_key(motion, k)
     theta, taus, sup = _parts(motion)
     if k < motion.n_phases:
         half = taus[k] / 2.0
@@ -143,7 +143,7 @@ def duplicate(motion: Motion, k: int, tau: float | None = None) -> Motion:
     The default interval is the one leaving k (or the one reaching k for the last keyframe); the new
     phase keeps the support of that neighbouring phase. Later keyframes shift later by ``tau``.
     """
-    _check_key(motion, k)
+    check_key(motion, k)
     theta, taus, sup = _parts(motion)
     near = min(k, motion.n_phases - 1)
     if tau is None:
@@ -159,7 +159,7 @@ def duplicate(motion: Motion, k: int, tau: float | None = None) -> Motion:
 
 def delete(motion: Motion, k: int) -> Motion:
     """Delete keyframe k; an inner keyframe's two phases merge (τ summed, earlier support kept)."""
-    _check_key(motion, k)
+    check_key(motion, k)
     if motion.n_phases < 2:
         raise MotionError(f"cannot delete keyframe {k}: a motion needs at least two keyframes")
     theta, taus, sup = _parts(motion)
@@ -176,8 +176,8 @@ def delete(motion: Motion, k: int) -> Motion:
 
 def move(motion: Motion, k: int, to: int) -> Motion:
     """Move keyframe k to position ``to``; intervals and supports stay with their phase slots."""
-    _check_key(motion, k)
-    _check_key(motion, to)
+    check_key(motion, k)
+    check_key(motion, to)
     theta, taus, sup = _parts(motion)
     row = theta.pop(k)
     theta.insert(to, row)
@@ -189,7 +189,7 @@ def move(motion: Motion, k: int, to: int) -> Motion:
 
 def set_pose(motion: Motion, k: int, q: np.ndarray, limits: tuple | None = None) -> Motion:
     """Replace keyframe k's angles with q (J,) [rad]; ``limits`` (lower, upper) (J,) are checked."""
-    _check_key(motion, k)
+    check_key(motion, k)
     q = _pose(q, motion.n_joints)
     if limits is not None:
         _check_limits(motion, q, *limits, where=f"keyframe {k}")
@@ -202,7 +202,7 @@ def set_angles(
     motion: Motion, k: int, angles: dict[str, float], limits: tuple | None = None
 ) -> Motion:
     """Set some joints of keyframe k: ``angles`` maps joint name → angle [rad]."""
-    _check_key(motion, k)
+    check_key(motion, k)
     q = np.array(motion.theta[k])
     for name, value in angles.items():
         if name not in motion.joints:
@@ -213,7 +213,7 @@ def set_angles(
 
 def mirror(motion: Motion, k: int, mirror_map: MirrorMap, direction: MirrorDirection) -> Motion:
     """Mirror keyframe k's pose (see ``MirrorMap.mirror_pose``)."""
-    _check_key(motion, k)
+    check_key(motion, k)
     _check_map(motion, mirror_map)
     return set_pose(motion, k, mirror_map.mirror_pose(motion.theta[k], direction))
 
@@ -265,7 +265,8 @@ def _rebuild(motion: Motion, theta: list, taus: list, sup: list) -> Motion:
     )
 
 
-def _check_key(motion: Motion, k: int) -> None:
+def check_key(motion: Motion, k: int) -> None:
+    """Raise MotionError unless k is a keyframe index of ``motion`` (0…K)."""
     if not 0 <= k <= motion.n_phases:
         raise MotionError(f"keyframe {k} out of range 0…{motion.n_phases}")
 

@@ -1,4 +1,5 @@
-"""The studio: one Session, the panels, the scene, and the one redraw loop (inside atomic())."""
+"""The studio: one Session, its services (the one dynamics preview, the job store view), the
+sidebar of panels, the scene, and the one redraw loop (inside atomic())."""
 
 from __future__ import annotations
 
@@ -14,11 +15,15 @@ from engine.motion import Motion, phase_of
 from engine.robot import Robot, load_robot
 from studio import documents, world
 from studio.gizmos import Gizmos
+from studio.jobs_view import JobsView
 from studio.overlays import PATH_PERIOD_S, Overlays
-from studio.panels import PanelContext, document, ik, joints, keyframes, playback
-from studio.part2 import Part2
+from studio.panels import PanelContext
+from studio.panels.ik import IKPanel
+from studio.panels.playback import PlaybackPanel
+from studio.preview_service import PreviewService
 from studio.scene import RobotView
 from studio.session import Session
+from studio.sidebar import Sidebar
 
 log = logging.getLogger(__name__)
 
@@ -29,7 +34,9 @@ TRACK_RATE_HZ = 60.0  # playback samples the kinematic reference at this rate
 
 
 class Studio:
-    """A running studio: ``server`` (viser), ``session`` (the shared document)."""
+    """A running studio: ``server`` (viser), ``session`` (the shared document), the services the
+    panels share (``preview``: one background simulation thread; ``jobs``: the job store view)
+    and the ``sidebar`` of panels."""
 
     def __init__(
         self, server: viser.ViserServer, robot: Robot, session: Session, data_dir=None
@@ -48,22 +55,15 @@ class Studio:
         self.gizmos = Gizmos(server, session, self._gizmo_released)
         server.initial_camera.position = (0.45, -0.55, 0.35)
         server.initial_camera.look_at = (0.0, 0.0, 0.15)
-        ctx = PanelContext(server, session, robot)
-        doc, keys, pose = document.build(ctx), keyframes.build(ctx), joints.build(ctx)
-        self.ik = ik.build(ctx, self._gizmo_released)
-        self.playback = playback.PlaybackPanel(ctx, self.request_redraw)
-        self.panels = [doc, keys, pose, self.ik, self.playback]
-        self.part2 = Part2(ctx, data_dir, self.request_redraw)  # dynamics, jobs, compare, export
-        self.panels += self.part2.panels
+        self.preview = PreviewService(robot, self.request_redraw)
+        self.jobs = JobsView(data_dir)
+        ctx = PanelContext(server, session, robot, self.request_redraw, self.preview, self.jobs)
+        self.sidebar = Sidebar(ctx)
+        self.ik, self.playback = self.sidebar[IKPanel], self.sidebar[PlaybackPanel]
         session.subscribe(self.request_redraw)
         self.draw()
         self._thread = threading.Thread(target=self._loop, name="studio-redraw", daemon=True)
         self._thread.start()
-
-    @property
-    def drawn_version(self) -> int:
-        """The session version the browser was last sent."""
-        return self._drawn_version
 
     def request_redraw(self) -> None:
         """Mark the scene and GUI stale; the redraw loop draws the latest state soon."""
@@ -88,18 +88,16 @@ class Studio:
                 self._gizmos_stale = False
                 self.gizmos.show(v)
             if v.version != self._drawn_version:
-                for panel in self.panels:
-                    panel.show(v)
+                self.sidebar.refresh(v)
             self.overlays.show_paths(v.motion, v.version)  # throttled while a drag streams edits
-            self.part2.export.refresh()  # likewise
             t = self.playback.time_s()
             if t is None:
                 Ts, support = v.Ts_world_key[v.selected], world.key_support(v.motion, v.selected)
             else:
                 Ts, support = self._pose_at(v, t)
                 self.playback.show_time(t)
-            self.gizmos.set_visible(bool(self.ik.show_gizmos.value) and t is None)
-            self.part2.draw(v.motion.times[v.selected] if t is None else t, v)
+            self.gizmos.set_visible(self.ik.gizmos_shown and t is None)
+            self.sidebar.draw(v.motion.times[v.selected] if t is None else t, v)
             self.robot_view.show(Ts)
             self.robot_view.highlight((support,), SUPPORT_COLOR)
             self.overlays.show(Ts, support)
@@ -119,10 +117,12 @@ class Studio:
         return track[i], v.motion.support[int(phase_of(v.motion, np.array([t]))[0])]
 
     def stop(self) -> None:
-        """Stop the redraw loop and the server."""
+        """Stop the redraw loop, the panels, the services and the server."""
         self._stop = True
         self._dirty.set()
-        self.part2.stop()
+        self.sidebar.stop()
+        self.preview.stop()
+        self.jobs.close()
         self.server.stop()
 
     def _loop(self) -> None:
@@ -131,7 +131,7 @@ class Studio:
             if self.playback.playing:
                 next_frame = max(next_frame + 1.0 / PLAYBACK_FPS, time.monotonic() - 0.1)
                 timeout = max(next_frame - time.monotonic(), 0.0)
-            elif self.overlays.paths_stale(self._drawn_version) or self.part2.export.stale():
+            elif self.overlays.paths_stale(self._drawn_version) or self.sidebar.stale():
                 timeout = PATH_PERIOD_S  # draw the throttled paths and report once a drag rests
             else:
                 timeout = None

@@ -3,7 +3,9 @@
 The store's rows are read once when the studio starts; after that the event stream (a background
 subscription with its own connection) appends iterations and refreshes a job on every state
 change. The histories held here are exactly the store's rows (same iteration numbers, same χ), so
-a tab opened mid-job is shown the full history so far.
+a tab opened mid-job is shown the full history so far. A history row is a typed
+:class:`HistoryPoint`, made in one place (:func:`history_point`) from the store's record or an
+iteration event. The view also holds which job the studio shows (shared by every tab).
 """
 
 from __future__ import annotations
@@ -11,12 +13,13 @@ from __future__ import annotations
 import logging
 import os
 import threading
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
-from engine.jobs import JobEvent, JobStore, subscribe
+from engine.jobs import IterationRecord, JobEvent, JobStore, subscribe
 from engine.jobs.model import Job
+from engine.jobs.submission import prepare
 from engine.motion import Motion
 
 log = logging.getLogger(__name__)
@@ -26,40 +29,88 @@ STATE_KINDS = frozenset(
 )
 
 
+@dataclass(frozen=True)
+class HistoryPoint:
+    """One iteration of a job as the studio shows it: χ (None: not finite, a fall), ‖∇χ‖ (None
+    at iteration 0), the simulations and wall time [s] so far in its attempt."""
+
+    iteration: int
+    attempt: int
+    chi: float | None
+    grad_norm: float | None
+    simulations: int
+    wall_time: float
+
+    @property
+    def sims_per_s(self) -> float:
+        """Simulations per second of wall time in its attempt (0 before any time passed)."""
+        return self.simulations / self.wall_time if self.wall_time else 0.0
+
+
+def history_point(row: IterationRecord | Mapping[str, Any]) -> HistoryPoint:
+    """The one adapter from the jobs' iteration values: a stored record, or an iteration event's
+    data (the record's JSON form, ``IterationRecord.to_dict()``)."""
+    d = row.to_dict() if isinstance(row, IterationRecord) else row
+    return HistoryPoint(
+        iteration=int(d["iteration"]),
+        attempt=int(d["attempt"]),
+        chi=None if d["chi"] is None else float(d["chi"]),
+        grad_norm=None if d["grad_norm"] is None else float(d["grad_norm"]),
+        simulations=int(d["simulations"]),
+        wall_time=float(d["wall_time"]),
+    )
+
+
 @dataclass
 class JobRecord:
-    """One job as the studio knows it: the stored job and its χ history rows (dicts)."""
+    """One job as the studio knows it: the stored job and its χ history."""
 
     job: Job
-    history: list[dict[str, Any]] = field(default_factory=list)
+    history: list[HistoryPoint] = field(default_factory=list)
     requeued: int = 0  # how many times a worker died under it (seen in the events)
 
-    def add_iteration(self, row: dict[str, Any]) -> None:
-        """Add (or replace, when a resumed attempt repeats a number) one history row."""
-        n = int(row["iteration"])
-        self.history = [h for h in self.history if int(h["iteration"]) < n] + [row]
+    def add_iteration(self, point: HistoryPoint) -> None:
+        """Add (or replace, when a resumed attempt repeats a number) one history point."""
+        self.history = [h for h in self.history if h.iteration < point.iteration] + [point]
 
 
 class JobsView:
-    """Jobs of the store in ``data_dir``, kept current; ``on_change(job_id)`` after each event."""
+    """Jobs of the store in ``data_dir``, kept current; every listener (``on_change`` and those
+    subscribed) is called with the job id after each event and after ``select``."""
 
     def __init__(
-        self, data_dir: str | os.PathLike | None, on_change: Callable[[int], None]
+        self,
+        data_dir: str | os.PathLike | None,
+        on_change: Callable[[int], None] | None = None,
     ) -> None:
         self.store = JobStore.open(data_dir)
-        self._on_change = on_change
+        self._listeners: list[Callable[[int], None]] = [on_change] if on_change else []
         self._lock = threading.Lock()
         cursor = self.store.last_event_id()
         self._jobs: dict[int, JobRecord] = {}
         for job in self.store.list(limit=50):
-            rows = [h.to_dict() for h in self.store.history(job.id)]
-            self._jobs[job.id] = JobRecord(job, rows)
+            points = [history_point(h) for h in self.store.history(job.id)]
+            self._jobs[job.id] = JobRecord(job, points)
+        self._selected = max(self._jobs, default=None)  # the newest job is shown first
         self._sub = subscribe(None, self._event, cursor=cursor, store_path=self.store.path)
+
+    def subscribe(self, listener: Callable[[int], None]) -> None:
+        """Call ``listener(job_id)`` after every change of a job (from the events' thread)."""
+        self._listeners.append(listener)
+
+    @property
+    def selected(self) -> int | None:
+        """The id of the job the studio shows (None while there is none)."""
+        return self._selected
+
+    def select(self, job_id: int) -> None:
+        """Show job ``job_id`` (in every panel and tab)."""
+        with self._lock:
+            self._selected = job_id
+        self._changed(job_id)
 
     def submit(self, motion: Motion, settings: dict[str, Any], name: str = "") -> Job:
         """Check and queue an enhancement of ``motion``; raises the reason it cannot be queued."""
-        from engine.jobs.submission import prepare
-
         motion, full = prepare(motion, settings)
         job = self.store.submit(motion, full, name=name)
         with self._lock:
@@ -92,18 +143,22 @@ class JobsView:
         except Exception:  # one bad event must not end the subscription; logged with traceback
             log.exception("job event %s not applied", event.id)
             return
-        self._on_change(event.job_id)
+        self._changed(event.job_id)
+
+    def _changed(self, job_id: int) -> None:
+        for listener in list(self._listeners):
+            listener(job_id)
 
     def _apply(self, event: JobEvent) -> None:
         if event.kind == "iteration":
-            row = {k: v for k, v in event.data.items() if k != "motion"}
+            point = history_point(event.data)
             with self._lock:
                 rec = self._jobs.get(event.job_id)
             if rec is None:
                 rec = JobRecord(self.store.get(event.job_id))
             with self._lock:
                 rec = self._jobs.setdefault(event.job_id, rec)
-                rec.add_iteration(row)
+                rec.add_iteration(point)
             return
         if event.kind in STATE_KINDS:
             job = self.store.get(event.job_id)

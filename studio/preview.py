@@ -1,21 +1,16 @@
-"""The dynamics preview: the current motion simulated in MuJoCo off the GUI threads.
+"""The dynamics preview's content: one motion simulated in MuJoCo beside its kinematic reference.
 
-One background thread calls the engine's batched ``simulate`` once per request (MuJoCo's rollout
-releases the GIL); requests coalesce (only the latest motion is simulated) and, in auto mode, are
-debounced so a slider drag does not start a simulation per step.
+Run off the GUI threads by the studio's one preview service (studio/preview_service.py).
 """
 
 from __future__ import annotations
 
 import logging
-import threading
 import time
-from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 
-from engine.errors import StudioError
 from engine.motion import Motion
 from engine.robot import Robot
 from studio import world
@@ -87,93 +82,3 @@ def simulate_motion(robot: Robot, model, motion: Motion, version: int = 0) -> Si
         rollout.fall_reason[0],
         time.perf_counter() - t0,
     )
-
-
-class DynamicsPreview:
-    """Background simulation of the session's motion; ``result`` is the latest one done."""
-
-    def __init__(self, robot: Robot, on_done: Callable[[], None]) -> None:
-        self.robot = robot
-        self._on_done = on_done
-        self._cond = threading.Condition()
-        self._pending: tuple[int, Motion, float] | None = None  # (version, motion, not before)
-        self._result: Simulated | None = None
-        self._error = ""
-        self._busy = False
-        self._stop = False
-        self._model = None
-        self._thread = threading.Thread(target=self._run, name="studio-dynamics", daemon=True)
-        self._thread.start()
-
-    @property
-    def result(self) -> Simulated | None:
-        """The latest finished simulation (or None)."""
-        return self._result
-
-    @property
-    def error(self) -> str:
-        """Why the last simulation failed ("" if it did not)."""
-        return self._error
-
-    @property
-    def busy(self) -> bool:
-        """Whether a simulation is running or waiting."""
-        with self._cond:
-            return self._busy or self._pending is not None
-
-    def request(self, version: int, motion: Motion, delay_s: float = 0.0) -> None:
-        """Simulate ``motion`` (session ``version``) after ``delay_s`` [s]; replaces one waiting."""
-        with self._cond:
-            self._pending = (version, motion, time.monotonic() + delay_s)
-            self._cond.notify_all()
-
-    def wait(self, version: int, timeout_s: float = 30.0) -> Simulated | None:
-        """Block until a simulation of ``version`` or later is done; None on timeout."""
-        deadline = time.monotonic() + timeout_s
-        with self._cond:
-            while self._result is None or self._result.version < version:
-                left = deadline - time.monotonic()
-                if left <= 0:
-                    return None
-                self._cond.wait(left)
-            return self._result
-
-    def stop(self) -> None:
-        """End the background thread."""
-        with self._cond:
-            self._stop = True
-            self._cond.notify_all()
-
-    def _next(self) -> tuple[int, Motion] | None:
-        with self._cond:
-            while not self._stop:
-                if self._pending is not None:
-                    left = self._pending[2] - time.monotonic()
-                    if left <= 0:
-                        version, motion, _ = self._pending
-                        self._pending, self._busy = None, True
-                        return version, motion
-                    self._cond.wait(left)
-                else:
-                    self._cond.wait()
-            return None
-
-    def _run(self) -> None:
-        while (job := self._next()) is not None:
-            version, motion = job
-            try:
-                if self._model is None:
-                    from engine.dynamics import DynamicModel
-
-                    self._model = DynamicModel(self.robot)
-                result = simulate_motion(self.robot, self._model, motion, version)
-                error = ""
-            except StudioError as e:
-                log.info("dynamics preview refused: %s", e)
-                result, error = None, str(e)
-            with self._cond:
-                if result is not None:
-                    self._result = result
-                self._error, self._busy = error, False
-                self._cond.notify_all()
-            self._on_done()

@@ -24,7 +24,6 @@ class RobotView:
         opacity: float | None = None,
     ) -> None:
         self._server = server
-        self._robot = robot
         self._frames = []
         self._meshes: dict[str, list] = {}
         self._color = color
@@ -61,16 +60,9 @@ class RobotView:
         with self._server.atomic():
             self._poses.send(np.asarray(Ts_world_segment, dtype=float))
 
-    def show_qpos(self, qpos: np.ndarray) -> None:
-        """Pose the robot from a MuJoCo-ordered qpos (7+J,)."""
-        T0 = np.eye(4)
-        T0[:3, 3] = qpos[:3]
-        T0[:3, :3] = _matrix(qpos[3:7])
-        self.show(self._robot.segment_poses(qpos[7:], T0))
-
-
-def _matrix(wxyz: np.ndarray) -> np.ndarray:
-    return viser.transforms.SO3(np.asarray(wxyz, dtype=float)).as_matrix()
+    def position(self, segment: int = 0) -> np.ndarray:
+        """The drawn position (3,) [m] of segment ``segment`` (0: the trunk), as last sent."""
+        return np.asarray(self._frames[segment].position, dtype=float)
 
 
 class PoseSender:

@@ -123,7 +123,7 @@ class Session:
     def select(self, k: int) -> None:
         """Select keyframe k (not an undo step)."""
         with self._lock:
-            edit._check_key(self.motion, k)
+            edit.check_key(self.motion, k)
             if k == self.selected:
                 return
             self._state = dataclasses.replace(self._state, selected=k)

@@ -14,9 +14,10 @@ import numpy as np
 from engine.errors import StudioError
 from engine.motion import Motion
 from studio import world
-from studio.panels import PanelContext, notify
-from studio.preview import DynamicsPreview
+from studio.panels import Panel, PanelContext, notify
+from studio.preview_service import DOCUMENT, ENHANCED
 from studio.scene import RobotView
+from studio.session import View
 
 log = logging.getLogger(__name__)
 
@@ -39,12 +40,14 @@ def change_table(robot, before: Motion, after: Motion) -> str:
     return "\n".join(rows)
 
 
-class ComparePanel:
-    """The *Compare & accept* folder and the enhanced overlay robot."""
+class ComparePanel(Panel):
+    """The *Compare & accept* folder and the enhanced overlay robot: the shown job's motion, its
+    simulation (the preview service's ``enhanced`` channel) beside the document's."""
 
-    def __init__(self, ctx: PanelContext, jobs_panel, wake) -> None:
-        self._ctx, self._jobs_panel = ctx, jobs_panel
-        self.preview = DynamicsPreview(ctx.robot, wake)  # the enhanced motion, simulated
+    def __init__(self, ctx: PanelContext) -> None:
+        self._ctx, self._jobs = ctx, ctx.jobs
+        self.preview = ctx.preview.channel(ENHANCED)  # the enhanced motion, simulated
+        self._document = ctx.preview.channel(DOCUMENT)  # the document's (Dynamics panel)
         gui = ctx.server.gui
         with gui.add_folder("Compare & accept", expand_by_default=False):
             self.overlay = gui.add_checkbox("Overlay enhanced", False)
@@ -65,17 +68,27 @@ class ComparePanel:
         self._root.visible = self._sim_root.visible = False
         self.simulate.on_click(lambda e: self.simulate_candidate())
         for box in (self.overlay, self.overlay_sim):
-            box.on_update(lambda e: wake())
+            box.on_update(lambda e: ctx.wake())
         self._parsed: tuple[str, Motion] | None = None
         self._track: tuple[Motion, np.ndarray] | None = None
         self._shown: tuple[Motion, Motion] | None = None
         self.accept.on_click(lambda e: self.accept_selected(e.client, False))
         self.accept_new.on_click(lambda e: self.accept_selected(e.client, True))
 
+    @property
+    def overlay_shown(self) -> bool:
+        """Whether the enhanced motion's reference is drawn over the document."""
+        return bool(self._root.visible)
+
+    @property
+    def sim_overlay_shown(self) -> bool:
+        """Whether the enhanced motion's simulation is drawn over the document."""
+        return bool(self._sim_root.visible)
+
     def candidate(self) -> tuple[int, Motion] | None:
         """(job id, motion) of the shown job's finished result or best motion so far."""
-        job_id = self._jobs_panel.selected
-        rec = None if job_id is None else self._jobs_panel.jobs.record(job_id)
+        job_id = self._jobs.selected
+        rec = None if job_id is None else self._jobs.record(job_id)
         if rec is None or rec.job.best_motion_json is None:
             return None
         if self._parsed is None or self._parsed[0] is not rec.job.best_motion_json:
@@ -117,8 +130,12 @@ class ComparePanel:
         notify(self._ctx.server, client, "Accepted", f"the result of job {cand[0]}")
         return True
 
-    def draw(self, t: float, document: Motion, original=None) -> None:
+    def draw(self, t: float, view: View) -> None:
         """Refresh the table when the candidate changes; pose the overlays at t [s]."""
+        document = view.motion
+        original = self._document.result  # the document's simulation, if it is current
+        if original is not None and original.motion is not document:
+            original = None
         cand = self.candidate()
         if cand is None:
             self._root.visible = self._sim_root.visible = False
@@ -129,7 +146,7 @@ class ComparePanel:
         if sim_ok:
             if self.overlay_sim.value:
                 self.sim_view.show(r.Ts_dyn[r.index_at(t)])
-            text = self.sim_text(original if original is not None else None)
+            text = self.sim_text(original)
             if self.sim_status.content != text:
                 self.sim_status.content = text
         if self._shown is None or self._shown[0] is not cand[1] or self._shown[1] is not document:
@@ -143,10 +160,3 @@ class ComparePanel:
         if self.overlay.value:
             track = self._track[1]
             self.robot_view.show(track[int(np.clip(round(t * TRACK_HZ), 0, len(track) - 1))])
-
-    def show(self, view) -> None:
-        """Nothing per document change (``draw`` follows the document)."""
-
-    def stop(self) -> None:
-        """End the background simulation thread."""
-        self.preview.stop()

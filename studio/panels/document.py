@@ -2,23 +2,19 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import viser
 
-from studio.panels import PanelContext, notify
+from studio.panels import Panel, PanelContext, notify
 from studio.session import View
 
 
-@dataclass
-class DocumentPanel:
-    """Handles of the document panel."""
+class DocumentPanel(Panel):
+    """The *Document* folder: its title line and the undo/redo buttons reflect the session."""
 
-    title: viser.GuiMarkdownHandle
-    undo: viser.GuiButtonHandle
-    redo: viser.GuiButtonHandle
+    def __init__(self, ctx: PanelContext) -> None:
+        self.title, self.undo, self.redo = _build(ctx)
 
-    def show(self, view: View) -> None:
+    def refresh(self, view: View) -> None:
         """Reflect the document's name and the undo/redo availability."""
         m = view.motion
         text = f"**{m.name or 'untitled'}** — {m.n_phases + 1} keyframes, {m.duration:.2f} s"
@@ -28,8 +24,10 @@ class DocumentPanel:
         self.redo.disabled = not view.can_redo
 
 
-def build(ctx: PanelContext) -> DocumentPanel:
-    """Add the document panel to the shared GUI."""
+def _build(
+    ctx: PanelContext,
+) -> tuple[viser.GuiMarkdownHandle, viser.GuiButtonHandle, viser.GuiButtonHandle]:
+    """Add the document panel to the shared GUI; (title, undo, redo) handles."""
     gui, s = ctx.server.gui, ctx.session
     with gui.add_folder("Document"):
         title = gui.add_markdown("")
@@ -62,7 +60,7 @@ def build(ctx: PanelContext) -> DocumentPanel:
         handle.on_trigger(lambda e, c=command: ctx.run(e.client, c))
     save_cmd = gui.add_command("Save", hotkey="S", modifier="cmd/ctrl")
     save_cmd.on_trigger(lambda e: _download(ctx, e.client))
-    return DocumentPanel(title, undo, redo)
+    return title, undo, redo
 
 
 def _download(ctx: PanelContext, client: viser.ClientHandle | None) -> None:

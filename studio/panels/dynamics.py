@@ -10,8 +10,9 @@ from __future__ import annotations
 import numpy as np
 
 from studio.overlays import PATH_COLORS
-from studio.panels import PanelContext
-from studio.preview import DEBOUNCE_S, DynamicsPreview, Simulated
+from studio.panels import Panel, PanelContext
+from studio.preview import DEBOUNCE_S, Simulated
+from studio.preview_service import DOCUMENT
 from studio.scene import RobotView
 from studio.session import View
 
@@ -22,12 +23,13 @@ STRIP_CELLS = 40
 _NO_LINE = np.zeros((1, 2, 3), dtype=np.float32)
 
 
-class DynamicsPanel:
-    """The *Dynamics* folder, the ghost robot and its overlays."""
+class DynamicsPanel(Panel):
+    """The *Dynamics* folder, the ghost robot and its overlays; the document is simulated on the
+    studio's preview service (its ``document`` channel)."""
 
-    def __init__(self, ctx: PanelContext, wake) -> None:
+    def __init__(self, ctx: PanelContext) -> None:
         self._ctx = ctx
-        self.preview = DynamicsPreview(ctx.robot, wake)
+        self.preview = ctx.preview.channel(DOCUMENT)
         gui, scene = ctx.server.gui, ctx.server.scene
         with gui.add_folder("Dynamics"):
             self.simulate = gui.add_button("Simulate", hint="simulate the motion in MuJoCo")
@@ -52,8 +54,7 @@ class DynamicsPanel:
         self._drawn_result: Simulated | None = None
         self._last_motion = ctx.session.motion
         self.simulate.on_click(lambda e: self.run())
-        self.show_ghost.on_update(lambda e: wake())
-        ctx.session.subscribe(self._edited)
+        self.show_ghost.on_update(lambda e: ctx.wake())
 
     def run(self) -> None:
         """Simulate the session's current motion now (in the background)."""
@@ -63,16 +64,13 @@ class DynamicsPanel:
         self.status.content = "*simulating…*"
         self.preview.request(version, motion)
 
-    def _edited(self) -> None:
-        s = self._ctx.session
-        if s.motion is self._last_motion:
-            return  # a selection, not an edit
-        self._last_motion = s.motion
+    def refresh(self, view: View) -> None:
+        """After an edit (not a selection), re-simulate once edits rest, if auto is on."""
+        if view.motion is self._last_motion:
+            return
+        self._last_motion = view.motion
         if self.auto.value:
-            self.preview.request(s.version, s.motion, DEBOUNCE_S)
-
-    def show(self, view: View) -> None:
-        """Nothing per document change (the ghost follows the simulation results)."""
+            self.preview.request(view.version, view.motion, DEBOUNCE_S)
 
     def draw(self, t: float, view: View) -> None:
         """Pose the ghost at time t [s] and refresh the panel for the latest simulation."""
@@ -106,11 +104,7 @@ class DynamicsPanel:
 
     def ghost_position(self) -> np.ndarray:
         """The ghost trunk's drawn position (3,) [m] (for tests and the report)."""
-        return np.asarray(self.ghost._frames[0].position, dtype=float)
-
-    def stop(self) -> None:
-        """End the background simulation thread."""
-        self.preview.stop()
+        return self.ghost.position(0)
 
 
 def _status_text(r: Simulated) -> str:
@@ -136,8 +130,3 @@ def _error_table(names, err_m: np.ndarray, t: float) -> str:
     order = np.argsort(err_m)[::-1][:5]
     rows = "\n".join(f"| {names[i]} | {1000 * err_m[i]:.1f} |" for i in order)
     return f"Error at t = {t:.2f} s (largest)\n\n| segment | mm |\n|---|---|\n{rows}"
-
-
-def build(ctx: PanelContext, wake) -> DynamicsPanel:
-    """Add the dynamics panel and the ghost to the shared GUI and scene."""
-    return DynamicsPanel(ctx, wake)

@@ -11,7 +11,7 @@ from typing import Any
 
 from engine.errors import EnhanceError, StudioError
 from engine.robot import Robot
-from studio.panels import PanelContext, notify
+from studio.panels import Panel, PanelContext, notify
 
 log = logging.getLogger(__name__)
 
@@ -78,11 +78,12 @@ def settings_from_form(robot: Robot, form: dict[str, Any]) -> dict[str, Any]:
     return {k: (list(v) if isinstance(v, tuple) else v) for k, v in out.items()}
 
 
-class EnhancePanel:
-    """The *Enhance* folder: method, masks, weights, budget, export-aware, *Launch*."""
+class EnhancePanel(Panel):
+    """The *Enhance* folder: method, masks, weights, budget, export-aware, *Launch* (the queued
+    job becomes the one shown)."""
 
-    def __init__(self, ctx: PanelContext, jobs, on_launched) -> None:
-        self._ctx, self._jobs, self._on_launched = ctx, jobs, on_launched
+    def __init__(self, ctx: PanelContext) -> None:
+        self._ctx, self._jobs = ctx, ctx.jobs
         gui = ctx.server.gui
         with gui.add_folder("Enhance", expand_by_default=False):
             self.method = gui.add_dropdown("Method", ("lm", "nlcg"), initial_value="lm")
@@ -122,8 +123,5 @@ class EnhancePanel:
             notify(self._ctx.server, client, "Job not queued", str(e), color="red")
             return None
         notify(self._ctx.server, client, "Job queued", f"job {job.id}: {job.name}")
-        self._on_launched(job.id)
+        self._jobs.select(job.id)
         return job.id
-
-    def show(self, view) -> None:
-        """Nothing to reflect per edit."""

@@ -12,7 +12,7 @@ import numpy as np
 
 from engine.errors import StudioError
 from engine.motion import Motion
-from studio.panels import PanelContext, notify
+from studio.panels import Panel, PanelContext, notify
 from studio.session import View
 
 log = logging.getLogger(__name__)
@@ -53,8 +53,8 @@ def error_text(robot, motion: Motion, fmt: str) -> str:
     )
 
 
-class ExportPanel:
-    """The *Export* folder: format, the error report, *Download*."""
+class ExportPanel(Panel):
+    """The *Export* folder: format, the error report (throttled while edits stream), *Download*."""
 
     def __init__(self, ctx: PanelContext) -> None:
         self._ctx = ctx
@@ -64,12 +64,12 @@ class ExportPanel:
             self.report = gui.add_markdown("")
             self.download = gui.add_button("Download export")
         self._shown: tuple[Motion, str] | None = None
-        self._latest: Motion | None = None  # the document last given to show
-        self._time = -np.inf  # monotonic time [s] of the last report computed by show
+        self._latest: Motion | None = None  # the document last given to refresh
+        self._time = -np.inf  # monotonic time [s] of the last report computed
         self.format.on_update(lambda e: self._update(self._ctx.session.motion))
         self.download.on_click(lambda e: self.send(e.client))
 
-    def show(self, view: View) -> None:
+    def refresh(self, view: View) -> None:
         """Recompute the error report for a changed document, at most every REPORT_PERIOD_S
         (a drag streams edits); ``stale`` says when the shown report lags the document."""
         self._latest = view.motion
@@ -78,12 +78,12 @@ class ExportPanel:
             self._update(view.motion)
 
     def stale(self) -> bool:
-        """Whether the report shown is of an older document than the last one shown."""
+        """Whether the report shown is of an older document than the last one refreshed."""
         return self._latest is not None and (
             self._shown is None or self._shown[0] is not self._latest
         )
 
-    def refresh(self) -> None:
+    def draw(self, t: float, view: View) -> None:
         """Bring a stale report up to date (once the throttle period has passed)."""
         if self.stale() and time.monotonic() - self._time >= REPORT_PERIOD_S:
             self._time = time.monotonic()

@@ -2,31 +2,33 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from dataclasses import dataclass
-
 import viser
 
-from studio.panels import PanelContext
+from studio.panels import Panel, PanelContext
 from studio.session import View
 
 
-@dataclass
-class IKPanel:
-    """Handles of the IK panel."""
+class IKPanel(Panel):
+    """The *IK posing* folder: posing options, gizmo visibility and the last solve's notice."""
 
-    notice: viser.GuiMarkdownHandle
-    show_gizmos: viser.GuiCheckboxHandle
+    def __init__(self, ctx: PanelContext) -> None:
+        self.notice, self.show_gizmos = _build(ctx)
 
-    def show(self, view: View) -> None:
+    @property
+    def gizmos_shown(self) -> bool:
+        """Whether the user asks for the IK gizmos (drawn while a keyframe, not the playhead, is
+        shown)."""
+        return bool(self.show_gizmos.value)
+
+    def refresh(self, view: View) -> None:
         """Show the last solve's notice (empty when the target was reached)."""
         text = f"⚠ {view.ik_notice}" if view.ik_notice else "Drag a gizmo to pose by IK."
         if self.notice.content != text:
             self.notice.content = text
 
 
-def build(ctx: PanelContext, wake: Callable[[], None]) -> IKPanel:
-    """Add the IK panel to the shared GUI; ``wake`` asks for a redraw (gizmo visibility)."""
+def _build(ctx: PanelContext) -> tuple[viser.GuiMarkdownHandle, viser.GuiCheckboxHandle]:
+    """Add the IK panel to the shared GUI; (notice, show gizmos) handles."""
     gui, s = ctx.server.gui, ctx.session
     with gui.add_folder("IK posing"):
         com = gui.add_checkbox("CoM over support", s.ik_com)
@@ -42,5 +44,5 @@ def build(ctx: PanelContext, wake: Callable[[], None]) -> IKPanel:
     def _(event: viser.GuiEvent) -> None:
         s.ik_upright = bool(upright.value)
 
-    show.on_update(lambda _: wake())
-    return IKPanel(notice, show)
+    show.on_update(lambda _: ctx.wake())  # a redraw shows or hides the gizmos
+    return notice, show

@@ -14,8 +14,8 @@ import viser
 import viser.uplot as uplot
 
 from engine.errors import StudioError
-from studio.jobs_view import JobRecord, JobsView
-from studio.panels import PanelContext, notify
+from studio.jobs_view import HistoryPoint, JobRecord, JobsView
+from studio.panels import Panel, PanelContext, notify
 
 log = logging.getLogger(__name__)
 
@@ -29,20 +29,20 @@ def job_label(rec: JobRecord) -> str:
     return f"#{j.id} {j.state} · it {max(n - 1, 0)}{chi}"
 
 
-def plot_data(history: list[dict]) -> tuple[np.ndarray, np.ndarray]:
+def plot_data(history: list[HistoryPoint]) -> tuple[np.ndarray, np.ndarray]:
     """(iteration, χ) arrays of a history (a non-finite χ, a fall, is NaN: a gap)."""
-    it = np.array([h["iteration"] for h in history], dtype=float)
-    chi = np.array([np.nan if h["chi"] is None else h["chi"] for h in history], dtype=float)
+    it = np.array([h.iteration for h in history], dtype=float)
+    chi = np.array([np.nan if h.chi is None else h.chi for h in history], dtype=float)
     return it, chi
 
 
-class JobsPanel:
-    """The *Jobs* folder: which job is shown follows the last launched one or the list."""
+class JobsPanel(Panel):
+    """The *Jobs* folder: the job shown (the job view's selection) follows the last launched one
+    or the list; it is redrawn after every change of a job."""
 
-    def __init__(self, ctx: PanelContext, jobs: JobsView) -> None:
-        self._ctx, self._jobs = ctx, jobs
+    def __init__(self, ctx: PanelContext) -> None:
+        self._ctx, self._jobs = ctx, ctx.jobs
         self._lock = threading.RLock()
-        self.selected: int | None = None
         gui = ctx.server.gui
         with gui.add_folder("Jobs") as folder:
             self.list = gui.add_dropdown("Job", (NONE,), initial_value=NONE)
@@ -55,20 +55,26 @@ class JobsPanel:
         self.list.on_update(lambda e: self._picked())
         self.cancel.on_click(lambda e: self.cancel_selected(e.client))
         self.report.on_click(lambda e: self._report(e.client))
-        ids = jobs.ids()
-        self.selected = ids[0] if ids else None
-        self.refresh()
+        self._jobs.subscribe(self._job_changed)
+        self.show_jobs()
 
     @property
     def jobs(self) -> JobsView:
         """The job store view the panel shows."""
         return self._jobs
 
+    @property
+    def selected(self) -> int | None:
+        """The id of the job shown (None while there is none)."""
+        return self._jobs.selected
+
     def select(self, job_id: int) -> None:
         """Show job ``job_id``."""
-        with self._lock:
-            self.selected = job_id
-        self.refresh()
+        self._jobs.select(job_id)
+
+    def _job_changed(self, job_id: int) -> None:
+        self.show_jobs(job_id)
+        self._ctx.wake()
 
     def _picked(self) -> None:
         value = self.list.value
@@ -86,8 +92,8 @@ class JobsPanel:
         except StudioError as e:
             notify(self._ctx.server, client, "Not cancelled", str(e), color="red")
 
-    def refresh(self, job_id: int | None = None) -> None:
-        """Redraw the list and, if it is the shown job (or None), its plot and status."""
+    def show_jobs(self, job_id: int | None = None) -> None:
+        """Redraw the list and, if ``job_id`` is the shown job (or None), its plot and status."""
         with self._lock:
             recs = [r for i in self._jobs.ids() if (r := self._jobs.record(i)) is not None]
             labels = tuple(job_label(r) for r in recs) or (NONE,)
@@ -144,12 +150,11 @@ class JobsPanel:
         if rec.requeued:
             lines.append(f"re-queued {rec.requeued}× (a worker died); resumed from its best")
         if last is not None:
-            rate = last["simulations"] / last["wall_time"] if last["wall_time"] else 0.0
-            chi = "fell" if last["chi"] is None else f"{last['chi']:.5g}"
-            grad = "-" if last["grad_norm"] is None else f"{last['grad_norm']:.3g}"
+            chi = "fell" if last.chi is None else f"{last.chi:.5g}"
+            grad = "-" if last.grad_norm is None else f"{last.grad_norm:.3g}"
             lines.append(
-                f"iteration {last['iteration']}/{budget} · χ {chi} · ‖∇χ‖ {grad} · "
-                f"{rate:.0f} sims/s"
+                f"iteration {last.iteration}/{budget} · χ {chi} · ‖∇χ‖ {grad} · "
+                f"{last.sims_per_s:.0f} sims/s"
             )
         lines.append(f"χ points: {len(h)}")
         if j.error:
@@ -176,6 +181,3 @@ class JobsPanel:
             )
 
         threading.Thread(target=work, name="studio-report", daemon=True).start()
-
-    def show(self, view) -> None:
-        """Nothing per document change."""

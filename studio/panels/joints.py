@@ -2,12 +2,10 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 import viser
 
-from studio.panels import PanelContext
+from studio.panels import Panel, PanelContext
 from studio.session import View
 
 LIMBS = ("Head", "Left arm", "Right arm", "Left leg", "Right leg")
@@ -24,13 +22,13 @@ def limb_of(joint: str) -> str:
     return f"{side} {part}"
 
 
-@dataclass
-class JointPanel:
-    """Handles of the pose panel: one slider per joint (degrees) in robot.joints order."""
+class JointPanel(Panel):
+    """The *Pose* folder: a slider per joint (degrees) in robot.joints order, mirror, clipboard."""
 
-    sliders: list[viser.GuiSliderHandle]
+    def __init__(self, ctx: PanelContext) -> None:
+        self.sliders: list[viser.GuiSliderHandle] = _build(ctx)
 
-    def show(self, view: View) -> None:
+    def refresh(self, view: View) -> None:
         """Set every slider to the selected keyframe's angle (a code-made, client-less update)."""
         q_deg = np.degrees(view.motion.theta[view.selected])
         for slider, value in zip(self.sliders, q_deg, strict=True):
@@ -39,8 +37,8 @@ class JointPanel:
                 slider.value = value
 
 
-def build(ctx: PanelContext) -> JointPanel:
-    """Add the pose panel to the shared GUI."""
+def _build(ctx: PanelContext) -> list[viser.GuiSliderHandle]:
+    """Add the pose panel to the shared GUI; the sliders in robot.joints order."""
     gui, s, joints = ctx.server.gui, ctx.session, ctx.robot.joints
     q_deg = np.degrees(s.motion.theta[s.selected])
     sliders: dict[str, viser.GuiSliderHandle] = {}
@@ -75,12 +73,12 @@ def build(ctx: PanelContext) -> JointPanel:
         command = {"Copy": s.copy_pose, "Paste": s.paste_pose, "Home": s.reset_to_home}
         ctx.run(event.client, command[clip.value])
 
-    return JointPanel([sliders[n] for n in joints.names])
+    return [sliders[n] for n in joints.names]
 
 
 def _slider_callback(ctx: PanelContext, name: str, slider: viser.GuiSliderHandle):
     def callback(event: viser.GuiEvent) -> None:
-        if event.client is None:  # our own echo from JointPanel.show
+        if event.client is None:  # our own echo from JointPanel.refresh
             return
         ctx.run(event.client, ctx.session.set_joint, name, float(np.radians(slider.value)))
 

@@ -2,12 +2,10 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import viser
 
 from engine.motion import Motion
-from studio.panels import PanelContext
+from studio.panels import Panel, PanelContext
 from studio.session import View
 
 FEET_FIRST = ("left_foot", "right_foot")
@@ -23,16 +21,13 @@ def key_labels(motion: Motion) -> list[str]:
     return labels
 
 
-@dataclass
-class KeyframePanel:
-    """Handles of the keyframe panel."""
+class KeyframePanel(Panel):
+    """The *Keyframes* folder: the keyframe list, its edits, the selected phase's τ and support."""
 
-    keys: viser.GuiDropdownHandle
-    tau: viser.GuiNumberHandle
-    support: viser.GuiDropdownHandle
-    timeline: viser.GuiMarkdownHandle
+    def __init__(self, ctx: PanelContext) -> None:
+        self.keys, self.tau, self.support, self.timeline = _build(ctx)
 
-    def show(self, view: View) -> None:
+    def refresh(self, view: View) -> None:
         """Reflect the keyframe list, the selection and the selected phase's τ and support."""
         m, k = view.motion, view.selected
         labels = key_labels(m)
@@ -49,8 +44,12 @@ class KeyframePanel:
         self.timeline.content = _timeline(m, k)
 
 
-def build(ctx: PanelContext) -> KeyframePanel:
-    """Add the keyframe panel to the shared GUI."""
+def _build(
+    ctx: PanelContext,
+) -> tuple[
+    viser.GuiDropdownHandle, viser.GuiNumberHandle, viser.GuiDropdownHandle, viser.GuiMarkdownHandle
+]:
+    """Add the keyframe panel to the shared GUI; (keys, tau, support, timeline) handles."""
     gui, s = ctx.server.gui, ctx.session
     labels = key_labels(s.motion)
     segments = list(FEET_FIRST) + [n for n in ctx.robot.segment_names if n not in FEET_FIRST]
@@ -89,7 +88,7 @@ def build(ctx: PanelContext) -> KeyframePanel:
         if event.client is not None and s.selected > 0:
             ctx.run(event.client, s.set_support, s.selected - 1, support.value)
 
-    return KeyframePanel(keys, tau, support, timeline)
+    return keys, tau, support, timeline
 
 
 def _timeline(motion: Motion, selected: int) -> str:

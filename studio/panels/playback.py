@@ -4,22 +4,21 @@ from __future__ import annotations
 
 import threading
 import time
-from collections.abc import Callable
 
 import viser
 
-from studio.panels import PanelContext
+from studio.panels import Panel, PanelContext
 from studio.session import View
 
 SPEEDS = ("0.25×", "0.5×", "1×", "2×")
 
 
-class PlaybackPanel:
+class PlaybackPanel(Panel):
     """The playhead: ``time_s()`` is where the robot is drawn, None when a keyframe is shown."""
 
-    def __init__(self, ctx: PanelContext, wake: Callable[[], None]) -> None:
+    def __init__(self, ctx: PanelContext) -> None:
         gui = ctx.server.gui
-        self._wake = wake
+        self._wake = ctx.wake
         self._lock = threading.Lock()
         self._playing = False
         self._scrubbed: float | None = None
@@ -64,7 +63,7 @@ class PlaybackPanel:
         with self._lock:
             return self._now() if self._playing else self._scrubbed
 
-    def show(self, view: View) -> None:
+    def refresh(self, view: View) -> None:
         """Adopt a new motion's duration; an edit or selection returns to keyframe display."""
         with self._lock:
             if abs(view.motion.duration - self._duration) > 1e-12:

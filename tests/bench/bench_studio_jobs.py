@@ -63,10 +63,10 @@ def main(results_dir: Path) -> None:
             studio.session.select(1)
             _box(a, JOINT).wait_for(state="visible", timeout=30_000)
             base, base_srv = _round_trips(a, b, 10.0), _server_edits(studio)
-            jobs = [studio.part2.jobs.submit(studio.session.motion, LOAD) for _ in range(2)]
+            jobs = [studio.jobs.submit(studio.session.motion, LOAD) for _ in range(2)]
             for _ in range(2):
                 start_worker(data)
-            store = studio.part2.jobs.store
+            store = studio.jobs.store
             deadline = time.monotonic() + 120
             while not all(store.get(j.id).state == JobState.RUNNING for j in jobs):
                 if time.monotonic() > deadline:

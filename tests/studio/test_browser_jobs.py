@@ -1,6 +1,6 @@
-"""Studio part 2 end-to-end in a real Chromium: dynamics preview, enhancer jobs run by real
-`gaitstudio worker` processes on a real job store, live χ, reload, cancel, accept, export, report,
-and a worker SIGKILLed under a browser-launched job.
+"""The studio's physics panels end-to-end in a real Chromium: dynamics preview, enhancer jobs run
+by real `gaitstudio worker` processes on a real job store, live χ, reload, cancel, accept, export,
+report, and a worker SIGKILLed under a browser-launched job.
 
 The motion is short (2 phases, 0.5 s: both arms swung out and back) and the enhancer budgets tiny
 (6–8 iterations of ~1 s), so the whole file runs in a minute or two.
@@ -17,6 +17,10 @@ import numpy as np
 import pytest
 
 from engine.jobs import JobState
+from studio.panels.compare import ComparePanel
+from studio.panels.dynamics import DynamicsPanel
+from studio.panels.enhance import EnhancePanel
+from studio.panels.jobs import JobsPanel
 from tests.jobs.procs import arm_motion, kill_started, start_worker
 from tests.studio.test_browser import (
     ARTIFACTS,
@@ -104,16 +108,16 @@ def launch(page, studio, form: dict[str, str]) -> int:
     open_folder(page, "Enhance", "Max iterations")
     for label, value in form.items():
         fill(page, label, value)
-    enhance = studio.part2.enhance
+    enhance = studio.sidebar[EnhancePanel]
     wait_until(
         lambda: all(_same(getattr(enhance, a).value, v) for a, v in _attrs(form).items()),
         what="the form values to reach the server",
     )
-    before = set(studio.part2.jobs.ids())
+    before = set(studio.jobs.ids())
     click(page, "Launch job")
-    wait_until(lambda: set(studio.part2.jobs.ids()) - before, what="a queued job")
-    (job_id,) = set(studio.part2.jobs.ids()) - before
-    wait_until(lambda: studio.part2.jobs_panel.selected == job_id, what="the new job shown")
+    wait_until(lambda: set(studio.jobs.ids()) - before, what="a queued job")
+    (job_id,) = set(studio.jobs.ids()) - before
+    wait_until(lambda: studio.sidebar[JobsPanel].selected == job_id, what="the new job shown")
     return job_id
 
 
@@ -139,11 +143,11 @@ def chi_points(page) -> int:
 
 
 def store_chis(studio, job_id: int) -> list[float]:
-    return [h.chi for h in studio.part2.jobs.store.history(job_id)]
+    return [h.chi for h in studio.jobs.store.history(job_id)]
 
 
 def plot_chis(studio) -> list[float]:
-    return studio.part2.jobs_panel.plot_values()[1]
+    return studio.sidebar[JobsPanel].plot_values()[1]
 
 
 def shot(page, name: str) -> None:
@@ -154,7 +158,7 @@ def shot(page, name: str) -> None:
 
 
 def test_dynamics_preview_ghost_moves(page, studio):
-    dyn = studio.part2.dynamics
+    dyn = studio.sidebar[DynamicsPanel]
     click(page, "Simulate")
     page.get_by_text(re.compile("simulated in")).first.wait_for(timeout=60_000)
     r = dyn.preview.result
@@ -185,7 +189,7 @@ def test_dynamics_preview_ghost_moves(page, studio):
 
 
 def test_auto_resimulate_follows_an_edit(page, studio):
-    s, dyn = studio.session, studio.part2.dynamics
+    s, dyn = studio.session, studio.sidebar[DynamicsPanel]
     field(page, "Auto re-simulate").check()
     wait_until(lambda: dyn.auto.value, what="auto on")
     select_keyframe(page, 1)
@@ -205,7 +209,7 @@ def test_auto_resimulate_follows_an_edit(page, studio):
 
 def test_launched_job_streams_chi_and_reload_shows_full_history(page, studio, worker, context):
     job_id = launch(page, studio, {**JOB_FORM, "Stop below rel. gain": "0"})
-    jobs = studio.part2.jobs
+    jobs = studio.jobs
     wait_until(lambda: chi_points(page) >= 3, timeout_s=90, what="three χ points in the browser")
     assert jobs.store.get(job_id).state == JobState.RUNNING  # seen while it runs
     n_running = chi_points(page)
@@ -227,9 +231,9 @@ def test_launched_job_streams_chi_and_reload_shows_full_history(page, studio, wo
 
 
 def test_cancel_a_second_job(page, studio, worker):
-    first = studio.part2.jobs_panel.selected
+    first = studio.sidebar[JobsPanel].selected
     job_id = launch(page, studio, {**JOB_FORM, "Max iterations": "60"})
-    store = studio.part2.jobs.store
+    store = studio.jobs.store
     wait_until(lambda: len(store.history(job_id)) >= 1, timeout_s=90, what="the job running")
     click(page, "Cancel job")
     wait_until(lambda: store.get(job_id).state == JobState.CANCELLED, timeout_s=60, what="cancel")
@@ -238,7 +242,7 @@ def test_cancel_a_second_job(page, studio, worker):
     # show the finished first job again, from the browser's list
     page.locator("label", has_text=re.compile("^Job$")).click()
     page.get_by_role("option", name=re.compile(rf"^#{first} ")).click()
-    wait_until(lambda: studio.part2.jobs_panel.selected == first, what="the first job shown")
+    wait_until(lambda: studio.sidebar[JobsPanel].selected == first, what="the first job shown")
 
 
 def test_accept_then_export_hth_csv_matches(page, studio, tmp_path):
@@ -246,18 +250,18 @@ def test_accept_then_export_hth_csv_matches(page, studio, tmp_path):
     from engine.formats.khr1.exchange import import_motion
 
     s = studio.session
-    job = studio.part2.jobs.store.get(studio.part2.jobs_panel.selected)
+    job = studio.jobs.store.get(studio.sidebar[JobsPanel].selected)
     original = s.motion
     open_folder(page, "Compare & accept", "Overlay enhanced")
     page.get_by_text(re.compile(r"τ before → after")).first.wait_for(timeout=10_000)
     field(page, "Overlay enhanced").check()
-    wait_until(lambda: studio.part2.compare._root.visible, what="the overlay drawn")
+    wait_until(lambda: studio.sidebar[ComparePanel].overlay_shown, what="the overlay drawn")
     click(page, "Simulate enhanced")
     page.get_by_text(re.compile("enhanced, simulated: ")).first.wait_for(timeout=60_000)
-    sim = studio.part2.compare.preview.result
+    sim = studio.sidebar[ComparePanel].preview.result
     np.testing.assert_array_equal(sim.motion.theta, job.best_motion.theta)
     field(page, "Overlay enhanced, simulated").check()
-    wait_until(lambda: studio.part2.compare._sim_root.visible, what="the simulated overlay")
+    wait_until(lambda: studio.sidebar[ComparePanel].sim_overlay_shown, what="the simulated overlay")
     shot(page, "studio-compare.png")
     click(page, "Accept")
     wait_until(lambda: s.motion is not original, what="the accepted motion")
@@ -283,21 +287,21 @@ def test_accept_then_export_hth_csv_matches(page, studio, tmp_path):
 
 
 def test_report_download(page, studio):
-    job_id = studio.part2.jobs_panel.selected
+    job_id = studio.sidebar[JobsPanel].selected
     open_folder(page, "Jobs", "Job")
     with page.expect_download(timeout=60_000) as download:
         click(page, "Download report")
     text = Path(download.value.path()).read_text(encoding="utf-8")
     assert "χ per iteration" in text and "<svg" in text and "after (enhanced)" in text
     rows = re.findall(r"<tr><td>(\d+)</td>", text)
-    assert [int(r) for r in rows] == [h.iteration for h in studio.part2.jobs.store.history(job_id)]
+    assert [int(r) for r in rows] == [h.iteration for h in studio.jobs.store.history(job_id)]
 
 
 def test_killed_worker_job_is_requeued_then_finished(page, studio, worker, data_dir):
     s = studio.session
     document = s.motion
     job_id = launch(page, studio, {**JOB_FORM, "Max iterations": "6"})
-    store = studio.part2.jobs.store
+    store = studio.jobs.store
     wait_until(lambda: len(store.history(job_id)) >= 2, timeout_s=90, what="the job running")
     victim = worker.pop()
     victim.send_signal(signal.SIGKILL)

@@ -18,7 +18,7 @@ from engine.jobs import JobState
 from engine.jobs.submission import prepare
 from engine.robot import load_robot
 from studio import documents
-from studio.jobs_view import JobsView
+from studio.jobs_view import HistoryPoint, JobsView, history_point
 from studio.panels.enhance import free_joints, parse_indices, settings_from_form
 from studio.panels.export import error_text, export_bytes
 from studio.session import Session
@@ -104,14 +104,17 @@ def test_view_history_equals_the_store_and_a_new_view_loads_it(finished_job, rob
     data, view, job_id, changes = finished_job
     rec = view.record(job_id)
     assert rec.job.state == JobState.SUCCEEDED, rec.job.error
-    stored = [h.to_dict() for h in view.store.history(job_id)]
+    stored = view.store.history(job_id)
     assert len(stored) >= 2  # iteration 0 and at least one more (max_iter = 2)
-    assert [h["chi"] for h in rec.history] == [h["chi"] for h in stored]
-    assert [h["iteration"] for h in rec.history] == list(range(len(stored)))
+    assert all(isinstance(h, HistoryPoint) for h in rec.history)
+    assert [h.chi for h in rec.history] == [h.chi for h in stored]
+    assert [h.iteration for h in rec.history] == list(range(len(stored)))
+    assert [h.simulations for h in rec.history] == [h.simulations for h in stored]
     assert job_id in changes
     late = JobsView(data, lambda job_id: None)  # a tab opened later: the full history at once
     try:
-        assert late.record(job_id).history == stored
+        # the rows loaded from the store equal the rows the events brought
+        assert late.record(job_id).history == rec.history == [history_point(h) for h in stored]
         assert late.record(job_id).job.state == JobState.SUCCEEDED
     finally:
         late.close()

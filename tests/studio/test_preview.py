@@ -1,4 +1,5 @@
-"""The dynamics preview: the engine's simulation beside the reference, off the caller's thread."""
+"""The dynamics preview: the engine's simulation beside the reference, off the caller's thread, on
+the studio's one preview service shared by its channels."""
 
 from __future__ import annotations
 
@@ -12,7 +13,8 @@ from engine.motion import Motion
 from engine.robot import load_robot
 from studio import world
 from studio.panels.dynamics import _strip
-from studio.preview import SETTLE_S, DynamicsPreview, simulate_motion
+from studio.preview import SETTLE_S, simulate_motion
+from studio.preview_service import DOCUMENT, ENHANCED, THREAD_NAME, PreviewService
 from tests.jobs.procs import arm_motion
 
 
@@ -68,22 +70,24 @@ def test_requests_coalesce_and_run_off_the_callers_thread(robot):
         threads.append(threading.current_thread().name)
         done.set()
 
-    preview = DynamicsPreview(robot, on_done)
+    service = PreviewService(robot, on_done)
     try:
+        preview = service.channel(DOCUMENT)
         m = arm_motion(robot)
         for v in (1, 2, 3):  # debounced: only the last one is simulated
             preview.request(v, m, delay_s=0.3)
         r = preview.wait(3, timeout_s=60)
         assert r is not None and r.version == 3 and r.motion is m
-        assert threads == ["studio-dynamics"]
+        assert threads == [THREAD_NAME] == ["studio-dynamics"]
         assert not preview.busy
     finally:
-        preview.stop()
+        service.stop()
 
 
 def test_a_motion_for_another_robot_is_refused_with_the_reason(robot):
-    preview = DynamicsPreview(robot, lambda: None)
+    service = PreviewService(robot, lambda: None)
     try:
+        preview = service.channel(DOCUMENT)
         m = arm_motion(robot)
         bad = Motion("khr1-17", m.joints, m.theta, m.tau, m.support)
         preview.request(1, bad)
@@ -93,4 +97,35 @@ def test_a_motion_for_another_robot_is_refused_with_the_reason(robot):
             threading.Event().wait(0.05)
         assert "khr1-17" in preview.error and preview.result is None
     finally:
-        preview.stop()
+        service.stop()
+
+
+def test_channels_share_one_thread_and_keep_their_own_results(robot):
+    done = []
+    before = {t.ident for t in threading.enumerate() if t.name == THREAD_NAME}
+    service = PreviewService(robot, lambda: done.append(threading.current_thread().name))
+    try:
+        started = [t for t in threading.enumerate() if t.name == THREAD_NAME]
+        assert len([t for t in started if t.ident not in before]) == 1
+        document, enhanced = service.channel(DOCUMENT), service.channel(ENHANCED)
+        assert service.channel(DOCUMENT) is document  # one channel per name
+        m = arm_motion(robot)
+        fast = Motion(m.robot, m.joints, m.theta, m.tau * 0.5, m.support)
+        document.request(4, m)
+        enhanced.request(9, fast)  # a job id tags the enhanced channel's request
+        a, b = document.wait(4, timeout_s=60), enhanced.wait(9, timeout_s=60)
+        assert a.motion is m and a.version == 4
+        assert b.motion is fast and b.version == 9
+        assert document.result is a and enhanced.result is b  # neither replaced the other
+        assert done == [THREAD_NAME, THREAD_NAME]
+        # a refused request in one channel leaves the other channel's result alone
+        bad = Motion("khr1-17", m.joints, m.theta, m.tau, m.support)
+        enhanced.request(10, bad)
+        for _ in range(400):
+            if enhanced.error:
+                break
+            threading.Event().wait(0.05)
+        assert "khr1-17" in enhanced.error and enhanced.result is b
+        assert document.error == "" and document.result is a
+    finally:
+        service.stop()

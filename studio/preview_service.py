@@ -1,0 +1,158 @@
+"""The studio's one dynamics preview service: one background thread simulates for every panel.
+
+The studio (studio/app.py) owns the one :class:`PreviewService`; a panel subscribes through a named
+:class:`PreviewChannel` (the Dynamics panel: the document; the Compare panel: the enhanced motion).
+Each channel keeps its own latest request and result: a new request replaces the one waiting in
+that channel (only the latest motion is simulated) and may be debounced, so a slider drag does not
+start a simulation per step. The one thread (``studio-dynamics``) runs the due request of whichever
+channel is due first and calls studio/preview.py's ``simulate_motion`` (the engine's batched
+rollout, which releases the GIL) with the one dynamic model it builds on first use.
+"""
+
+from __future__ import annotations
+
+import logging
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+from engine.dynamics import DynamicModel
+from engine.errors import StudioError
+from engine.motion import Motion
+from engine.robot import Robot
+from studio.preview import Simulated, simulate_motion
+
+log = logging.getLogger(__name__)
+
+THREAD_NAME = "studio-dynamics"
+DOCUMENT = "document"  # the channel of the session's document (Dynamics panel)
+ENHANCED = "enhanced"  # the channel of the shown job's enhanced motion (Compare panel)
+
+
+@dataclass(frozen=True, eq=False)
+class _Request:
+    version: int
+    motion: Motion
+    not_before: float  # time.monotonic() [s]
+
+
+@dataclass(eq=False)
+class _Slot:
+    """One channel's state, guarded by the service's condition."""
+
+    pending: _Request | None = None
+    result: Simulated | None = None
+    error: str = ""
+    busy: bool = False
+
+
+class PreviewChannel:
+    """One subscriber's handle on the service: its latest request and its latest result."""
+
+    def __init__(self, name: str, slot: _Slot, cond: threading.Condition) -> None:
+        self.name = name
+        self._slot, self._cond = slot, cond
+
+    @property
+    def result(self) -> Simulated | None:
+        """The latest finished simulation of this channel (or None)."""
+        return self._slot.result
+
+    @property
+    def error(self) -> str:
+        """Why this channel's last simulation failed ("" if it did not)."""
+        return self._slot.error
+
+    @property
+    def busy(self) -> bool:
+        """Whether a simulation of this channel is running or waiting."""
+        with self._cond:
+            return self._slot.busy or self._slot.pending is not None
+
+    def request(self, version: int, motion: Motion, delay_s: float = 0.0) -> None:
+        """Simulate ``motion`` (tagged ``version``) after ``delay_s`` [s]; replaces one waiting."""
+        with self._cond:
+            self._slot.pending = _Request(version, motion, time.monotonic() + delay_s)
+            self._cond.notify_all()
+
+    def wait(self, version: int, timeout_s: float = 30.0) -> Simulated | None:
+        """Block until a simulation tagged ``version`` or later is done; None on timeout [s]."""
+        deadline = time.monotonic() + timeout_s
+        with self._cond:
+            while self._slot.result is None or self._slot.result.version < version:
+                left = deadline - time.monotonic()
+                if left <= 0:
+                    return None
+                self._cond.wait(left)
+            return self._slot.result
+
+
+class PreviewService:
+    """The one background simulation thread of a studio and its channels; ``on_done()`` is
+    called (from that thread) after every finished request."""
+
+    def __init__(self, robot: Robot, on_done: Callable[[], None]) -> None:
+        self.robot = robot
+        self._on_done = on_done
+        self._cond = threading.Condition()
+        self._slots: dict[str, _Slot] = {}
+        self._channels: dict[str, PreviewChannel] = {}
+        self._stop = False
+        self._model: DynamicModel | None = None
+        self._thread = threading.Thread(target=self._run, name=THREAD_NAME, daemon=True)
+        self._thread.start()
+
+    def channel(self, name: str) -> PreviewChannel:
+        """The channel ``name`` (made on first use; the same object for the same name)."""
+        with self._cond:
+            if name not in self._channels:
+                self._slots[name] = _Slot()
+                self._channels[name] = PreviewChannel(name, self._slots[name], self._cond)
+            return self._channels[name]
+
+    def stop(self) -> None:
+        """End the background thread (a simulation running finishes first)."""
+        with self._cond:
+            self._stop = True
+            self._cond.notify_all()
+
+    def _next(self) -> tuple[str, _Request] | None:
+        """(channel, request) of the channel due first (waits for one); None once stopped."""
+        with self._cond:
+            while not self._stop:
+                waiting = {n: s.pending for n, s in self._slots.items() if s.pending is not None}
+                if not waiting:
+                    self._cond.wait()
+                    continue
+                name = min(waiting, key=lambda n: waiting[n].not_before)
+                left = waiting[name].not_before - time.monotonic()
+                if left > 0:
+                    self._cond.wait(left)
+                    continue
+                slot = self._slots[name]
+                slot.pending, slot.busy = None, True
+                return name, waiting[name]
+            return None
+
+    def _run(self) -> None:
+        while (job := self._next()) is not None:
+            name, req = job
+            try:
+                if self._model is None:
+                    self._model = DynamicModel(self.robot)
+                result = simulate_motion(self.robot, self._model, req.motion, req.version)
+                error = ""
+            except StudioError as e:
+                log.info("dynamics preview (%s) refused: %s", name, e)
+                result, error = None, str(e)
+            except Exception as e:  # one failed request must not end the thread of every panel
+                log.exception("dynamics preview (%s) failed", name)
+                result, error = None, f"simulation failed: {e}"
+            with self._cond:
+                slot = self._slots[name]
+                if result is not None:
+                    slot.result = result
+                slot.error, slot.busy = error, False
+                self._cond.notify_all()
+            self._on_done()
