@@ -14,7 +14,7 @@ import viser
 import viser.uplot as uplot
 
 from engine.errors import StudioError
-from studio.jobs_view import HistoryPoint, JobRecord, JobsView
+from studio.jobs_view import HistoryPoint, JobRecord
 from studio.panels import Panel, PanelContext, notify
 
 log = logging.getLogger(__name__)
@@ -57,11 +57,6 @@ class JobsPanel(Panel):
         self.report.on_click(lambda e: self._report(e.client))
         self._jobs.subscribe(self._job_changed)
         self.show_jobs()
-
-    @property
-    def jobs(self) -> JobsView:
-        """The job store view the panel shows."""
-        return self._jobs
 
     @property
     def selected(self) -> int | None:
