@@ -5,8 +5,8 @@ The studio (studio/app.py) owns the one :class:`PreviewService`; a panel subscri
 Each channel keeps its own latest request and result: a new request replaces the one waiting in
 that channel (only the latest motion is simulated) and may be debounced, so a slider drag does not
 start a simulation per step. The one thread (``studio-dynamics``) runs the due request of whichever
-channel is due first and calls studio/preview.py's ``simulate_motion`` (the engine's batched
-rollout, which releases the GIL) with the one dynamic model it builds on first use.
+channel is due first and calls studio/preview.py's ``simulate_motion`` (the engine's measure: one
+batched rollout, which releases the GIL) with the one measure model it builds on first use.
 """
 
 from __future__ import annotations
@@ -19,6 +19,7 @@ from dataclasses import dataclass
 
 from engine.dynamics import DynamicModel
 from engine.errors import StudioError
+from engine.measure import measure_model
 from engine.motion import Motion
 from engine.robot import Robot
 from studio.preview import Simulated, simulate_motion
@@ -33,7 +34,8 @@ ENHANCED = "enhanced"  # the channel of the shown job's enhanced motion (Compare
 @dataclass(frozen=True, eq=False)
 class _Request:
     version: int
-    motion: Motion
+    motion: Motion  # the motion simulated (played)
+    drawn: Motion | None  # the motion it is measured against (None: itself)
     not_before: float  # time.monotonic() [s]
 
 
@@ -70,10 +72,13 @@ class PreviewChannel:
         with self._cond:
             return self._slot.busy or self._slot.pending is not None
 
-    def request(self, version: int, motion: Motion, delay_s: float = 0.0) -> None:
-        """Simulate ``motion`` (tagged ``version``) after ``delay_s`` [s]; replaces one waiting."""
+    def request(
+        self, version: int, motion: Motion, delay_s: float = 0.0, drawn: Motion | None = None
+    ) -> None:
+        """Simulate ``motion`` (tagged ``version``) after ``delay_s`` [s], measured against
+        ``drawn`` (default: itself); replaces a request of this channel still waiting."""
         with self._cond:
-            self._slot.pending = _Request(version, motion, time.monotonic() + delay_s)
+            self._slot.pending = _Request(version, motion, drawn, time.monotonic() + delay_s)
             self._cond.notify_all()
 
     def wait(self, version: int, timeout_s: float = 30.0) -> Simulated | None:
@@ -140,8 +145,11 @@ class PreviewService:
             name, req = job
             try:
                 if self._model is None:
-                    self._model = DynamicModel(self.robot)
-                result = simulate_motion(self.robot, self._model, req.motion, req.version)
+                    self._model = measure_model(self.robot)  # one model for every channel
+                if req.drawn is None:
+                    result = simulate_motion(self._model, req.motion, version=req.version)
+                else:
+                    result = simulate_motion(self._model, req.drawn, req.motion, req.version)
                 error = ""
             except StudioError as e:
                 log.info("dynamics preview (%s) refused: %s", name, e)

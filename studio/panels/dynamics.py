@@ -108,11 +108,12 @@ class DynamicsPanel(Panel):
 
 
 def _status_text(r: Simulated) -> str:
+    """Markdown: the engine's measure (χ, feet, fall) and the wall time."""
     if r.fell:
         what = f"**fell at {r.fall_time:.2f} s** ({r.fall_reason})"
     else:
         what = "**stood** to the end"
-    return f"{what}; mean segment error {1000 * r.mean_error:.1f} mm; simulated in {r.wall_s:.2f} s"
+    return f"{what}; {r.measurement.summary(fall=False)}; simulated in {r.wall_s:.2f} s"
 
 
 def _strip(r: Simulated, t: float) -> str:
