@@ -85,10 +85,11 @@ def test_simulate_enhance_job_studio_and_report_show_one_measure(tmp_path):
     try:
         # the studio's Dynamics panel, in this process (no browser): Simulate, then its text
         from studio.app import start_studio
+        from studio.panels.dynamics import DynamicsPanel
 
         studio = start_studio(port=0, motion=load_motion(path), data_dir=tmp_path / "studio")
         try:
-            dyn = studio.part2.dynamics
+            dyn = studio.sidebar[DynamicsPanel]
             dyn.run()
             shown = dyn.preview.wait(studio.session.version, timeout_s=120)
             assert shown is not None and not shown.fell
