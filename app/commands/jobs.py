@@ -11,6 +11,8 @@ from typing import Any
 
 from app.output import print_json, print_table
 from engine.errors import EnhanceError, JobError
+from engine.fileio import write_atomic
+from engine.formats.native import motion_to_dict
 from engine.jobs import EventFeed, Job, JobState, JobStore
 from engine.jobs.events import TERMINAL_KINDS
 
@@ -80,6 +82,13 @@ def register(sub: argparse._SubParsersAction) -> None:
     r.add_argument("-o", "--output", type=Path, required=True, help="motion file to write")
     r.add_argument("--best", action="store_true", help="accept the best so far if unfinished")
     r.set_defaults(func=cmd_result)
+
+    i = jsub.add_parser(
+        "init",
+        parents=[common],
+        help="create the job store, or replace an unusable one (moved aside, never deleted)",
+    )
+    i.set_defaults(func=cmd_init)
 
     # studio2 hook: the self-contained HTML report of a job (studio/report.py)
     rp = jsub.add_parser("report", parents=[common], help="write a job's HTML report")
@@ -277,17 +286,28 @@ def cmd_cancel(args: argparse.Namespace) -> int:
 
 def cmd_result(args: argparse.Namespace) -> int:
     """Write the job's enhanced motion (or, with --best, the best so far) to a file."""
-    from engine.formats.native import save_motion
-
     with _store(args) as store:
         job = store.get(args.id)
     if job.state != JobState.SUCCEEDED and not args.best:
-        raise JobError(f"job {job.id} is {job.state}, not succeeded; --best takes the best so far")
-    motion = job.best_motion
+        why = f" ({job.error})" if job.error else ""
+        raise JobError(
+            f"job {job.id} is {job.state}, not succeeded{why}; --best takes the best so far"
+        )
+    motion = job.best_motion  # read back through the native format: valid for its robot
     if motion is None:
         raise JobError(f"job {job.id} has no motion yet (state {job.state})")
-    save_motion(motion, args.output)
+    text = json.dumps(motion_to_dict(motion), indent=2, ensure_ascii=False, allow_nan=False)
+    write_atomic(args.output, text + "\n", JobError)  # a killed earlier write's temp is removed
     print(f"job {job.id}: wrote {args.output}")
+    return 0
+
+
+def cmd_init(args: argparse.Namespace) -> int:
+    """Create the job store, keep a usable one, or move an unusable one aside and start anew."""
+    from engine.jobs.schema import init_store
+    from engine.paths import job_store_path
+
+    print(init_store(job_store_path(args.data_dir)))
     return 0
 
 

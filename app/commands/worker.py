@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import logging
 import signal
+import sys
 import threading
 
 log = logging.getLogger(__name__)
@@ -78,5 +79,10 @@ def cmd_worker(args: argparse.Namespace) -> int:
         signal.signal(signal.SIGTERM, on_signal)
         signal.signal(signal.SIGINT, on_signal)
     n = worker.run()
+    if worker.failures:
+        for why in worker.failures:
+            log.error("worker %s failed: %s", worker.name, why)
+        print(f"gaitstudio worker: failed: {'; '.join(worker.failures)}", file=sys.stderr)
+        return 1
     log.info("worker %s: exiting after %d job(s)", worker.name, n)
     return 0

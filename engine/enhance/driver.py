@@ -14,6 +14,7 @@ from engine.enhance.refine import subdivide
 from engine.enhance.result import EnhanceResult, IterLog
 from engine.enhance.settings import EnhanceSettings
 from engine.enhance.space import build_space
+from engine.enhance.state import OptimiserState
 from engine.errors import EnhanceError, StudioError
 from engine.motion import Motion
 
@@ -29,6 +30,7 @@ def enhance(
     should_stop: Callable[[], bool] | None = None,
     backend: Backend | None = None,
     start: Motion | None = None,
+    resume: OptimiserState | None = None,
 ) -> EnhanceResult:
     """Enhance ``motion`` on ``robot``'s dynamic model; returns the best motion and the trace.
 
@@ -39,8 +41,13 @@ def enhance(
     begins, e.g. a resumed job's best motion so far; χ is always measured against Γ_Kin of the
     authored ``motion``, so a resumed history keeps its meaning. With ``settings.subdivide`` p > 1
     the search runs on the refined motion (p·K phases; a start with K phases is refined too).
+    ``resume`` (the ``state`` of an IterLog of an earlier run of the same motion and settings)
+    continues that run exactly: same iterates, same χ, iterations numbered on from the state's;
+    the result's trace holds only the iterations run now.
     """
     settings.validate()
+    if resume is not None and start is not None:
+        raise EnhanceError("enhance: give either start or resume, not both")
     if tuple(motion.joints) != tuple(robot.joints.names):
         raise EnhanceError(
             f"motion joints {list(motion.joints)} differ from robot {robot.name}'s joints"
@@ -61,9 +68,20 @@ def enhance(
     weights = make_weights(robot, settings)
     transform = make_transform(robot, settings)
     evaluator = SimulationEvaluator(robot, space, backend, reference, weights, sim, True, transform)
-    out = optimise(evaluator, space, settings, iter_callback=iter_callback, should_stop=should_stop)
-    best = evaluator.motion(out.best.z) if out.trace else start
+    out = optimise(
+        evaluator,
+        space,
+        settings,
+        iter_callback=iter_callback,
+        should_stop=should_stop,
+        resume=resume,
+    )
+    best = evaluator.motion(out.best.z) if out.trace or resume is not None else start
     wall = out.trace[-1].wall_time if out.trace else 0.0
+    if out.trace:
+        iterations = out.trace[-1].iteration
+    else:
+        iterations = resume.iteration if resume is not None else 0
     log.info("enhance: %s, chi %.6g -> %.6g", out.status.value, out.initial.chi, out.best.chi)
     return EnhanceResult(
         motion=best,
@@ -71,7 +89,7 @@ def enhance(
         message=out.status.message,
         chi_initial=float(out.initial.chi),
         chi_final=float(out.best.chi),
-        iterations=max(len(out.trace) - 1, 0),
+        iterations=iterations,
         simulations=evaluator.simulations,
         wall_time=wall,
         trace=out.trace,

@@ -19,6 +19,7 @@ from engine.enhance.nlcg import Step
 from engine.enhance.result import Status
 from engine.enhance.settings import EnhanceSettings
 from engine.enhance.space import DecisionSpace
+from engine.enhance.state import LMState
 
 ROUNDS = 3
 MU_MIN, MU_MAX = 1e-9, 1e9
@@ -30,6 +31,14 @@ class LevenbergMarquardt:
     def __init__(self, evaluate: Evaluator, space: DecisionSpace, settings: EnhanceSettings):
         self.evaluate, self.space, self.settings = evaluate, space, settings
         self.mu = max(settings.lm_damping, MU_MIN)
+
+    def state(self) -> LMState:
+        """The memory carried to the next iteration (the damping μ)."""
+        return LMState(self.mu)
+
+    def restore(self, state: LMState) -> None:
+        """Continue from a saved :meth:`state`."""
+        self.mu = float(state.mu)
 
     def step(self, point: Point, budget: Budget) -> Step:
         """One LM iteration from ``point``: Jacobian, damped Gauss–Newton steps, best of batch."""

@@ -22,6 +22,7 @@ from engine.enhance.linesearch import line_search
 from engine.enhance.result import Status
 from engine.enhance.settings import EnhanceSettings
 from engine.enhance.space import DecisionSpace
+from engine.enhance.state import CGState
 
 
 @dataclass(frozen=True, eq=False)
@@ -42,6 +43,14 @@ class ConjugateGradient:
         self.g_prev: np.ndarray | None = None
         self.d_prev: np.ndarray | None = None
         self.alpha_prev: float | None = None
+
+    def state(self) -> CGState:
+        """The memory carried to the next iteration (previous gradient, direction, step)."""
+        return CGState(self.g_prev, self.d_prev, self.alpha_prev)
+
+    def restore(self, state: CGState) -> None:
+        """Continue from a saved :meth:`state`."""
+        self.g_prev, self.d_prev, self.alpha_prev = state.g_prev, state.d_prev, state.alpha_prev
 
     def step(self, point: Point, budget: Budget) -> Step:
         """One PR+ iteration from ``point``: gradient, direction, line search."""

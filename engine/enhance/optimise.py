@@ -15,6 +15,8 @@ from engine.enhance.nlcg import ConjugateGradient
 from engine.enhance.result import IterLog, Status
 from engine.enhance.settings import EnhanceSettings
 from engine.enhance.space import DecisionSpace
+from engine.enhance.state import OptimiserState
+from engine.errors import EnhanceError
 
 log = logging.getLogger(__name__)
 
@@ -40,49 +42,96 @@ def optimise(
     iter_callback: Callable[[IterLog], None] | None = None,
     should_stop: Callable[[], bool] | None = None,
     budget: Budget | None = None,
+    resume: OptimiserState | None = None,
 ) -> Outcome:
-    """Minimise χ over the space from z = 0 with settings.method; χ never increases."""
+    """Minimise χ over the space from z = 0 with settings.method; χ never increases.
+
+    Every IterLog carries the optimiser's state after its iteration; ``resume`` (such a state)
+    continues that run exactly where it was: the same iterates and the same χ as if it had
+    never stopped (the initial motion is not simulated again).
+    """
     budget = budget or Budget(settings.time_limit, should_stop)
     method = METHOD_CLASSES[settings.method](evaluate, space, settings)
     motion_of = getattr(evaluate, "motion", space.motion)  # what is simulated (export-aware)
     trace: list[IterLog] = []
 
-    def emit(it: int, p: Point, gn: float, step: float) -> None:
-        entry = IterLog(
-            it, p.chi, gn, step, evaluate.simulations, budget.elapsed(), motion_of(p.z), p.fell
+    def emit(it: int, p: Point, gn: float, step: float, chi0: float, stop: Status | None) -> None:
+        state = OptimiserState(
+            settings.method, it, p.z.copy(), p.chi, p.residuals, chi0, method.state(), stop
         )
+        entry = IterLog(
+            it, p.chi, gn, step, evaluate.simulations, budget.elapsed(), motion_of(p.z), p.fell,
+            state,
+        )  # fmt: skip
         trace.append(entry)
         log.debug("iteration %d: chi %.6g, |grad| %.3g, %d simulations", it, p.chi, gn,
                  entry.simulations)  # fmt: skip
         if iter_callback is not None:
             iter_callback(entry)
 
+    if resume is None:
+        try:
+            initial = run_batch(evaluate, budget, np.zeros((1, space.n)))[0]
+        except Stop as stop:
+            dummy = Point(np.zeros(space.n), float("nan"), False)
+            return Outcome(dummy, dummy, stop.status, ())
+        emit(
+            0,
+            initial,
+            float("nan"),
+            0.0,
+            initial.chi,
+            Status.INITIAL_FALL if initial.fell else None,
+        )
+        if initial.fell:
+            return Outcome(initial, initial, Status.INITIAL_FALL, tuple(trace))
+        best, first, stopped = initial, 1, None
+    else:
+        best = _resumed_point(resume, space, settings)
+        method.restore(resume.method_state)
+        initial = Point(np.zeros(space.n), resume.chi_initial, False)
+        first, stopped = resume.iteration + 1, resume.stop
+        if stopped is not None:  # the run had decided to stop right after its last iteration
+            return Outcome(initial, best, stopped, ())
+    chi0 = float(initial.chi)
+    status, check = Status.MAX_ITER, None
     try:
-        initial = run_batch(evaluate, budget, np.zeros((1, space.n)))[0]
-    except Stop as stop:
-        dummy = Point(np.zeros(space.n), float("nan"), False)
-        return Outcome(dummy, dummy, stop.status, ())
-    emit(0, initial, float("nan"), 0.0)
-    if initial.fell:
-        return Outcome(initial, initial, Status.INITIAL_FALL, tuple(trace))
-    best, status, check = initial, Status.MAX_ITER, None
-    try:
-        if settings.check_derivatives:
+        if settings.check_derivatives and resume is None:
             check = derivative_error(evaluate, space, initial, budget)
-        for it in range(1, settings.max_iter + 1):
+        for it in range(first, settings.max_iter + 1):
             step = method.step(best, budget)
             if step.point is None:
                 status = step.status
                 break
             improvement = (best.chi - step.point.chi) / max(best.chi, 1e-300)
             best = step.point
-            emit(it, best, step.grad_norm, step.step)
-            if improvement < settings.ftol:
-                status = Status.NO_IMPROVEMENT
+            stopped = Status.NO_IMPROVEMENT if improvement < settings.ftol else None
+            emit(it, best, step.grad_norm, step.step, chi0, stopped)
+            if stopped is not None:
+                status = stopped
                 break
     except Stop as stop:
         status = stop.status
     return Outcome(initial, best, status, tuple(trace), check)
+
+
+def _resumed_point(state: OptimiserState, space: DecisionSpace, settings: EnhanceSettings) -> Point:
+    """The iterate a saved state stands at; EnhanceError if the state is not of this run."""
+    if state.method != settings.method:
+        raise EnhanceError(
+            f"resume: the state is of method {state.method!r}, not {settings.method!r}"
+        )
+    if state.z.shape != (space.n,):
+        raise EnhanceError(
+            f"resume: the state has {state.z.size} free components, this problem {space.n}"
+        )
+    if settings.method == "lm" and state.residuals is None:
+        raise EnhanceError("resume: an lm state needs the residuals of its iterate")
+    if state.iteration > settings.max_iter:
+        raise EnhanceError(
+            f"resume: the state is after iteration {state.iteration} > max_iter {settings.max_iter}"
+        )
+    return Point(state.z.copy(), state.chi, False, state.residuals)
 
 
 def derivative_error(evaluate: Evaluator, space: DecisionSpace, point: Point, budget) -> float:

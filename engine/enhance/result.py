@@ -5,8 +5,12 @@ from __future__ import annotations
 import enum
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 from engine.motion import Motion
+
+if TYPE_CHECKING:
+    from engine.enhance.state import OptimiserState
 
 
 class Status(enum.Enum):
@@ -54,8 +58,10 @@ class IterLog:
         step: length of the accepted step in the scaled space (0 at iteration 0).
         simulations: simulations used so far (cumulative).
         wall_time: seconds since the enhancer started [s].
-        motion: the best motion so far.
+        motion: the best motion so far (None where it is not kept: a job's stored history).
         fell: whether that motion falls (only ever true for an initial motion outside D).
+        state: the optimiser's state after this iteration, to resume the run exactly from
+            here (``enhance(..., resume=state)``); None where it is not kept.
     """
 
     iteration: int
@@ -64,8 +70,9 @@ class IterLog:
     step: float
     simulations: int
     wall_time: float
-    motion: Motion
+    motion: Motion | None
     fell: bool = False
+    state: OptimiserState | None = None
 
     def to_dict(self) -> dict:
         """JSON-ready dict without the motion (NaN/inf become None)."""

@@ -1,45 +1,76 @@
-"""How the job store keeps motions: JSON text that round-trips every float exactly."""
+"""How the job store keeps values: motions as native-format documents, the rest as JSON.
+
+One motion encoding for the whole product: a stored motion is the document of
+``engine/formats/native.py`` (``motion_to_dict``, read back with ``motion_from_dict``), so what a
+job keeps is what ``save_motion`` writes (its ``meta`` and any later part of the format included)
+and a job's result file is that same document.
+"""
 
 from __future__ import annotations
 
 import json
 import math
+from typing import Any
 
-import numpy as np
-
-from engine.errors import JobError
+from engine.enhance.state import OptimiserState
+from engine.errors import JobError, StudioError
+from engine.formats.native import motion_from_dict, motion_to_dict
 from engine.motion import Motion
 
 
 def motion_to_json(motion: Motion) -> str:
-    """Motion → JSON text (angles [rad], intervals [s]); floats round-trip bit for bit."""
-    record = {
-        "robot": motion.robot,
-        "name": motion.name,
-        "joints": list(motion.joints),
-        "theta": np.asarray(motion.theta, dtype=float).tolist(),
-        "tau": np.asarray(motion.tau, dtype=float).tolist(),
-        "support": list(motion.support),
-        "order": int(motion.order),
-    }
-    return json.dumps(record, allow_nan=False)
+    """Motion → JSON text of its native-format document (degrees, seconds)."""
+    return json.dumps(motion_to_dict(motion), allow_nan=False, ensure_ascii=False)
 
 
-def motion_from_json(text: str) -> Motion:
-    """JSON text written by :func:`motion_to_json` → Motion."""
+def motion_from_json(text: str, what: str = "stored motion") -> Motion:
+    """JSON text written by :func:`motion_to_json` → Motion; JobError saying why not."""
+    from engine.jobs.runner import cached_robot  # the robot cache (moving to engine.robot)
+
     try:
-        r = json.loads(text)
-        return Motion(
-            robot=r["robot"],
-            joints=tuple(r["joints"]),
-            theta=np.array(r["theta"], dtype=float),
-            tau=np.array(r["tau"], dtype=float),
-            support=tuple(r["support"]),
-            order=int(r["order"]),
-            name=r.get("name", ""),
-        )
-    except (KeyError, TypeError, ValueError) as e:
-        raise JobError(f"job store: stored motion is unreadable: {e}") from e
+        data = json.loads(text)
+        robot = cached_robot(data["robot"]) if isinstance(data, dict) else None
+        return motion_from_dict(data, robot, source=what)
+    except (KeyError, TypeError, ValueError, RecursionError) as e:
+        raise JobError(f"job store: {what} is unreadable: {type(e).__name__}: {e}") from e
+    except StudioError as e:
+        reason = str(e).removeprefix(f"{what}: ")
+        raise JobError(f"job store: {what} is unreadable: {reason}") from e
+
+
+def state_to_json(state: OptimiserState) -> str:
+    """The optimiser's state → JSON text (exact)."""
+    return json.dumps(state.to_dict(), allow_nan=False)
+
+
+def state_from_json(text: str) -> OptimiserState:
+    """JSON text written by :func:`state_to_json` → OptimiserState; JobError if unreadable."""
+    try:
+        return OptimiserState.from_dict(json.loads(text))
+    except (TypeError, ValueError, RecursionError, StudioError) as e:
+        raise JobError(f"job store: the optimiser checkpoint is unreadable: {e}") from e
+
+
+def json_object(text: str | None, what: str) -> dict[str, Any] | None:
+    """A stored JSON object (None stays None); JobError naming ``what`` if it is not one."""
+    if text is None:
+        return None
+    try:
+        value = json.loads(text)
+    except (TypeError, ValueError, RecursionError) as e:
+        raise JobError(f"{what} is not JSON ({type(e).__name__}: {e})") from e
+    if not isinstance(value, dict):
+        raise JobError(f"{what} is not a JSON object (got {type(value).__name__})")
+    return value
+
+
+def event_data(text: Any) -> dict[str, Any]:
+    """An event's data; an unreadable one is reported as such instead of failing the reader."""
+    try:
+        data = json.loads(text)
+    except (TypeError, ValueError, RecursionError) as e:
+        return {"unreadable": f"{type(e).__name__}: {e}"}
+    return data if isinstance(data, dict) else {"unreadable": f"not an object: {data!r:.80}"}
 
 
 def finite_or_none(x: float | None) -> float | None:

@@ -2,13 +2,22 @@
 
 from __future__ import annotations
 
-import json
+import dataclasses
+import math
 import sqlite3
 from dataclasses import dataclass, field
 from enum import StrEnum
 from typing import Any
 
-from engine.jobs.codec import finite_or_none, motion_from_json
+from engine.enhance.result import IterLog
+from engine.enhance.state import OptimiserState
+from engine.errors import JobError
+from engine.jobs.codec import (
+    finite_or_none,
+    json_object,
+    motion_from_json,
+    state_from_json,
+)
 from engine.motion import Motion
 
 
@@ -29,47 +38,80 @@ class JobState(StrEnum):
 
 @dataclass(frozen=True)
 class IterationRecord:
-    """One enhancer iteration of a job: χ, ‖∇χ‖ and step (None at iteration 0), simulations
-    and wall time [s] so far in its attempt."""
+    """One enhancer iteration of a job: the enhancer's own IterLog (numbered in the job's one
+    series, without its motion and state, which the job keeps only for its latest iteration),
+    the attempt that ran it and when it was stored (Unix time [s]).
 
-    iteration: int
+    ``simulations`` and ``wall_time`` [s] count from the start of that attempt.
+    """
+
+    log: IterLog
     attempt: int
-    chi: float
-    grad_norm: float | None
-    step: float | None
-    simulations: int
-    wall_time: float
-    fell: bool
     at: float
+
+    @property
+    def iteration(self) -> int:
+        """0 for the initial motion, then 1, 2, … across attempts."""
+        return self.log.iteration
+
+    @property
+    def chi(self) -> float:
+        """χ of the best motion so far (+inf for an initial fall)."""
+        return self.log.chi
+
+    @property
+    def grad_norm(self) -> float | None:
+        """‖∇χ‖ in the scaled space (None at iteration 0)."""
+        return finite_or_none(self.log.grad_norm)
+
+    @property
+    def step(self) -> float | None:
+        """Length of the accepted step in the scaled space (None if not finite)."""
+        return finite_or_none(self.log.step)
+
+    @property
+    def simulations(self) -> int:
+        """Simulations used so far in this attempt."""
+        return self.log.simulations
+
+    @property
+    def wall_time(self) -> float:
+        """Seconds since this attempt's enhancer started [s]."""
+        return self.log.wall_time
+
+    @property
+    def fell(self) -> bool:
+        """Whether that motion falls (only an initial motion outside D)."""
+        return self.log.fell
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dict (times [s], ``at`` is Unix time [s]; χ None if not finite: a fall)."""
-        return {
-            "iteration": self.iteration,
-            "attempt": self.attempt,
-            "chi": finite_or_none(self.chi),
-            "grad_norm": self.grad_norm,
-            "step": self.step,
-            "simulations": self.simulations,
-            "wall_time": self.wall_time,
-            "fell": self.fell,
-            "at": self.at,
-        }
+        return {**self.log.to_dict(), "attempt": self.attempt, "at": self.at}
+
+    def row(self) -> tuple[Any, ...]:
+        """The ``iterations`` columns after job_id, in :data:`ITERATION_COLUMNS` order."""
+        d = {**self.to_dict(), "chi": float(self.chi)}  # SQLite REAL keeps +inf (a fall)
+        return tuple(d[k] for k in ITERATION_COLUMNS)
 
     @classmethod
     def from_row(cls, row: sqlite3.Row) -> IterationRecord:
         """From an ``iterations`` row."""
-        return cls(
-            iteration=row["iteration"],
-            attempt=row["attempt"],
-            chi=row["chi"],
-            grad_norm=row["grad_norm"],
-            step=row["step"],
-            simulations=row["simulations"],
-            wall_time=row["wall_time"],
+        log = IterLog(
+            iteration=int(row["iteration"]),
+            chi=math.inf if row["chi"] is None else float(row["chi"]),
+            grad_norm=math.nan if row["grad_norm"] is None else float(row["grad_norm"]),
+            step=math.nan if row["step"] is None else float(row["step"]),
+            simulations=int(row["simulations"]),
+            wall_time=float(row["wall_time"]),
+            motion=None,
             fell=bool(row["fell"]),
-            at=row["at"],
         )
+        return cls(log, int(row["attempt"]), float(row["at"]))
+
+
+ITERATION_COLUMNS = (
+    "iteration", "attempt", "chi", "grad_norm", "step", "simulations", "wall_time", "fell", "at",
+)  # fmt: skip
 
 
 @dataclass(frozen=True, eq=False)
@@ -77,6 +119,8 @@ class Job:
     """A job as stored: input, settings (EnhanceSettings.to_dict()), state and outcome.
 
     Times are Unix times [s]; ``result`` is the final summary (status, χ, counts) or None.
+    ``defect`` says why the row cannot be read (then ``state`` is shown as failed with the
+    reason in ``error``, and a worker marks it so instead of running it); None for a sound row.
     """
 
     id: int
@@ -98,41 +142,76 @@ class Job:
     best_chi: float | None
     result: dict[str, Any] | None
     error: str | None
+    checkpoint_json: str | None = field(default=None, repr=False)
+    defect: str | None = None
 
     @property
     def motion(self) -> Motion:
-        """The input motion."""
-        return motion_from_json(self.motion_json)
+        """The input motion (JobError if the stored one is unreadable)."""
+        return motion_from_json(self.motion_json, f"job {self.id}'s motion")
 
     @property
     def best_motion(self) -> Motion | None:
         """The best motion found so far (the result once succeeded), or None before any."""
-        return motion_from_json(self.best_motion_json) if self.best_motion_json else None
+        if not self.best_motion_json:
+            return None
+        return motion_from_json(self.best_motion_json, f"job {self.id}'s best motion")
+
+    @property
+    def checkpoint(self) -> OptimiserState | None:
+        """The optimiser's state after the latest stored iteration (None before any)."""
+        return state_from_json(self.checkpoint_json) if self.checkpoint_json else None
 
     @classmethod
     def from_row(cls, row: sqlite3.Row) -> Job:
-        """From a ``jobs`` row."""
-        return cls(
-            id=row["id"],
-            name=row["name"],
-            robot=row["robot"],
-            state=JobState(row["state"]),
-            priority=row["priority"],
-            motion_json=row["motion"],
-            settings=json.loads(row["settings"]),
-            attempts=row["attempts"],
-            max_attempts=row["max_attempts"],
+        """From a ``jobs`` row; a row that cannot be read gives a failed Job with ``defect``."""
+        problems: list[str] = []
+
+        def read(what: str, convert: Any, column: str, default: Any) -> Any:
+            try:
+                return convert(row[column])
+            except (JobError, TypeError, ValueError) as e:
+                problems.append(f"{what}: {e}")
+                return default
+
+        def obj(column: str) -> Any:
+            return lambda text: json_object(text, f"{column} column")
+
+        keys = row.keys()
+        job_id = int(row["id"])
+        state = read("state", JobState, "state", JobState.FAILED)
+        settings = read("settings", obj("settings"), "settings", None) or {}
+        if row["settings"] is None:
+            problems.append("settings: missing")
+        job = cls(
+            id=job_id,
+            name=read("name", _text, "name", ""),
+            robot=read("robot", _text, "robot", ""),
+            state=state,
+            priority=read("priority", int, "priority", 0),
+            motion_json=row["motion"] if isinstance(row["motion"], str) else "",
+            settings=settings,
+            attempts=read("attempts", int, "attempts", 0),
+            max_attempts=read("max_attempts", int, "max_attempts", 1),
             worker=row["worker"],
-            heartbeat_at=row["heartbeat_at"],
+            heartbeat_at=read("heartbeat_at", _opt_float, "heartbeat_at", None),
             cancel_requested=bool(row["cancel_requested"]),
-            created_at=row["created_at"],
-            started_at=row["started_at"],
-            finished_at=row["finished_at"],
-            best_motion_json=row["best_motion"],
-            best_chi=row["best_chi"],
-            result=json.loads(row["result"]) if row["result"] else None,
-            error=row["error"],
+            created_at=read("created_at", float, "created_at", 0.0),
+            started_at=read("started_at", _opt_float, "started_at", None),
+            finished_at=read("finished_at", _opt_float, "finished_at", None),
+            best_motion_json=row["best_motion"] if isinstance(row["best_motion"], str) else None,
+            best_chi=read("best_chi", _opt_float, "best_chi", None),
+            result=read("result", obj("result"), "result", None),
+            error=row["error"] if isinstance(row["error"], str) else None,
+            checkpoint_json=row["checkpoint"] if "checkpoint" in keys else None,
         )
+        if not isinstance(row["motion"], str):
+            problems.append("motion: missing or not text")
+        if not problems:
+            return job
+        defect = f"unreadable job row {job_id}: " + "; ".join(problems)
+        error = defect if not job.error else f"{defect} (before: {job.error})"
+        return dataclasses.replace(job, state=JobState.FAILED, error=error, defect=defect)
 
     def summary(self) -> dict[str, Any]:
         """JSON-ready dict without motions (for listings)."""
@@ -184,3 +263,13 @@ class Claim:
     job_id: int
     worker: str
     attempt: int
+
+
+def _text(v: Any) -> str:
+    if not isinstance(v, str):
+        raise TypeError(f"expected text, got {type(v).__name__}")
+    return v
+
+
+def _opt_float(v: Any) -> float | None:
+    return None if v is None else float(v)

@@ -13,6 +13,7 @@ import logging
 import os
 import sqlite3
 import threading
+import time
 from collections import Counter
 from collections.abc import Sequence
 from pathlib import Path
@@ -73,6 +74,10 @@ MIGRATIONS: tuple[str, ...] = (
     );
     CREATE INDEX events_by_job ON events (job_id, id);
     """,
+    # 2: the optimiser's state after the latest iteration (engine.enhance.state), for resume
+    """
+    ALTER TABLE jobs ADD COLUMN checkpoint TEXT
+    """,
 )
 TABLES = frozenset({"jobs", "iterations", "events"})
 
@@ -85,11 +90,15 @@ _OPEN_LOCK = threading.Lock()
 
 
 def open_store_db(path: Path, migrations: Sequence[str] = MIGRATIONS) -> sqlite3.Connection:
-    """Open (creating if absent) the job store at ``path``, migrated to ``len(migrations)``;
-    pair with :func:`close_store_db`."""
+    """Open the job store at ``path`` (created if there is no file), migrated to
+    ``len(migrations)``; pair with :func:`close_store_db`. An empty or foreign file is refused
+    (see :func:`init_store` to replace one)."""
     with _OPEN_LOCK:
         key = os.path.realpath(path)
-        conn = _open(path, migrations, checked=_OPEN[key] > 0)
+        checked = _OPEN[key] > 0
+        if not checked and not path.exists():
+            _create(path, migrations)
+        conn = _open(path, migrations, checked=checked)
         _OPEN[key] += 1
     return conn
 
@@ -104,9 +113,71 @@ def close_store_db(conn: sqlite3.Connection, path: Path) -> None:
             del _OPEN[key]
 
 
+def init_store(path: Path, migrations: Sequence[str] = MIGRATIONS) -> str:
+    """Make ``path`` a usable job store: create it if absent, keep it if it is one, else move
+    the unusable file aside (``NAME.unusable-TIME``, never deleted) and create a fresh one.
+
+    Returns a sentence saying which of these happened.
+    """
+    path = Path(path)
+    if not path.parent.is_dir():
+        raise JobError(f"{path}: directory {path.parent} does not exist")
+    with _OPEN_LOCK:
+        if _OPEN[os.path.realpath(path)] > 0:
+            return f"{path}: already a job store (open in this process); nothing changed"
+        if not path.exists():
+            _create(path, migrations)
+            return f"{path}: created a new, empty job store"
+        try:
+            close_conn = _open(path, migrations, checked=False)
+        except JobError as e:
+            reason = str(e)
+        else:
+            close_conn.close()
+            return f"{path}: already a usable job store; nothing changed"
+        aside = path.with_name(f"{path.name}.unusable-{time.strftime('%Y%m%dT%H%M%S')}")
+        for suffix in ("", "-wal", "-shm"):
+            src = Path(str(path) + suffix)
+            if src.exists():
+                os.replace(src, Path(str(aside) + suffix))
+        _create(path, migrations)
+        log.warning("job store %s replaced; the old file is %s (%s)", path, aside, reason)
+        return (
+            f"{path}: was not a usable job store ({reason}); moved it to {aside}, created a new one"
+        )
+
+
+def _create(path: Path, migrations: Sequence[str]) -> None:
+    """Create a migrated, WAL-mode store at ``path`` whole: built under a temporary name and
+    linked into place, so no process ever sees a half-made (empty) store file. If another
+    process created ``path`` meanwhile, its file is kept."""
+    if not path.parent.is_dir():
+        raise JobError(
+            f"{path}: cannot create the job store: directory {path.parent} does not exist"
+        )
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.{threading.get_ident()}.new")
+    try:
+        for suffix in ("", "-wal", "-shm"):  # a leftover of a killed process with our pid
+            Path(str(tmp) + suffix).unlink(missing_ok=True)
+        conn = sqlite3.connect(tmp, isolation_level=None)
+        try:
+            conn.execute("PRAGMA journal_mode = WAL")
+            migrate(conn, migrations)
+        finally:
+            conn.close()
+        try:
+            os.link(tmp, path)
+        except FileExistsError:
+            pass  # someone else's store won the race; use theirs
+    except (OSError, sqlite3.Error) as e:
+        raise JobError(f"{path}: cannot create the job store: {e}") from e
+    finally:
+        for suffix in ("", "-wal", "-shm"):
+            Path(str(tmp) + suffix).unlink(missing_ok=True)
+
+
 def _open(path: Path, migrations: Sequence[str], checked: bool) -> sqlite3.Connection:
-    fresh = not path.exists() or path.stat().st_size == 0
-    if not fresh and not checked:
+    if not checked:
         _check_header(path, len(migrations))
     try:
         conn = sqlite3.connect(
@@ -115,7 +186,7 @@ def _open(path: Path, migrations: Sequence[str], checked: bool) -> sqlite3.Conne
     except sqlite3.Error as e:
         raise JobError(f"{path}: cannot open the job store: {e}") from e
     try:
-        if not fresh and not checked:
+        if not checked:
             _check_contents(conn, path, len(migrations))
         conn.execute(f"PRAGMA busy_timeout = {BUSY_TIMEOUT_MS}")
         conn.execute("PRAGMA journal_mode = WAL")
@@ -166,10 +237,17 @@ def _check_header(path: Path, latest: int) -> None:
             header = f.read(100)
     except OSError as e:
         raise JobError(f"{path}: cannot read the job store: {e.strerror}") from e
+    if not header:
+        raise JobError(
+            f"{path}: the job store file is empty (0 bytes); refusing to use it, the jobs it "
+            "held may be elsewhere (a backup); `gaitstudio jobs init` moves it aside and starts "
+            "a new store"
+        )
     if len(header) < 100 or not header.startswith(SQLITE_MAGIC):
         raise JobError(
             f"{path}: not an SQLite database (corrupted or another kind of file); "
-            "refusing to use it as the job store; the file was left untouched"
+            "refusing to use it as the job store; the file was left untouched "
+            "(`gaitstudio jobs init` moves it aside and starts a new store)"
         )
     user_version = int.from_bytes(header[60:64], "big")
     application_id = int.from_bytes(header[68:72], "big")

@@ -21,9 +21,11 @@ from pathlib import Path
 from typing import Any
 
 from engine.errors import JobError
-from engine.jobs.codec import motion_to_json
-from engine.jobs.model import Claim, IterationRecord, Job, JobEvent, JobState
+from engine.jobs.codec import event_data, motion_to_json
+from engine.jobs.faults import fault_point, write_number
+from engine.jobs.model import ITERATION_COLUMNS, Claim, IterationRecord, Job, JobEvent, JobState
 from engine.jobs.schema import MIGRATIONS, close_store_db, open_store_db
+from engine.jobs.submission import validated_settings
 from engine.motion import Motion
 from engine.paths import job_store_path
 
@@ -60,8 +62,9 @@ class JobStore:
         self.close()
 
     @contextmanager
-    def _tx(self) -> Iterator[sqlite3.Connection]:
-        """One write transaction (taken immediately, so concurrent writers queue, not deadlock)."""
+    def _tx(self, counted: bool = True) -> Iterator[sqlite3.Connection]:
+        """One write transaction (taken immediately, so concurrent writers queue, not deadlock);
+        ``counted``: a sequenced job write, a fault injection point in tests."""
         with self._lock:
             self._conn.execute("BEGIN IMMEDIATE")
             try:
@@ -69,7 +72,10 @@ class JobStore:
             except BaseException:
                 self._conn.execute("ROLLBACK")
                 raise
+            n = write_number(counted)
+            fault_point(n, "before")
             self._conn.execute("COMMIT")
+            fault_point(n, "after")
 
     def _read(self, sql: str, params: Sequence[Any] = ()) -> list[sqlite3.Row]:
         with self._lock:
@@ -93,9 +99,11 @@ class JobStore:
         priority: int = 0,
         max_attempts: int = DEFAULT_MAX_ATTEMPTS,
     ) -> Job:
-        """Queue an enhancement of ``motion`` with ``settings`` (EnhanceSettings.to_dict())."""
+        """Queue an enhancement of ``motion`` with ``settings`` (EnhanceSettings.to_dict(), or
+        some of its keys: defaults fill the rest); EnhanceError names an impossible setting."""
         if max_attempts < 1:
             raise JobError(f"max_attempts must be at least 1, got {max_attempts}")
+        settings = validated_settings(settings)
         with self._tx() as c:
             cur = c.execute(
                 "INSERT INTO jobs (name, robot, state, priority, motion, settings, max_attempts,"
@@ -172,7 +180,7 @@ class JobStore:
             sql = "SELECT * FROM events WHERE job_id = ? AND id > ? ORDER BY id LIMIT ?"
             params = (int(job_id), int(cursor), int(limit))
         return [
-            JobEvent(r["id"], r["job_id"], r["kind"], r["at"], json.loads(r["data"]))
+            JobEvent(r["id"], r["job_id"], r["kind"], r["at"], event_data(r["data"]))
             for r in self._read(sql, params)
         ]
 
@@ -195,27 +203,48 @@ class JobStore:
     # ---- worker side ------------------------------------------------------------------------
 
     def claim(self, worker: str) -> tuple[Job, Claim] | None:
-        """Atomically take the next queued job (highest priority, then oldest) for ``worker``."""
-        if not self._read("SELECT 1 FROM jobs WHERE state = 'queued' LIMIT 1"):
-            return None  # idle pollers only read: no write lock taken while the queue is empty
-        with self._tx() as c:
-            rows = c.execute(
-                "SELECT id FROM jobs WHERE state = 'queued' ORDER BY priority DESC, id LIMIT 1"
-            ).fetchall()  # fetchall: a half-read statement would pin an old read snapshot
-            if not rows:
-                return None
-            row = rows[0]
-            now = time.time()
-            c.execute(
-                "UPDATE jobs SET state = 'running', worker = ?, attempts = attempts + 1,"
-                " heartbeat_at = ?, started_at = COALESCE(started_at, ?) WHERE id = ?",
-                (worker, now, now, row["id"]),
-            )
-            job = Job.from_row(
-                c.execute("SELECT * FROM jobs WHERE id = ?", (row["id"],)).fetchall()[0]
-            )
-            self._event(c, job.id, "started", worker=worker, attempt=job.attempts)
-        return job, Claim(job.id, worker, job.attempts)
+        """Atomically take the next queued job (highest priority, then oldest) for ``worker``.
+
+        A queued row that cannot be read is marked failed with the reason on the way (it would
+        fail every worker that took it) and the next one is taken.
+        """
+        while True:
+            if not self._read("SELECT 1 FROM jobs WHERE state = 'queued' LIMIT 1"):
+                return None  # idle pollers only read: no write lock taken while queue is empty
+            with self._tx() as c:
+                rows = c.execute(
+                    "SELECT id FROM jobs WHERE state = 'queued' ORDER BY priority DESC, id LIMIT 1"
+                ).fetchall()  # fetchall: a half-read statement would pin an old read snapshot
+                if not rows:
+                    return None
+                job_id = rows[0]["id"]
+                bad = Job.from_row(
+                    c.execute("SELECT * FROM jobs WHERE id = ?", (job_id,)).fetchall()[0]
+                )
+                if bad.defect is not None:
+                    self._fail_unreadable(c, job_id, bad.defect, worker)
+                    continue
+                now = time.time()
+                c.execute(
+                    "UPDATE jobs SET state = 'running', worker = ?, attempts = attempts + 1,"
+                    " heartbeat_at = ?, started_at = COALESCE(started_at, ?) WHERE id = ?",
+                    (worker, now, now, job_id),
+                )
+                job = Job.from_row(
+                    c.execute("SELECT * FROM jobs WHERE id = ?", (job_id,)).fetchall()[0]
+                )
+                self._event(c, job.id, "started", worker=worker, attempt=job.attempts)
+            return job, Claim(job.id, worker, job.attempts)
+
+    def _fail_unreadable(self, c: sqlite3.Connection, job_id: int, defect: str, by: str) -> None:
+        """Mark an unreadable row failed with the reason (no other column is touched)."""
+        c.execute(
+            "UPDATE jobs SET state = 'failed', finished_at = ?, worker = NULL,"
+            " heartbeat_at = NULL, error = ? WHERE id = ?",
+            (time.time(), defect, job_id),
+        )
+        self._event(c, job_id, "failed", error=defect, worker=by)
+        log.warning("job %d failed: %s", job_id, defect)
 
     @staticmethod
     def _key(claim: Claim) -> tuple[int, str, int]:
@@ -225,7 +254,7 @@ class JobStore:
 
     def heartbeat(self, claim: Claim) -> bool:
         """Mark the claimed job alive now; False if the claim was lost (job re-queued, etc.)."""
-        with self._tx() as c:
+        with self._tx(counted=False) as c:
             cur = c.execute(
                 "UPDATE jobs SET heartbeat_at = ?" + self._FENCE,
                 (time.time(), claim.job_id, claim.worker, claim.attempt),
@@ -245,23 +274,29 @@ class JobStore:
         return bool(rows and rows[0][0])
 
     def record_iteration(
-        self, claim: Claim, rec: IterationRecord, best_motion_json: str, best_chi: float
+        self,
+        claim: Claim,
+        rec: IterationRecord,
+        best_motion_json: str,
+        best_chi: float,
+        checkpoint_json: str | None = None,
     ) -> bool:
-        """Append one iteration and the best motion so far; False if the claim was lost."""
+        """Append one iteration, the best motion so far and the optimiser's state after it (the
+        job's resume point), all in one transaction; False if the claim was lost."""
         with self._tx() as c:
             cur = c.execute(
-                "UPDATE jobs SET heartbeat_at = ?, best_motion = ?, best_chi = ?" + self._FENCE,
-                (time.time(), best_motion_json, best_chi, *self._key(claim)),
+                "UPDATE jobs SET heartbeat_at = ?, best_motion = ?, best_chi = ?, checkpoint = ?"
+                + self._FENCE,
+                (time.time(), best_motion_json, best_chi, checkpoint_json, *self._key(claim)),
             )
             if cur.rowcount != 1:
                 return False
-            d = rec.to_dict()
             c.execute(
-                "INSERT INTO iterations (job_id, iteration, attempt, chi, grad_norm, step,"
-                " simulations, wall_time, fell, at) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
-                (claim.job_id, *(getattr(rec, k) for k in IterationRecord.__dataclass_fields__)),
+                f"INSERT INTO iterations (job_id, {', '.join(ITERATION_COLUMNS)})"
+                f" VALUES (?{', ?' * len(ITERATION_COLUMNS)})",
+                (claim.job_id, *rec.row()),
             )
-            self._event(c, claim.job_id, "iteration", **d)
+            self._event(c, claim.job_id, "iteration", **rec.to_dict())
         return True
 
     def finish(
@@ -316,7 +351,7 @@ class JobStore:
             "SELECT 1 FROM jobs WHERE state = 'running' AND heartbeat_at < ? LIMIT 1", (cutoff,)
         ):
             return touched
-        with self._tx() as c:
+        with self._tx(counted=False) as c:
             rows = c.execute(
                 "SELECT * FROM jobs WHERE state = 'running' AND heartbeat_at < ?", (cutoff,)
             ).fetchall()

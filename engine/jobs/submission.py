@@ -50,6 +50,17 @@ def checked_settings(values: dict[str, Any], motion: Motion, robot: Any) -> dict
     return settings.to_dict()
 
 
+def validated_settings(values: dict[str, Any]) -> dict[str, Any]:
+    """The full settings dict (defaults + ``values``), validated; EnhanceError if impossible."""
+    from engine.enhance import EnhanceSettings
+
+    base = EnhanceSettings().to_dict()
+    try:
+        return EnhanceSettings.from_dict({**base, **values}).validate().to_dict()
+    except TypeError as e:
+        raise EnhanceError(f"enhancer settings: {e}") from e
+
+
 def prepare(motion: Motion, settings: dict[str, Any]) -> tuple[Motion, dict[str, Any]]:
     """(motion, full settings dict) ready to queue; raises the reason it cannot be queued."""
     from engine.jobs.runner import cached_robot

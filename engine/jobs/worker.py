@@ -88,6 +88,7 @@ class Worker:
         self._stop = threading.Event()
         self._count_lock = threading.Lock()
         self.jobs_started = 0
+        self.failures: list[str] = []  # why slots stopped on an error of their own (not a job's)
         JobStore(self.store_path).close()  # refuse a bad store file before any thread starts
 
     def stop(self) -> None:
@@ -95,7 +96,11 @@ class Worker:
         self._stop.set()
 
     def run(self) -> int:
-        """Run the slots until stopped; returns the number of jobs this worker started."""
+        """Run the slots until stopped; returns the number of jobs this worker started.
+
+        A bad job fails alone (its reason stored) and the slot goes on; a slot that fails itself
+        (the store became unusable, …) stops the worker: ``failures`` says why.
+        """
         n = self.settings.concurrency
         log.info("worker %s: %d slot(s) on %s", self.name, n, self.store_path)
         threads = [
@@ -118,6 +123,15 @@ class Worker:
             return True
 
     def _slot(self, index: int) -> None:
+        try:
+            self._slot_loop(index)
+        except Exception as e:  # the slot itself failed: stop the worker, say why, exit non-zero
+            log.exception("worker %s slot %d failed", self.name, index)
+            with self._count_lock:
+                self.failures.append(f"slot {index}: {type(e).__name__}: {e}")
+            self._stop.set()
+
+    def _slot_loop(self, index: int) -> None:
         s = self.settings
         slot_name = f"{self.name}/{index}"
         with JobStore(self.store_path) as store:

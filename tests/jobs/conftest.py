@@ -39,12 +39,14 @@ def store(tmp_path):
 
 
 def same_motion(a: Motion, b: Motion) -> bool:
-    """Bit-for-bit equal motions (angles, intervals, supports, joints, robot, order)."""
+    """Equal motions as the native format keeps them: angles to 1e-10° (≈ 2e-12 rad), the
+    rest (intervals, supports, joints, robot, order, meta) exactly."""
     return (
         a.robot == b.robot
         and a.joints == b.joints
         and a.support == b.support
         and a.order == b.order
-        and np.array_equal(a.theta, b.theta)
+        and a.meta == b.meta
+        and np.allclose(a.theta, b.theta, rtol=0.0, atol=1e-11)
         and np.array_equal(a.tau, b.tau)
     )

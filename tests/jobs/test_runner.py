@@ -2,8 +2,14 @@
 
 from __future__ import annotations
 
-import numpy as np
+import json
+import sqlite3
 
+import numpy as np
+import pytest
+
+from engine.enhance import EnhanceSettings
+from engine.errors import EnhanceError
 from engine.jobs import JobState, JobStore, Worker, WorkerSettings
 from engine.motion import Motion
 from tests.jobs.procs import TINY
@@ -29,9 +35,21 @@ def test_a_motion_that_falls_from_the_start_fails_with_the_reason(tmp_path, robo
         assert store.history(job_id)[0].fell
 
 
+def test_impossible_settings_are_refused_at_submit(store, home_motion):
+    bad_settings = [{"method": "simplex"}, {"max_iter": -1}, {"sample_dt": 0.0}, {"tau_max": 0.01}]
+    for bad in bad_settings:
+        (field,) = bad
+        with pytest.raises(EnhanceError, match=field):
+            store.submit(home_motion, bad)
+    assert store.list() == []
+
+
 def test_a_job_the_enhancer_refuses_fails_once_without_retries(tmp_path, robot, home_motion):
-    with JobStore.open(tmp_path) as store:  # bypasses `jobs submit`'s checks on purpose
-        job_id = store.submit(home_motion, {"method": "simplex"}, max_attempts=3).id
+    with JobStore.open(tmp_path) as store:
+        job_id = store.submit(home_motion, {}, max_attempts=3).id
+    with sqlite3.connect(tmp_path / "jobs.sqlite3") as db:  # settings broken after the submit
+        settings = {**EnhanceSettings().to_dict(), "method": "simplex"}
+        db.execute("UPDATE jobs SET settings = ? WHERE id = ?", (json.dumps(settings), job_id))
     _drain(tmp_path)
     with JobStore.open(tmp_path) as store:
         job = store.get(job_id)

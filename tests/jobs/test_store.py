@@ -7,6 +7,7 @@ import time
 
 import pytest
 
+from engine.enhance import EnhanceSettings, IterLog
 from engine.errors import JobError
 from engine.jobs import IterationRecord, JobState, JobStore
 from engine.jobs.codec import motion_to_json
@@ -14,7 +15,8 @@ from tests.jobs.conftest import same_motion
 
 
 def _rec(i: int, attempt: int = 1, chi: float = 1.0) -> IterationRecord:
-    return IterationRecord(i, attempt, chi, 0.1, 0.01, 10 * (i + 1), 0.5 * i, False, time.time())
+    log = IterLog(i, chi, 0.1, 0.01, 10 * (i + 1), 0.5 * i, None, False)
+    return IterationRecord(log, attempt, time.time())
 
 
 def test_submitted_job_is_queued_with_its_motion_and_settings(store, home_motion):
@@ -22,7 +24,7 @@ def test_submitted_job_is_queued_with_its_motion_and_settings(store, home_motion
     got = store.get(job.id)
     assert got.state == JobState.QUEUED and got.attempts == 0 and got.priority == 3
     assert same_motion(got.motion, home_motion)
-    assert got.settings == {"method": "lm", "max_iter": 2}
+    assert got.settings == {**EnhanceSettings().to_dict(), "method": "lm", "max_iter": 2}
     assert [e.kind for e in store.events(job_id=job.id)] == ["submitted"]
 
 

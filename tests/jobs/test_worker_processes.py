@@ -87,7 +87,8 @@ def test_sigkilled_worker_job_is_finished_by_the_other(tmp_path, robot):
         assert job.result["chi_initial"] == history[0].chi
         assert job.result["iterations"] == history[-1].iteration == 5
         resumed = [e.data for e in store.events(job_id=job_id) if e.kind == "resumed"]
-        assert len(resumed) == 1 and resumed[0]["chi"] == resumed[0]["stored"]  # same best motion
+        assert len(resumed) == 1  # from the checkpoint of the last stored iteration
+        assert resumed[0]["chi"] == history[resumed[0]["iteration"]].chi
 
 
 def test_cancel_stops_a_running_job_and_keeps_its_best_motion(tmp_path, robot):
