@@ -25,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-from engine.enhance import EnhanceSettings, enhance
+from engine.enhance import EnhanceSettings, IterLog, enhance
 from engine.jobs import EventFeed, IterationRecord, JobState, JobStore, Worker, WorkerSettings
 from engine.jobs.codec import motion_to_json
 from engine.jobs.events import TERMINAL_KINDS
@@ -90,7 +90,8 @@ def _bookkeeping_per_iteration(store_path: Path, motion: Motion, n: int = 200) -
         text = motion_to_json(motion)
         t0 = time.perf_counter()
         for i in range(n):
-            rec = IterationRecord(i, 1, 1.0 / (i + 1), 0.1, 0.01, 27 * i, 0.5 * i, False, 0.0)
+            log_i = IterLog(i, 1.0 / (i + 1), 0.1, 0.01, 27 * i, 0.5 * i, None, False)
+            rec = IterationRecord(log_i, 1, 0.0)
             store.record_iteration(claim, rec, text, rec.chi)
         return (time.perf_counter() - t0) / n
 

@@ -47,9 +47,12 @@ def arm_motion(robot) -> Motion:
     )
 
 
-def start_worker(data_dir: Path, *args: str, log_name: str = "worker") -> subprocess.Popen:
-    """Start `gaitstudio worker` as a real process on the store in ``data_dir``."""
-    env = {**os.environ, **FAST_ENV}
+def start_worker(
+    data_dir: Path, *args: str, log_name: str = "worker", env: dict[str, str] | None = None
+) -> subprocess.Popen:
+    """Start `gaitstudio worker` as a real process on the store in ``data_dir`` (``env``: more
+    environment variables, e.g. a fault injection point)."""
+    env = {**os.environ, **FAST_ENV, **(env or {})}
     log = (data_dir / f"{log_name}-{time.monotonic_ns()}.log").open("wb")
     cmd = [sys.executable, "-m", "app", "--data-dir", str(data_dir), "worker", *args]
     return _spawn(cmd, env, log)

@@ -119,6 +119,7 @@ def test_gradient_on_a_ray_cluster_equals_the_local_one_bit_for_bit(ray_head, ro
 def test_worker_with_the_ray_backend_runs_a_job_like_a_local_one(ray_head, robot, tmp_path):
     from engine.enhance import EnhanceSettings, enhance
     from engine.jobs import JobState, JobStore
+    from engine.jobs.codec import motion_to_json
 
     with JobStore.open(tmp_path) as store:
         job_id = store.submit(arm_motion(robot), TINY).id
@@ -129,4 +130,5 @@ def test_worker_with_the_ray_backend_runs_a_job_like_a_local_one(ray_head, robot
         job = store.get(job_id)
         assert job.state == JobState.SUCCEEDED, (job.error, worker_logs(tmp_path))
         assert job.result["chi_final"] == direct.chi_final
-        assert np.array_equal(job.best_motion.theta, direct.motion.theta)
+        # the job keeps motions as native documents (angles to 1e-10°): the same document
+        assert job.best_motion_json == motion_to_json(direct.motion)
