@@ -12,6 +12,7 @@ import json
 import math
 from typing import Any
 
+from engine.enhance.result import EnhanceResult
 from engine.enhance.state import OptimiserState
 from engine.errors import JobError, StudioError
 from engine.formats.native import motion_from_dict, motion_to_dict
@@ -36,6 +37,14 @@ def motion_from_json(text: str, what: str = "stored motion") -> Motion:
     except StudioError as e:
         reason = str(e).removeprefix(f"{what}: ")
         raise JobError(f"job store: {what} is unreadable: {reason}") from e
+
+
+def result_to_dict(result: EnhanceResult, attempt: int) -> dict[str, Any]:
+    """A job's result: the enhancer's own summary (EnhanceResult.to_dict() without the trace,
+    which the job keeps as its history) and the attempt that ended the job."""
+    summary = result.to_dict()
+    del summary["trace"]
+    return {**summary, "attempt": int(attempt)}
 
 
 def state_to_json(state: OptimiserState) -> str:

@@ -14,7 +14,7 @@ import dataclasses
 import logging
 import threading
 import time
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 from engine.enhance import EnhanceResult, EnhanceSettings, IterLog, Status, enhance
 from engine.errors import JobError, StudioError
@@ -116,7 +116,7 @@ def _run(
     elif legacy:
         left = settings.max_iter - offset
         if left <= 0:  # the previous attempt died between its last iteration and finishing
-            result = _result_from_history(history, Status.MAX_ITER)
+            result = _result_from_history(history, job, Status.MAX_ITER)
             store.finish(claim, JobState.SUCCEEDED, result=result)
             return JobState.SUCCEEDED
         settings = dataclasses.replace(settings, max_iter=left)
@@ -173,43 +173,47 @@ def _conclude(
     if shutdown.is_set() and not cancelled:
         store.release(claim, "worker shutting down")
         return None
-    result = _result(res, [h for h in history if h.attempt < claim.attempt], offset, claim)
+    result = _over_attempts(res, [h for h in history if h.attempt < claim.attempt], offset)
     state = JobState.CANCELLED if cancelled else JobState.SUCCEEDED
     error = None
     if res.status in FAILED_STATUSES and not cancelled:
         state, error = JobState.FAILED, res.message
-    best = motion_to_json(res.motion)
-    store.finish(claim, state, result=result, best_motion_json=best, error=error)
-    log.info("job %d %s: chi %s -> %s", claim.job_id, state, result["chi_initial"], res.chi_final)
+    store.finish(claim, state, result=result, error=error)
+    log.info("job %d %s: chi %s -> %s", claim.job_id, state, result.chi_initial, res.chi_final)
     return state
 
 
-def _result(
-    res: EnhanceResult, prior: list[IterationRecord], offset: int, claim: Claim
-) -> dict[str, Any]:
-    """The job's result: the enhancer's own summary (EnhanceResult.to_dict) over all attempts."""
-    summary = res.to_dict()
-    del summary["trace"]  # the job's history is in the store
-    if prior:
-        summary["chi_initial"] = finite_or_none(prior[0].chi)
-        summary["simulations"] += int(_total(prior, "simulations"))
-        summary["wall_time"] += _total(prior, "wall_time")
-    summary["iterations"] = offset + res.iterations
-    summary["attempt"] = claim.attempt
-    return summary
+def _over_attempts(res: EnhanceResult, prior: list[IterationRecord], offset: int) -> EnhanceResult:
+    """The enhancer's result of this attempt with χ_initial and the counts of the whole job
+    (its trace is the job's stored history, so it is not repeated)."""
+    if not prior:
+        return dataclasses.replace(res, iterations=offset + res.iterations, trace=())
+    return dataclasses.replace(
+        res,
+        chi_initial=prior[0].chi,
+        iterations=offset + res.iterations,
+        simulations=int(_total(prior, "simulations")) + res.simulations,
+        wall_time=_total(prior, "wall_time") + res.wall_time,
+        trace=(),
+    )
 
 
-def _result_from_history(history: list[IterationRecord], status: Status) -> dict[str, Any]:
-    return {
-        "status": status.value,
-        "message": status.message,
-        "chi_initial": finite_or_none(history[0].chi),
-        "chi_final": finite_or_none(min(h.chi for h in history)),
-        "iterations": history[-1].iteration,
-        "simulations": int(_total(history, "simulations")),
-        "wall_time": _total(history, "wall_time"),
-        "attempt": history[-1].attempt,
-    }
+def _result_from_history(history: list[IterationRecord], job: Job, status: Status) -> EnhanceResult:
+    """The result of a legacy job whose budget was spent before its worker died."""
+    best = job.best_motion
+    if best is None:
+        raise JobError(f"job {job.id}: history without a best motion")
+    return EnhanceResult(
+        motion=best,
+        status=status,
+        message=status.message,
+        chi_initial=history[0].chi,
+        chi_final=min(h.chi for h in history),
+        iterations=history[-1].iteration,
+        simulations=int(_total(history, "simulations")),
+        wall_time=_total(history, "wall_time"),
+        trace=(),
+    )
 
 
 def _total(history: list[IterationRecord], field: str) -> float:

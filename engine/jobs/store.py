@@ -20,8 +20,9 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
+from engine.enhance.result import EnhanceResult
 from engine.errors import JobError
-from engine.jobs.codec import event_data, motion_to_json
+from engine.jobs.codec import event_data, motion_to_json, result_to_dict
 from engine.jobs.faults import fault_point, write_number
 from engine.jobs.model import ITERATION_COLUMNS, Claim, IterationRecord, Job, JobEvent, JobState
 from engine.jobs.schema import MIGRATIONS, close_store_db, open_store_db
@@ -304,13 +305,15 @@ class JobStore:
         claim: Claim,
         state: JobState,
         *,
-        result: dict[str, Any] | None = None,
-        best_motion_json: str | None = None,
+        result: EnhanceResult | None = None,
         error: str | None = None,
     ) -> bool:
-        """End the claimed job in a terminal ``state``; False if the claim was lost."""
+        """End the claimed job in a terminal ``state`` with the enhancer's ``result`` (over all
+        attempts; its motion becomes the job's best motion); False if the claim was lost."""
         if not state.terminal:
             raise JobError(f"finish needs a terminal state, got {state}")
+        summary = None if result is None else result_to_dict(result, claim.attempt)
+        best_motion_json = None if result is None else motion_to_json(result.motion)
         with self._tx() as c:
             cur = c.execute(
                 "UPDATE jobs SET state = ?, finished_at = ?, result = ?, error = ?,"
@@ -318,7 +321,7 @@ class JobStore:
                 (
                     str(state),
                     time.time(),
-                    json.dumps(result, allow_nan=False) if result is not None else None,
+                    None if summary is None else json.dumps(summary, allow_nan=False),
                     error,
                     best_motion_json,
                     claim.job_id,
@@ -328,7 +331,7 @@ class JobStore:
             )
             if cur.rowcount != 1:
                 return False
-            self._event(c, claim.job_id, str(state), error=error, result=result)
+            self._event(c, claim.job_id, str(state), error=error, result=summary)
         return True
 
     def release(self, claim: Claim, reason: str) -> bool:

@@ -7,11 +7,15 @@ import time
 
 import pytest
 
-from engine.enhance import EnhanceSettings, IterLog
+from engine.enhance import EnhanceResult, EnhanceSettings, IterLog, Status
 from engine.errors import JobError
 from engine.jobs import IterationRecord, JobState, JobStore
 from engine.jobs.codec import motion_to_json
 from tests.jobs.conftest import same_motion
+
+
+def _result(motion, chi: float) -> EnhanceResult:
+    return EnhanceResult(motion, Status.MAX_ITER, Status.MAX_ITER.message, 3.0, chi, 2, 9, 1.0, ())
 
 
 def _rec(i: int, attempt: int = 1, chi: float = 1.0) -> IterationRecord:
@@ -70,8 +74,11 @@ def test_iterations_and_best_motion_are_recorded_in_order(store, home_motion):
     assert [h.chi for h in store.history(job.id)] == [3.0, 2.0, 1.5]
     got = store.get(job.id)
     assert got.best_chi == 1.5 and same_motion(got.best_motion, home_motion)
-    assert store.finish(claim, JobState.SUCCEEDED, result={"status": "max_iter"})
-    assert store.get(job.id).state == JobState.SUCCEEDED
+    assert store.finish(claim, JobState.SUCCEEDED, result=_result(home_motion, 1.5))
+    done = store.get(job.id)
+    assert done.state == JobState.SUCCEEDED and done.result["status"] == "max_iter"
+    assert done.result["chi_final"] == 1.5 and done.result["attempt"] == 1
+    assert "trace" not in done.result and same_motion(done.best_motion, home_motion)
 
 
 def test_stale_job_is_requeued_and_the_old_claim_is_fenced_off(store, home_motion):
@@ -124,7 +131,7 @@ def test_cancel_running_job_asks_its_worker(store, home_motion):
 def test_cancel_of_finished_job_is_refused(store, home_motion):
     job = store.submit(home_motion, {})
     _, claim = store.claim("w")
-    store.finish(claim, JobState.SUCCEEDED, result={})
+    store.finish(claim, JobState.SUCCEEDED, result=_result(home_motion, 1.0))
     with pytest.raises(JobError, match="already succeeded"):
         store.cancel(job.id)
 
