@@ -1,9 +1,11 @@
 """Runs one claimed job through the enhancer: heartbeats, history, cancellation, resume.
 
-A resumed attempt (the previous worker died) starts from the best motion so far with the
-iteration budget that is left, and numbers its iterations after the last stored one, so the χ
-history stays one continuous series; its own iteration 0 (the χ of that same best motion) is
-already in the history and is not stored twice.
+Every iteration is stored with the optimiser's state after it (``jobs.checkpoint``, one
+transaction with the history row and the best motion). A resumed attempt (the previous worker
+died) continues from that state with ``enhance(..., resume=state)``: the same iterates, the same
+χ, iterations numbered on, so the history is one continuous series and the job ends exactly where
+an uninterrupted run ends. (A job begun by a gaitstudio without checkpoints resumes the old way,
+from its best motion with the iteration budget that is left.)
 """
 
 from __future__ import annotations
@@ -12,19 +14,22 @@ import dataclasses
 import logging
 import threading
 import time
-from enum import Enum
-from typing import Any
+from typing import TYPE_CHECKING
 
-from engine.errors import StudioError
-from engine.jobs.codec import motion_to_json
+from engine.enhance import EnhanceResult, EnhanceSettings, IterLog, Status, enhance
+from engine.errors import JobError, StudioError
+from engine.jobs.codec import motion_to_json, state_to_json
 from engine.jobs.model import Claim, IterationRecord, Job, JobState
 from engine.jobs.store import JobStore
 from engine.jsonsafe import finite_or_none
 
+if TYPE_CHECKING:
+    from engine.enhance.backend import Backend
+
 log = logging.getLogger(__name__)
 
 # Enhancer outcomes that mean the job could not do its work (the others are a finished run).
-FAILED_STATUSES = frozenset({"initial_fall"})
+FAILED_STATUSES = frozenset({Status.INITIAL_FALL})
 
 
 class _Heartbeat:
@@ -58,7 +63,7 @@ def run_claimed(
     *,
     heartbeat_interval: float,
     shutdown: threading.Event | None = None,
-    backend: Any = None,
+    backend: Backend | None = None,
 ) -> JobState | None:
     """Run the claimed ``job`` to an end state; returns it (None if released or lost)."""
     history = store.history(job.id)
@@ -84,39 +89,41 @@ def _run(
     history: list[IterationRecord],
     beat: _Heartbeat,
     shutdown: threading.Event,
-    backend: Any,
+    backend: Backend | None,
 ) -> JobState | None:
-    from engine.enhance import EnhanceSettings, enhance
-
     settings = EnhanceSettings.from_dict(job.settings)
-    resumed = bool(history) and job.best_motion_json is not None
-    done = history[-1].iteration if resumed else 0
-    if resumed:
-        left = settings.max_iter - done
+    motion = job.motion
+    state = job.checkpoint if history else None
+    legacy = bool(history) and state is None and job.best_motion_json is not None
+    offset = history[-1].iteration if legacy else 0  # numbering of a resumed legacy attempt
+    if state is not None:
+        store.note(job.id, "resumed", iteration=state.iteration, chi=finite_or_none(state.chi))
+        log.info("job %d: attempt %d resumes after iteration %d", job.id, claim.attempt,
+                 state.iteration)  # fmt: skip
+    elif legacy:
+        left = settings.max_iter - offset
         if left <= 0:  # the previous attempt died between its last iteration and finishing
-            result = _result_from_history(history, "max_iter", "budget spent before the restart")
+            result = _result_from_history(history, job, Status.MAX_ITER)
             store.finish(claim, JobState.SUCCEEDED, result=result)
             return JobState.SUCCEEDED
         settings = dataclasses.replace(settings, max_iter=left)
-        log.info("job %d: attempt %d resumes after iteration %d", job.id, claim.attempt, done)
 
-    def on_iteration(it: Any) -> None:
-        number = done + int(it.iteration)
-        if resumed and number <= done:  # the χ of the stored best motion, evaluated again
-            store.note(job.id, "resumed", iteration=done, chi=float(it.chi), stored=history[-1].chi)
+    def on_iteration(it: IterLog) -> None:
+        number = offset + it.iteration
+        if legacy and number <= offset:  # the χ of the stored best motion, evaluated again
+            store.note(job.id, "resumed", iteration=offset, chi=float(it.chi))
             return
         rec = IterationRecord(
-            iteration=number,
-            attempt=claim.attempt,
-            chi=float(it.chi),
-            grad_norm=finite_or_none(it.grad_norm),
-            step=finite_or_none(it.step),
-            simulations=int(it.simulations),
-            wall_time=float(it.wall_time),
-            fell=bool(it.fell),
-            at=time.time(),
+            dataclasses.replace(it, iteration=number, motion=None, state=None),
+            claim.attempt,
+            time.time(),
         )
-        if not store.record_iteration(claim, rec, motion_to_json(it.motion), float(it.chi)):
+        if it.motion is None:
+            raise JobError("the enhancer reported an iteration without its motion")
+        checkpoint = state_to_json(it.state) if it.state is not None and not legacy else None
+        if not store.record_iteration(
+            claim, rec, motion_to_json(it.motion), float(it.chi), checkpoint
+        ):
             beat.lost.set()
 
     def should_stop() -> bool:
@@ -125,18 +132,25 @@ def _run(
     from engine.robot import cached_robot  # pinocchio and MuJoCo: only where a job runs
 
     robot = cached_robot(job.robot)
-    hooks = {"iter_callback": on_iteration, "should_stop": should_stop, "backend": backend}
-    # a resumed attempt starts at the best motion, still scored against the motion that was drawn
-    start = job.best_motion if resumed else None
-    res = enhance(robot, job.motion, settings, start=start, **hooks)
-    return _conclude(store, claim, history, res, beat, shutdown)
+    res = enhance(
+        robot,
+        motion,
+        settings,
+        iter_callback=on_iteration,
+        should_stop=should_stop,
+        backend=backend,
+        start=job.best_motion if legacy else None,  # still scored against the drawn motion
+        resume=state,
+    )
+    return _conclude(store, claim, history, res, offset, beat, shutdown)
 
 
 def _conclude(
     store: JobStore,
     claim: Claim,
     history: list[IterationRecord],
-    res: Any,
+    res: EnhanceResult,
+    offset: int,
     beat: _Heartbeat,
     shutdown: threading.Event,
 ) -> JobState | None:
@@ -148,42 +162,47 @@ def _conclude(
     if shutdown.is_set() and not cancelled:
         store.release(claim, "worker shutting down")
         return None
-    prior = [h for h in history if h.attempt < claim.attempt]
-    result = {
-        "status": _status_name(res.status),
-        "message": str(res.message),
-        "chi_initial": prior[0].chi if prior else finite_or_none(res.chi_initial),
-        "chi_final": finite_or_none(res.chi_final),
-        "iterations": (prior[-1].iteration if prior else 0) + int(res.iterations),
-        "simulations": _total(prior, "simulations") + int(res.simulations),
-        "wall_time": _total(prior, "wall_time") + float(res.wall_time),
-        "attempt": claim.attempt,
-    }
+    result = _over_attempts(res, [h for h in history if h.attempt < claim.attempt], offset)
     state = JobState.CANCELLED if cancelled else JobState.SUCCEEDED
     error = None
-    if result["status"] in FAILED_STATUSES and not cancelled:
-        state, error = JobState.FAILED, str(res.message)
-    best = motion_to_json(res.motion)
-    store.finish(claim, state, result=result, best_motion_json=best, error=error)
-    log.info("job %d %s: chi %s -> %s", claim.job_id, state, result["chi_initial"], res.chi_final)
+    if res.status in FAILED_STATUSES and not cancelled:
+        state, error = JobState.FAILED, res.message
+    store.finish(claim, state, result=result, error=error)
+    log.info("job %d %s: chi %s -> %s", claim.job_id, state, result.chi_initial, res.chi_final)
     return state
 
 
-def _status_name(status: Any) -> str:
-    return str(status.value if isinstance(status, Enum) else status)
+def _over_attempts(res: EnhanceResult, prior: list[IterationRecord], offset: int) -> EnhanceResult:
+    """The enhancer's result of this attempt with χ_initial and the counts of the whole job
+    (its trace is the job's stored history, so it is not repeated)."""
+    if not prior:
+        return dataclasses.replace(res, iterations=offset + res.iterations, trace=())
+    return dataclasses.replace(
+        res,
+        chi_initial=prior[0].chi,
+        iterations=offset + res.iterations,
+        simulations=int(_total(prior, "simulations")) + res.simulations,
+        wall_time=_total(prior, "wall_time") + res.wall_time,
+        trace=(),
+    )
 
 
-def _result_from_history(history: list[IterationRecord], status: str, message: str) -> dict:
-    return {
-        "status": status,
-        "message": message,
-        "chi_initial": history[0].chi,
-        "chi_final": min(h.chi for h in history),
-        "iterations": history[-1].iteration,
-        "simulations": _total(history, "simulations"),
-        "wall_time": _total(history, "wall_time"),
-        "attempt": history[-1].attempt,
-    }
+def _result_from_history(history: list[IterationRecord], job: Job, status: Status) -> EnhanceResult:
+    """The result of a legacy job whose budget was spent before its worker died."""
+    best = job.best_motion
+    if best is None:
+        raise JobError(f"job {job.id}: history without a best motion")
+    return EnhanceResult(
+        motion=best,
+        status=status,
+        message=status.message,
+        chi_initial=history[0].chi,
+        chi_final=min(h.chi for h in history),
+        iterations=history[-1].iteration,
+        simulations=int(_total(history, "simulations")),
+        wall_time=_total(history, "wall_time"),
+        trace=(),
+    )
 
 
 def _total(history: list[IterationRecord], field: str) -> float:

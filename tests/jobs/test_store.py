@@ -7,14 +7,20 @@ import time
 
 import pytest
 
+from engine.enhance import EnhanceResult, EnhanceSettings, IterLog, Status
 from engine.errors import JobError
 from engine.jobs import IterationRecord, JobState, JobStore
 from engine.jobs.codec import motion_to_json
 from tests.jobs.conftest import same_motion
 
 
+def _result(motion, chi: float) -> EnhanceResult:
+    return EnhanceResult(motion, Status.MAX_ITER, Status.MAX_ITER.message, 3.0, chi, 2, 9, 1.0, ())
+
+
 def _rec(i: int, attempt: int = 1, chi: float = 1.0) -> IterationRecord:
-    return IterationRecord(i, attempt, chi, 0.1, 0.01, 10 * (i + 1), 0.5 * i, False, time.time())
+    log = IterLog(i, chi, 0.1, 0.01, 10 * (i + 1), 0.5 * i, None, False)
+    return IterationRecord(log, attempt, time.time())
 
 
 def test_submitted_job_is_queued_with_its_motion_and_settings(store, home_motion):
@@ -22,7 +28,7 @@ def test_submitted_job_is_queued_with_its_motion_and_settings(store, home_motion
     got = store.get(job.id)
     assert got.state == JobState.QUEUED and got.attempts == 0 and got.priority == 3
     assert same_motion(got.motion, home_motion)
-    assert got.settings == {"method": "lm", "max_iter": 2}
+    assert got.settings == {**EnhanceSettings().to_dict(), "method": "lm", "max_iter": 2}
     assert [e.kind for e in store.events(job_id=job.id)] == ["submitted"]
 
 
@@ -68,8 +74,11 @@ def test_iterations_and_best_motion_are_recorded_in_order(store, home_motion):
     assert [h.chi for h in store.history(job.id)] == [3.0, 2.0, 1.5]
     got = store.get(job.id)
     assert got.best_chi == 1.5 and same_motion(got.best_motion, home_motion)
-    assert store.finish(claim, JobState.SUCCEEDED, result={"status": "max_iter"})
-    assert store.get(job.id).state == JobState.SUCCEEDED
+    assert store.finish(claim, JobState.SUCCEEDED, result=_result(home_motion, 1.5))
+    done = store.get(job.id)
+    assert done.state == JobState.SUCCEEDED and done.result["status"] == "max_iter"
+    assert done.result["chi_final"] == 1.5 and done.result["attempt"] == 1
+    assert "trace" not in done.result and same_motion(done.best_motion, home_motion)
 
 
 def test_stale_job_is_requeued_and_the_old_claim_is_fenced_off(store, home_motion):
@@ -122,7 +131,7 @@ def test_cancel_running_job_asks_its_worker(store, home_motion):
 def test_cancel_of_finished_job_is_refused(store, home_motion):
     job = store.submit(home_motion, {})
     _, claim = store.claim("w")
-    store.finish(claim, JobState.SUCCEEDED, result={})
+    store.finish(claim, JobState.SUCCEEDED, result=_result(home_motion, 1.0))
     with pytest.raises(JobError, match="already succeeded"):
         store.cancel(job.id)
 
