@@ -146,7 +146,7 @@ def summary_dict(result: EnhanceResult, before: Measurement, after: Measurement,
     ``before``/``after`` are ``simulate --json``'s object plus "errors" (per foot: position_m,
     yaw_deg, dx, dy, dz [m, deg]), both against the drawn (input) motion.
     """
-    from engine.jobs.codec import finite_or_none
+    from engine.jsonsafe import finite_or_none
 
     return {
         "status": result.status.value,

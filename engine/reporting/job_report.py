@@ -19,9 +19,9 @@ import numpy as np
 from engine.enhance import EnhanceSettings
 from engine.errors import JobError
 from engine.fileio import write_atomic
-from engine.jobs.runner import cached_robot
 from engine.measure import Measurement, measure_model, measure_motion
 from engine.reporting.svg import svg_plot
+from engine.robot import cached_robot
 
 if TYPE_CHECKING:
     from os import PathLike
