@@ -16,6 +16,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from engine.budgets import limits_of, motion_budget_problems
 from engine.errors import MotionError
 
 if TYPE_CHECKING:
@@ -129,13 +130,15 @@ def validate_motion(motion: Motion, robot: Robot) -> None:
     """Raise MotionError naming keyframe, joint and value if ``motion`` cannot run on ``robot``.
 
     Checks: robot variant, joint count/names/order, finite angles inside the joint limits
-    (robot.joints.lower/upper [rad], ±1e-9 rad), finite τ > 0 [s], known support segments.
-    Every problem found is listed, in keyframe order.
+    (robot.joints.lower/upper [rad], ±1e-9 rad), finite τ > 0 [s], known support segments, and
+    the robot's physical bounds (engine/budgets.py: τ ≤ tau_max_s, T ≤ duration_max_s, at most
+    keyframes_max keyframes). Every problem found is listed, in keyframe order.
     """
     if motion.robot != robot.name:
         raise MotionError(f"motion is for robot {motion.robot!r}, not {robot.name!r}")
     _check_joints(motion, robot)
     found = _angle_problems(motion, robot) + _phase_problems(motion, robot)
+    found += motion_budget_problems(motion, limits_of(robot))
     problems = [text for _, text in sorted(found, key=lambda p: p[0])]
     if problems:
         more = f" (and {len(problems) - 10} more)" if len(problems) > 10 else ""

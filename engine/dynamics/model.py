@@ -17,6 +17,7 @@ import mujoco
 import numpy as np
 from mujoco.batch import Batch
 
+from engine.budgets import check_simulation_budget
 from engine.dynamics.falls import FloorGeometry
 from engine.dynamics.settings import SimSettings
 from engine.errors import MotionError, SimulationError
@@ -184,6 +185,7 @@ class DynamicModel:
             raise SimulationError(f"duration must be > 0 s, got {duration!r}")
         n = round(self.settings.sample_dt / self.timestep)
         last = round(duration / self.timestep)
+        check_simulation_budget(self.mj_model, 1, last + 1, last // n + 2, keep=False)
         steps = np.arange(0, last + 1, n)
         if steps[-1] != last:
             steps = np.append(steps, last)

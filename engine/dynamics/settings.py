@@ -6,6 +6,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from engine.budgets import CHUNK_MAX, THREADS_MAX
 from engine.errors import SimulationError
 
 
@@ -70,3 +71,8 @@ class SimSettings:
                 raise SimulationError(f"{name} must be an integer >= 1, got {value!r}")
         if not isinstance(self.nthread, int | np.integer) or self.nthread < 0:
             raise SimulationError(f"nthread must be an integer >= 0, got {self.nthread!r}")
+        if self.nthread > THREADS_MAX or self.chunk > CHUNK_MAX:
+            raise SimulationError(
+                f"nthread must be in [0, {THREADS_MAX}] and chunk in [1, {CHUNK_MAX}] "
+                f"(engine/budgets.py), got nthread {self.nthread!r}, chunk {self.chunk!r}"
+            )

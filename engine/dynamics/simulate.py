@@ -18,6 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from engine.budgets import check_simulation_budget
 from engine.dynamics import prefix as prefix_mod
 from engine.dynamics.falls import reason_text
 from engine.dynamics.model import DynamicModel
@@ -132,6 +133,7 @@ def _chunks(
         raise SimulationError("prefix reuse needs the nominal's sample grid")
     M = int(steps[-1]) + 1
     n = model.settings.chunk
+    check_simulation_budget(model.mj_model, min(n, len(motions)), M, len(steps), keep or save)
     for lo in range(0, len(motions), n):
         ms = motions[lo : lo + n]
         ctrl, rows, start, h0, copy = _prepare(model, ms, M, prefix)

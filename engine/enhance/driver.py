@@ -7,6 +7,7 @@ from collections.abc import Callable
 
 import numpy as np
 
+from engine.budgets import check_enhance_budget
 from engine.enhance.backend import Backend
 from engine.enhance.optimise import optimise
 from engine.enhance.problem import SimulationEvaluator
@@ -45,6 +46,7 @@ def enhance(
         raise EnhanceError(
             f"motion joints {list(motion.joints)} differ from robot {robot.name}'s joints"
         )
+    check_enhance_budget(motion, settings, robot)  # before anything is allocated
     work = subdivide(motion, settings.subdivide)
     if start is None:
         start = work

@@ -4,8 +4,10 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import numbers
 from dataclasses import dataclass, fields
 
+from engine.budgets import check_enhance_settings
 from engine.errors import EnhanceError
 
 METHODS = ("lm", "nlcg")
@@ -71,10 +73,13 @@ class EnhanceSettings:
         for name in ("free_keyframes", "free_joints", "free_intervals"):
             v = getattr(self, name)
             if v is not None and not isinstance(v, tuple):
+                if isinstance(v, str | bytes | dict) or not hasattr(v, "__iter__"):
+                    raise EnhanceError(f"{name} must be a list or null, got {v!r}")
                 object.__setattr__(self, name, tuple(v))
 
     def validate(self) -> EnhanceSettings:
         """Raise EnhanceError naming the bad setting and value; returns self when all is well."""
+        _check_types(self)
         if self.method not in METHODS:
             raise EnhanceError(f"unknown method {self.method!r}; methods: {list(METHODS)}")
         if not isinstance(self.max_iter, int) or self.max_iter < 0:
@@ -120,6 +125,7 @@ class EnhanceSettings:
             raise EnhanceError(
                 f"free_intervals {list(self.free_intervals)}: intervals are numbered 1…K"
             )
+        check_enhance_settings(self)  # the ranges that size a run (engine/budgets.py)
         return self
 
     def to_dict(self) -> dict:
@@ -133,6 +139,8 @@ class EnhanceSettings:
     @classmethod
     def from_dict(cls, data: dict) -> EnhanceSettings:
         """Settings from a dict as written by to_dict; unknown keys are an EnhanceError."""
+        if not isinstance(data, dict):
+            raise EnhanceError(f"enhance settings must be a JSON object, got {type(data).__name__}")
         known = {f.name for f in fields(cls)}
         unknown = sorted(set(data) - known)
         if unknown:
@@ -153,3 +161,30 @@ def _positive(name: str, v) -> None:
 def _non_negative(name: str, v) -> None:
     if not isinstance(v, int | float) or not math.isfinite(v) or v < 0:
         raise EnhanceError(f"{name} must be a finite number >= 0, got {v!r}")
+
+
+_INTS = ("max_iter", "line_search_points", "seed", "subdivide")
+_BOOLS = ("fixed_duration", "export_aware", "check_derivatives")
+
+
+def _check_types(s: EnhanceSettings) -> None:
+    """Refuse a setting of the wrong JSON type (e.g. from a --settings file), naming it."""
+    for name in _INTS + (("threads",) if s.threads is not None else ()):
+        v = getattr(s, name)
+        if not isinstance(v, numbers.Integral) or isinstance(v, bool):
+            raise EnhanceError(f"{name} must be an integer, got {v!r}")
+    for name in _BOOLS:
+        if not isinstance(getattr(s, name), bool):
+            raise EnhanceError(f"{name} must be true or false, got {getattr(s, name)!r}")
+    if not isinstance(s.method, str):
+        raise EnhanceError(f"method must be a string, one of {list(METHODS)}, got {s.method!r}")
+    for name, kind in (("free_keyframes", int), ("free_intervals", int), ("free_joints", str)):
+        v = getattr(s, name)
+        kinds = numbers.Integral if kind is int else str
+        if v is not None and any(not isinstance(x, kinds) or isinstance(x, bool) for x in v):
+            what = "integers" if kind is int else "joint names"
+            raise EnhanceError(f"{name} must be a list of {what} or null, got {list(v)!r}")
+    if s.weights is not None and not isinstance(s.weights, dict):
+        raise EnhanceError(f"weights must be an object or null, got {s.weights!r}")
+    if s.export_format is not None and not isinstance(s.export_format, str):
+        raise EnhanceError(f"export_format must be a format name or null, got {s.export_format!r}")

@@ -27,6 +27,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from engine.budgets import check_keyframe_count, limits_of
 from engine.errors import FormatError, ModelError, MotionError
 from engine.motion import LINEAR, Motion, validate_motion
 
@@ -95,6 +96,8 @@ def motion_from_dict(data: Any, robot: Robot | None = None, source: str = "<moti
             f"{source}: joints: robot {robot.name} needs {list(names)}; "
             f"missing {missing}, unknown {unknown}"
         )
+    if isinstance(data["keyframes"], list):  # counted before any is parsed (engine/budgets.py)
+        check_keyframe_count(len(data["keyframes"]), limits_of(robot), source)
     theta, tau, support = _parse_keyframes(data["keyframes"], names, source)
     motion = Motion(
         robot=header["robot"],

@@ -12,6 +12,7 @@ import logging
 from pathlib import Path
 from typing import Any
 
+from engine.budgets import check_enhance_budget
 from engine.errors import EnhanceError
 from engine.motion import Motion, validate_motion
 
@@ -47,6 +48,7 @@ def checked_settings(values: dict[str, Any], motion: Motion, robot: Any) -> dict
     except (ValueError, IndexError, KeyError) as e:
         raise EnhanceError(f"enhancer settings do not fit this motion: {e}") from e
     make_weights(robot, settings)
+    check_enhance_budget(motion, settings, robot)  # sizes refused here, not in the worker
     return settings.to_dict()
 
 

@@ -11,6 +11,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from engine.budgets import DEFAULT_LIMITS, RobotLimits
 from engine.errors import ModelError
 
 SCHEMA_VERSION = 1
@@ -140,6 +141,7 @@ class RobotDescription:
     frames: tuple[FrameSpec, ...]
     servo: ServoSpec
     simulation: SimulationSpec
+    limits: RobotLimits = DEFAULT_LIMITS
 
     def segment(self, name: str) -> SegmentSpec:
         """The segment called ``name``."""

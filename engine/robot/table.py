@@ -10,6 +10,7 @@ from typing import Any
 
 import numpy as np
 
+from engine.budgets import DEFAULT_LIMITS, RobotLimits
 from engine.errors import ModelError
 from engine.robot.description import (
     SCHEMA_VERSION,
@@ -72,6 +73,7 @@ def load_description(path: str | Path, variant: str | None = None) -> RobotDescr
         frames=tuple(frames),
         servo=servo,
         simulation=sim,
+        limits=_parse_limits(ctx, table),
     )
 
 
@@ -164,6 +166,32 @@ def _parse_simulation(ctx: _Ctx, table: dict) -> SimulationSpec:
         floor_friction=ctx.vec(s, "floor_friction", 3, "simulation.floor_friction"),
         solref=ctx.vec(s, "solref", 2, "simulation.solref"),
     )
+
+
+def _parse_limits(ctx: _Ctx, table: dict) -> RobotLimits:
+    """The ``[limits]`` table (engine/budgets.py); gaitstudio's defaults where it is absent."""
+    if "limits" not in table:
+        return DEFAULT_LIMITS
+    lim = ctx.get(table, "limits", dict, "limits")
+    unknown = sorted(set(lim) - {"tau_max_s", "duration_max_s", "keyframes_max", "source"})
+    if unknown:
+        ctx.fail("limits", f"unknown key(s) {unknown}")
+    tau = ctx.get(lim, "tau_max_s", float, "limits.tau_max_s", DEFAULT_LIMITS.tau_max_s)
+    dur = ctx.get(
+        lim, "duration_max_s", float, "limits.duration_max_s", DEFAULT_LIMITS.duration_max_s
+    )
+    keys = ctx.get(lim, "keyframes_max", int, "limits.keyframes_max", DEFAULT_LIMITS.keyframes_max)
+    for field, value, high in (
+        ("tau_max_s", tau, 3600.0),
+        ("duration_max_s", dur, 3600.0),
+        ("keyframes_max", keys, 100_000),
+    ):
+        if not 0 < value <= high:
+            ctx.fail(f"limits.{field}", f"must be in (0, {high:g}], got {value!r}")
+    if keys < 2:
+        ctx.fail("limits.keyframes_max", f"a motion has at least 2 keyframes, got {keys}")
+    source = ctx.get(lim, "source", str, "limits.source", f"{ctx.path} [limits]")
+    return RobotLimits(tau, dur, keys, source)
 
 
 def _box_inertia(mass: float, size: tuple[float, ...]) -> np.ndarray:
