@@ -7,6 +7,7 @@ import importlib
 import logging
 import os
 import sys
+import traceback
 from collections.abc import Sequence
 
 from engine.errors import StudioError
@@ -49,19 +50,75 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the command line; returns the process exit status."""
+    """Run the command line; returns the process exit status.
+
+    Errors in what the user gave (StudioError) and unexpected ones end with exit 2 and one line
+    on stderr; ``-v`` adds the traceback of an unexpected error (a bug). A closed stdout (``|
+    head``) ends quietly with 0. Logging: warnings always, INFO with ``-v``, DEBUG with ``-vv``.
+    """
     parser = build_parser()
     args = parser.parse_args(argv)
-    level = logging.WARNING - 10 * min(args.verbose, 2) if args.verbose else logging.INFO
-    logging.basicConfig(level=level, format="%(levelname)s %(name)s: %(message)s")
+    configure_logging(args.verbose)
+    command = getattr(args, "command", "?")
     try:
-        return int(args.func(args) or 0)
+        status = int(args.func(args) or 0)
+        sys.stdout.flush()  # a closed pipe shows here, not at interpreter exit
+        return status
+    except BrokenPipeError:
+        _silence_stdout()
+        return 0
     except StudioError as e:
-        print(f"gaitstudio {args.command}: error: {e}", file=sys.stderr)
+        _error(f"gaitstudio {command}: error: {e}")
         return 2
     except KeyboardInterrupt:
-        print(f"gaitstudio {args.command}: interrupted", file=sys.stderr)
+        _error(f"gaitstudio {command}: interrupted")
         return 130
+    except RecursionError as e:  # e.g. a structure too deep for a library
+        return _unexpected(command, e, args.verbose)
+    except Exception as e:  # noqa: BLE001 - the one place every unexpected error ends
+        return _unexpected(command, e, args.verbose)
+
+
+def configure_logging(verbose: int) -> None:
+    """Warnings always; INFO with -v, DEBUG with -vv (the root logger, stderr)."""
+    level = logging.WARNING if not verbose else logging.INFO if verbose == 1 else logging.DEBUG
+    root = logging.getLogger()
+    if not root.handlers:
+        logging.basicConfig(level=level, format="%(levelname)s %(name)s: %(message)s")
+    root.setLevel(level)
+
+
+def _unexpected(command: str, e: BaseException, verbose: int) -> int:
+    """Exit 2 with one line naming the error; the traceback only with -v."""
+    if verbose:
+        traceback.print_exception(type(e), e, e.__traceback__, file=sys.stderr)
+    text = str(e).splitlines()[0][:300] if str(e) else ""
+    _error(
+        f"gaitstudio {command}: error: unexpected {type(e).__name__}"
+        + (f": {text}" if text else "")
+        + ("" if verbose else " (run with -v for the traceback)")
+    )
+    return 2
+
+
+def _error(line: str) -> None:
+    """One line on stderr, whatever the text holds (lone surrogates are escaped)."""
+    try:
+        sys.stderr.write(line.encode("utf-8", "backslashreplace").decode("utf-8") + "\n")
+        sys.stderr.flush()
+    except (OSError, ValueError):
+        pass
+
+
+def _silence_stdout() -> None:
+    """After EPIPE on stdout: point it at /dev/null so the exit flush cannot fail again."""
+    try:
+        fd = sys.stdout.fileno()
+    except (OSError, ValueError, AttributeError):
+        return  # not a real file (captured output): nothing to flush at exit
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(devnull, fd)
+    os.close(devnull)
 
 
 if __name__ == "__main__":

@@ -33,6 +33,19 @@ def print_json(obj: Any, out: TextIO | None = None) -> None:
     out.write("\n")
 
 
+def print_settings(settings: dict[str, Any], out: TextIO | None = None, indent: str = "  ") -> None:
+    """Print a settings dict one ``name  value`` line each, names aligned (values as JSON)."""
+    out = out or sys.stdout
+    out.write(f"{indent}settings:\n")
+    if not settings:
+        out.write(f"{indent}  (none)\n")
+        return
+    width = max(len(str(k)) for k in settings)
+    for key in sorted(settings):
+        value = json.dumps(settings[key], ensure_ascii=False)
+        out.write(f"{indent}  {str(key).ljust(width)}  {value}\n")
+
+
 def _cell(v: Any) -> str:
     if isinstance(v, float):
         return f"{v:.4g}"

@@ -130,7 +130,8 @@ def validate_motion(motion: Motion, robot: Robot) -> None:
     """Raise MotionError naming keyframe, joint and value if ``motion`` cannot run on ``robot``.
 
     Checks: robot variant, joint count/names/order, finite angles inside the joint limits
-    (robot.joints.lower/upper [rad], ±1e-9 rad), finite τ > 0 [s], known support segments, and
+    (robot.joints.lower/upper [rad], ±1e-9 rad), finite τ > 0 [s], known support segments, a
+    name that is text (UTF-8 encodable: no lone surrogates), and
     the robot's physical bounds (engine/budgets.py: τ ≤ tau_max_s, T ≤ duration_max_s, at most
     keyframes_max keyframes). Every problem found is listed, in keyframe order.
     """
@@ -139,6 +140,7 @@ def validate_motion(motion: Motion, robot: Robot) -> None:
     _check_joints(motion, robot)
     found = _angle_problems(motion, robot) + _phase_problems(motion, robot)
     found += motion_budget_problems(motion, limits_of(robot))
+    found += _text_problems(motion)
     problems = [text for _, text in sorted(found, key=lambda p: p[0])]
     if problems:
         more = f" (and {len(problems) - 10} more)" if len(problems) > 10 else ""
@@ -198,3 +200,14 @@ def _phase_problems(motion: Motion, robot: Robot) -> list[tuple[int, str]]:
             text = f"keyframe {k}: unknown support segment {support!r}; segments: {segments}"
             out.append((k, text))
     return out
+
+
+def _text_problems(motion: Motion) -> list[tuple[int, str]]:
+    """(0, message) if the name is not a string UTF-8 can write (a lone surrogate, say)."""
+    if not isinstance(motion.name, str):
+        return [(0, f"name must be a string, got {type(motion.name).__name__}")]
+    try:
+        motion.name.encode("utf-8")
+    except UnicodeEncodeError as e:
+        return [(0, f"name: character {e.start} ({ascii(motion.name[e.start])}) is not text")]
+    return []

@@ -9,9 +9,12 @@ import sys
 import time
 from pathlib import Path
 
+from app.inputs import add_robot_file_option, check_writable, load_motion_and_robot
+from engine.budgets import check_enhance_budget
 from engine.enhance.result import EnhanceResult, IterLog, Status
 from engine.enhance.settings import METHODS, EnhanceSettings
 from engine.errors import EnhanceError
+from engine.formats import strict_json
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -19,8 +22,14 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("enhance", help="enhance a motion against the dynamic model")
     p.add_argument("motion", help="motion file (native JSON)")
     p.add_argument("-o", "--output", required=True, help="where to write the enhanced motion")
-    p.add_argument("--method", choices=METHODS, default="lm", help="lm (default) or nlcg (paper)")
-    p.add_argument("--max-iter", type=int, default=EnhanceSettings.max_iter, help="iterations")
+    # defaults None: a flag given overrides the --settings file, which overrides the defaults
+    p.add_argument("--method", choices=METHODS, default=None, help="lm (default) or nlcg (paper)")
+    p.add_argument(
+        "--max-iter",
+        type=int,
+        default=None,
+        help=f"iterations (default {EnhanceSettings.max_iter})",
+    )
     p.add_argument("--time-limit", type=float, default=None, help="wall-clock budget [s]")
     p.add_argument("--log", help="write one JSON object per iteration to this file (JSONL)")
     p.add_argument("--settings", help="JSON file of EnhanceSettings (flags override it)")
@@ -32,23 +41,25 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="split every interval into this many with interpolated keyframes first (default 1)",
     )
     p.add_argument("--quiet", action="store_true", help="no progress lines")
+    add_robot_file_option(p)
     p.set_defaults(func=cmd_enhance)
 
 
 def settings_from_args(args: argparse.Namespace) -> EnhanceSettings:
-    """EnhanceSettings from a --settings file plus the flags."""
-    base = EnhanceSettings()
+    """EnhanceSettings: explicit flags > the --settings file > the defaults (validated)."""
+    data: dict = {}
     if args.settings:
         try:
-            data = json.loads(Path(args.settings).read_text())
-        except (OSError, json.JSONDecodeError) as e:
+            text = Path(args.settings).read_text(encoding="utf-8")
+        except (OSError, UnicodeDecodeError) as e:
             raise EnhanceError(f"cannot read settings {args.settings}: {e}") from e
-        base = EnhanceSettings.from_dict(data)
-    changes = {"method": args.method, "max_iter": args.max_iter, "time_limit": args.time_limit}
-    if args.threads is not None:
-        changes["threads"] = args.threads
-    if getattr(args, "subdivide", None) is not None:
-        changes["subdivide"] = args.subdivide
+        data = strict_json.loads(text, f"settings {args.settings}", EnhanceError)
+    base = EnhanceSettings.from_dict(data) if data or args.settings else EnhanceSettings()
+    changes = {
+        key: getattr(args, key)
+        for key in ("method", "max_iter", "time_limit", "threads", "subdivide")
+        if getattr(args, key, None) is not None
+    }
     return base.replace(**changes).validate()
 
 
@@ -56,12 +67,15 @@ class Progress:
     """Prints one line per iteration and appends it to the JSONL log."""
 
     def __init__(self, log_path: str | None, quiet: bool) -> None:
-        self.log = open(log_path, "w", encoding="utf-8") if log_path else None  # noqa: SIM115
+        self.log_path = log_path
+        self.log = None  # opened at the first iteration: a refused run leaves an old log as it was
         self.quiet = quiet
         self.t0 = time.perf_counter()
 
     def __call__(self, entry: IterLog) -> None:
         """Report one iteration."""
+        if self.log_path and self.log is None:
+            self.log = open(self.log_path, "w", encoding="utf-8")  # noqa: SIM115
         if self.log:
             self.log.write(json.dumps(entry.to_dict()) + "\n")
             self.log.flush()
@@ -84,14 +98,15 @@ def cmd_enhance(args: argparse.Namespace) -> int:
     """Run the enhancer; Ctrl-C stops after the current batch and saves the best motion."""
     from engine.enhance import enhance
     from engine.enhance.report import foot_errors
-    from engine.formats.native import load_motion, save_motion
-    from engine.robot import load_robot
+    from engine.formats.native import save_motion
 
     settings = settings_from_args(args)
-    motion = load_motion(args.motion)
-    robot = load_robot(motion.robot)
+    check_writable(args.output, "-o")
+    check_writable(args.log, "--log")
+    motion, robot = load_motion_and_robot(args.motion, args.robot_file)
     if Path(args.output).resolve() == Path(args.motion).resolve():
         raise EnhanceError(f"-o {args.output} would overwrite the input motion; choose another")
+    check_enhance_budget(motion, settings, robot)  # refused now, not after the log is opened
     stop = {"flag": False}
 
     def on_sigint(signum, frame):

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
+from app.inputs import add_robot_file_option, check_writable, load_motion_and_robot
 from app.output import print_json, print_table
 from engine.formats.khr1.exchange import FORMATS, export_motion
 from engine.formats.khr1.quantise import QuantiseReport
@@ -27,16 +28,14 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--slot", type=int, default=0, help="RCB-1 motion slot 0…39 (rcb1-upload)")
     p.add_argument("--split", action="store_true", help="hth-csv: split > 100 poses into files")
     p.add_argument("--json", action="store_true", help="print the report as JSON")
+    add_robot_file_option(p)
     p.set_defaults(func=cmd_export)
 
 
 def cmd_export(args: argparse.Namespace) -> int:
     """Export one motion; print the files and the per-keyframe timing error."""
-    from engine.formats.native import load_motion
-    from engine.robot import load_robot
-
-    motion = load_motion(args.motion)
-    robot = load_robot(motion.robot)
+    check_writable(args.output, "-o")
+    motion, robot = load_motion_and_robot(args.motion, args.robot_file)
     files, report = export_motion(
         motion, robot, args.format, args.output, args.home, args.profile, args.slot, args.split
     )

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 
+from app.inputs import add_robot_file_option, check_writable, robot_by_name
 from engine.formats.khr1.exchange import FORMATS, import_motion
 
 
@@ -21,15 +22,16 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--format", "-f", choices=FORMATS, help="file format (default: detected)")
     p.add_argument("--home", help="home file (TOML) the file was made with; factory if omitted")
     p.add_argument("--profile", help="timing profile: shipped name or TOML file (board default)")
+    add_robot_file_option(p)
     p.set_defaults(func=cmd_import)
 
 
 def cmd_import(args: argparse.Namespace) -> int:
     """Import one board file and save it as a native motion (atomically)."""
     from engine.formats.native import save_motion
-    from engine.robot import load_robot
 
-    robot = load_robot(args.robot)
+    check_writable(args.output, "-o")
+    robot = robot_by_name(args.robot, args.robot_file)
     motion = import_motion(args.file, robot, args.format, args.home, args.profile)
     save_motion(motion, args.output, robot)
     print(

@@ -9,8 +9,10 @@ import time
 from pathlib import Path
 from typing import Any
 
-from app.output import print_json, print_table
+from app.inputs import SQLITE_INT_MAX, check_writable, int_in, robot_by_name, sqlite_int, utf8_text
+from app.output import print_json, print_settings, print_table
 from engine.errors import EnhanceError, JobError
+from engine.formats import strict_json
 from engine.jobs import EventFeed, Job, JobState, JobStore
 from engine.jobs.events import TERMINAL_KINDS
 
@@ -47,43 +49,43 @@ def register(sub: argparse._SubParsersAction) -> None:
         metavar="KEY=VALUE",
         help="one enhancer setting (VALUE is JSON, else a string); repeatable",
     )
-    s.add_argument("--name", default="", help="job name (default: the motion's)")
-    s.add_argument("--priority", type=int, default=0, help="higher runs first")
-    s.add_argument("--max-attempts", type=int, default=3, help="tries before it fails")
+    s.add_argument("--name", type=utf8_text, default="", help="job name (default: the motion's)")
+    s.add_argument("--priority", type=sqlite_int, default=0, help="higher runs first")
+    s.add_argument("--max-attempts", type=int_in(1, 1000), default=3, help="tries before it fails")
     s.add_argument("--wait", action="store_true", help="follow the job until it ends")
     s.add_argument("--json", action="store_true", help="print the new job as JSON")
     s.set_defaults(func=cmd_submit)
 
     ls = jsub.add_parser("list", parents=[common], help="list jobs, newest first")
     ls.add_argument("--state", action="append", choices=[str(x) for x in JobState])
-    ls.add_argument("--limit", type=int, default=50)
+    ls.add_argument("--limit", type=int_in(1, SQLITE_INT_MAX), default=50)
     ls.add_argument("--json", action="store_true")
     ls.set_defaults(func=cmd_list)
 
     sh = jsub.add_parser("show", parents=[common], help="a job's settings, χ history and result")
-    sh.add_argument("id", type=int)
+    sh.add_argument("id", type=sqlite_int)
     sh.add_argument("--json", action="store_true")
     sh.set_defaults(func=cmd_show)
 
     w = jsub.add_parser("watch", parents=[common], help="follow a job's χ live until it ends")
-    w.add_argument("id", type=int)
+    w.add_argument("id", type=sqlite_int)
     w.add_argument("--json", action="store_true", help="one JSON event per line")
     w.set_defaults(func=cmd_watch)
 
     c = jsub.add_parser("cancel", parents=[common], help="cancel queued or running jobs")
-    c.add_argument("ids", type=int, nargs="+")
+    c.add_argument("ids", type=sqlite_int, nargs="+")
     c.add_argument("--json", action="store_true")
     c.set_defaults(func=cmd_cancel)
 
     r = jsub.add_parser("result", parents=[common], help="write a job's enhanced motion to a file")
-    r.add_argument("id", type=int)
+    r.add_argument("id", type=sqlite_int)
     r.add_argument("-o", "--output", type=Path, required=True, help="motion file to write")
     r.add_argument("--best", action="store_true", help="accept the best so far if unfinished")
     r.set_defaults(func=cmd_result)
 
     # studio2 hook: the self-contained HTML report of a job (studio/report.py)
     rp = jsub.add_parser("report", parents=[common], help="write a job's HTML report")
-    rp.add_argument("id", type=int)
+    rp.add_argument("id", type=sqlite_int)
     rp.add_argument("-o", "--output", type=Path, required=True, help="HTML file to write")
     rp.set_defaults(func=cmd_report)
 
@@ -96,23 +98,35 @@ def _settings_from_args(args: argparse.Namespace) -> dict[str, Any]:
     values: dict[str, Any] = {}
     if args.settings:
         try:
-            values.update(json.loads(args.settings.read_text()))
+            text = args.settings.read_text(encoding="utf-8")
         except OSError as e:
             raise EnhanceError(f"{args.settings}: cannot read settings: {e.strerror}") from e
-        except json.JSONDecodeError as e:
-            raise EnhanceError(f"{args.settings}: not JSON: {e}") from e
+        except UnicodeDecodeError as e:
+            raise EnhanceError(f"{args.settings}: not UTF-8 text: {e}") from e
+        data = strict_json.loads(text, str(args.settings), EnhanceError)
+        if not isinstance(data, dict):
+            raise EnhanceError(f"{args.settings}: settings must be a JSON object")
+        values.update(data)
     for item in args.set:
         key, sep, raw = item.partition("=")
         if not sep or not key:
             raise EnhanceError(f"--set {item!r}: expected KEY=VALUE")
         try:
-            values[key] = json.loads(raw)
-        except json.JSONDecodeError:
-            values[key] = raw
+            values[key] = strict_json.loads(raw, f"--set {key}", EnhanceError)
+        except EnhanceError:
+            values[key] = utf8_or_refuse(raw, f"--set {key}")
     for key in ("method", "max_iter", "time_limit"):
         if getattr(args, key) is not None:
             values[key] = getattr(args, key)
     return values
+
+
+def utf8_or_refuse(text: str, where: str) -> str:
+    """``text`` if UTF-8 can hold it, else an EnhanceError naming ``where``."""
+    try:
+        return utf8_text(text)
+    except argparse.ArgumentTypeError as e:
+        raise EnhanceError(f"{where}: {e}") from None
 
 
 def cmd_submit(args: argparse.Namespace) -> int:
@@ -121,6 +135,8 @@ def cmd_submit(args: argparse.Namespace) -> int:
 
     if not args.motion.is_file():
         raise JobError(f"{args.motion}: motion file not found")
+    if args.robot is not None:
+        robot_by_name(args.robot)  # a registered name: workers load robots by name
     motion = load_checked_motion(args.motion, args.robot)
     motion, settings = prepare(motion, _settings_from_args(args))
     with _store(args) as store:
@@ -186,7 +202,8 @@ def cmd_show(args: argparse.Namespace) -> int:
         print_json({**job.summary(), "history": [h.to_dict() for h in history]}, sys.stdout)
         return 0
     print(f"job {job.id} {job.name!r}: {job.state}, attempt {job.attempts}/{job.max_attempts}")
-    print(f"  robot {job.robot}; settings {json.dumps(job.settings)}")
+    print(f"  robot {job.robot}")
+    print_settings(job.settings)
     if job.error:
         print(f"  reason: {job.error}")
     if job.result:
@@ -279,6 +296,7 @@ def cmd_result(args: argparse.Namespace) -> int:
     """Write the job's enhanced motion (or, with --best, the best so far) to a file."""
     from engine.formats.native import save_motion
 
+    check_writable(args.output, "-o")
     with _store(args) as store:
         job = store.get(args.id)
     if job.state != JobState.SUCCEEDED and not args.best:
@@ -295,6 +313,7 @@ def cmd_report(args: argparse.Namespace) -> int:
     """Write the job's report (χ per iteration, feet before/after, settings) as HTML."""
     from studio.report import write_job_report
 
+    check_writable(args.output, "-o")
     with _store(args) as store:
         write_job_report(store, args.id, args.output)
     print(f"job {args.id}: wrote {args.output}")

@@ -6,6 +6,7 @@ import argparse
 import math
 import sys
 
+from app.inputs import add_robot_file_option, check_writable, load_motion_and_robot, robot_by_name
 from engine.errors import MotionError
 
 
@@ -29,15 +30,18 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="the 8 interval lengths τ [s] (default 0.6 0.4 0.5 0.4 0.8 0.6 0.4 0.6)",
     )
     step.add_argument("-o", "--output", required=True, help="motion file to write (JSON)")
+    add_robot_file_option(step)
     step.set_defaults(func=cmd_step)
 
     show = msub.add_parser("show", help="print a motion file's keyframes")
     show.add_argument("file", help="motion file (JSON)")
     show.add_argument("--json", action="store_true", help="print the motion as JSON")
+    add_robot_file_option(show)
     show.set_defaults(func=cmd_show)
 
     validate = msub.add_parser("validate", help="check a motion file; exit 0 if valid, 2 if not")
     validate.add_argument("file", help="motion file (JSON)")
+    add_robot_file_option(validate)
     validate.set_defaults(func=cmd_validate)
 
 
@@ -45,11 +49,11 @@ def cmd_step(args: argparse.Namespace) -> int:
     """Generate the forward step and write it."""
     from engine.formats.native import save_motion
     from engine.gaits.step import DEFAULT_DURATIONS, DEFAULT_LIFT, forward_step
-    from engine.robot import load_robot
 
     if not math.isfinite(args.length) or args.length < 0:
         raise MotionError(f"--length must be a distance ≥ 0 m, got {args.length}")
-    robot = load_robot(args.robot)
+    check_writable(args.output, "-o")
+    robot = robot_by_name(args.robot, args.robot_file)
     motion = forward_step(
         robot,
         args.length,
@@ -68,9 +72,9 @@ def cmd_step(args: argparse.Namespace) -> int:
 def cmd_show(args: argparse.Namespace) -> int:
     """Print the keyframes: times, τ, support, and the angles in degrees (joints × keyframes)."""
     from app.output import print_json, print_table
-    from engine.formats.native import load_motion, motion_to_dict
+    from engine.formats.native import motion_to_dict
 
-    motion = load_motion(args.file)
+    motion, _ = load_motion_and_robot(args.file, args.robot_file)
     if args.json:
         # out= explicitly: print_json/print_table bind sys.stdout as a default at import time
         print_json(motion_to_dict(motion), out=sys.stdout)
@@ -98,9 +102,7 @@ def cmd_show(args: argparse.Namespace) -> int:
 
 def cmd_validate(args: argparse.Namespace) -> int:
     """Load (and so validate) a motion file; errors name the keyframe, joint and value."""
-    from engine.formats.native import load_motion
-
-    motion = load_motion(args.file)
+    motion, _ = load_motion_and_robot(args.file, args.robot_file)
     sys.stdout.write(
         f"{args.file}: valid ({motion.robot}, {motion.n_phases} phases, {motion.duration:.3f} s)\n"
     )

@@ -3,28 +3,43 @@
 from __future__ import annotations
 
 import argparse
+import logging
 import signal
 import sys
+
+from app.inputs import int_in
+from engine.budgets import THREADS_MAX
+from engine.errors import ModelError
 
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add `serve` to the command line."""
     p = sub.add_parser("serve", help="run the browser studio")
     p.add_argument("--host", default="127.0.0.1", help="bind address (default loopback only)")
-    p.add_argument("--port", type=int, default=8080, help="port (0 picks a free one)")
+    p.add_argument("--port", type=int_in(0, 65535), default=8080, help="port (0 picks a free one)")
     p.add_argument("--robot", default="khr1-21", help="robot variant")
     p.add_argument(
         "--demo", action="store_true", help="open the demo motion (the 3 cm forward step)"
     )
     p.add_argument("motion", nargs="?", help="motion file to open")
     # jobs hook: local enhancer workers live as long as the studio (engine/jobs/local.py)
-    p.add_argument("--workers", type=int, default=1, help="local job workers to start (0: none)")
+    p.add_argument(
+        "--workers",
+        type=int_in(0, THREADS_MAX),
+        default=1,
+        help="local job workers to start (0: none)",
+    )
     p.set_defaults(func=cmd_serve)
 
 
 def cmd_serve(args: argparse.Namespace) -> int:
     """Serve the studio until interrupted."""
     from engine.jobs.local import start_local_workers
+    from engine.robot.registry import shipped_names
+
+    if args.robot not in shipped_names():
+        raise ModelError(f"unknown robot {args.robot!r}; known robots: {shipped_names()}")
+    logging.getLogger("studio.app").setLevel(logging.INFO)  # its URL line shows without -v
     from studio.app import serve_forever
 
     # jobs hook: local workers start with the studio and are stopped (SIGTERM too) with it

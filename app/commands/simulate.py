@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 import sys
 
+from app.inputs import add_robot_file_option, load_motion_and_robot
+
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add `simulate MOTION [--json]` to the command line."""
@@ -12,6 +14,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("motion", help="motion file (JSON)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     _add_export_options(p)
+    add_robot_file_option(p)
     p.set_defaults(func=cmd_simulate)
 
 
@@ -20,11 +23,8 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     from app.output import print_json, print_table
     from engine.dynamics import DynamicModel
     from engine.dynamics.report import simulation_report
-    from engine.formats.native import load_motion
-    from engine.robot import load_robot
 
-    motion = load_motion(args.motion)
-    robot = load_robot(motion.robot)
+    motion, robot = load_motion_and_robot(args.motion, args.robot_file)
     motion, exported = _as_exported(args, motion, robot)
     report = simulation_report(DynamicModel(robot), motion)
     if args.json:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from app.inputs import add_robot_file_option, load_motion_and_robot, robot_by_name, seconds
 from engine.formats.khr1.rcb1_protocol import N_SLOTS
 
 
@@ -23,7 +24,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--home", help="home file (TOML) of your trimmed robot; factory if omitted")
     p.add_argument("--profile", help="timing profile: shipped name or TOML file (rcb1 default)")
     p.add_argument("--no-verify", action="store_true", help="do not read the slot back")
-    p.add_argument("--timeout", type=float, default=0.25, help="reply timeout per frame [s]")
+    p.add_argument("--timeout", type=seconds, default=0.25, help="reply timeout per frame [s]")
+    add_robot_file_option(p)
     p.set_defaults(func=cmd_upload)
 
 
@@ -45,20 +47,18 @@ def _board_poses(args: argparse.Namespace):
     from engine.formats.khr1.hth_csv import parse_hth_csv
     from engine.formats.khr1.quantise import quantise_motion, resolve
     from engine.formats.khr1.rcb1_protocol import parse_upload
-    from engine.robot import load_robot
 
     path = Path(args.motion)
     if path.suffix.lower() == ".json":
-        from engine.formats.native import load_motion
-
-        motion = load_motion(path)
-        robot = load_robot(motion.robot)
+        motion, robot = load_motion_and_robot(path, args.robot_file)
         return quantise_motion(motion, robot, "rcb1-upload", args.profile, args.home)[1].poses
     fmt = detect_format(path)
     if fmt == "rcb1-upload":
         return parse_upload(read_guarded(path), str(path)).poses
     if fmt == "hth-csv":
-        cmap, prof = resolve(load_robot(args.robot), "hth-csv", args.profile, args.home)
+        cmap, prof = resolve(
+            robot_by_name(args.robot, args.robot_file), "hth-csv", args.profile, args.home
+        )
         return parse_hth_csv(decode_text(read_guarded(path), path, "ascii"), cmap, prof, str(path))
     from engine.errors import FormatError
 

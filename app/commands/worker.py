@@ -13,21 +13,27 @@ log = logging.getLogger(__name__)
 def register(sub: argparse._SubParsersAction) -> None:
     """Add `worker` to the command line."""
     from app.commands.jobs import data_dir_parent
+    from app.inputs import SQLITE_INT_MAX, int_in, seconds, utf8_text
+    from engine.budgets import THREADS_MAX
 
     p = sub.add_parser(
         "worker",
         parents=[data_dir_parent()],
         help="run queued enhancer jobs (SIGTERM: hand jobs back, exit)",
     )
-    p.add_argument("--concurrency", type=int, default=1, help="jobs run at once (default 1)")
-    p.add_argument("--heartbeat", type=float, help="heartbeat interval [s] ($GAITSTUDIO_HEARTBEAT)")
+    p.add_argument(
+        "--concurrency", type=int_in(1, THREADS_MAX), default=1, help="jobs run at once (default 1)"
+    )
+    p.add_argument(
+        "--heartbeat", type=seconds, help="heartbeat interval [s] ($GAITSTUDIO_HEARTBEAT)"
+    )
     p.add_argument(
         "--stale-after",
-        type=float,
+        type=seconds,
         help="re-queue running jobs silent this long [s] ($GAITSTUDIO_STALE_AFTER)",
     )
-    p.add_argument("--poll", type=float, help="idle poll interval [s] ($GAITSTUDIO_POLL)")
-    p.add_argument("--max-jobs", type=int, help="exit after this many jobs")
+    p.add_argument("--poll", type=seconds, help="idle poll interval [s] ($GAITSTUDIO_POLL)")
+    p.add_argument("--max-jobs", type=int_in(1, SQLITE_INT_MAX), help="exit after this many jobs")
     p.add_argument("--exit-when-idle", action="store_true", help="exit once the queue is empty")
     p.add_argument(
         "--backend",
@@ -36,7 +42,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="where gradient simulations run (default: here)",
     )
     p.add_argument("--address", help="Ray cluster address for --backend ray (default: auto)")
-    p.add_argument("--name", help="worker name in the store (default host:pid)")
+    p.add_argument("--name", type=utf8_text, help="worker name in the store (default host:pid)")
     p.set_defaults(func=cmd_worker)
 
 

@@ -20,15 +20,15 @@ from __future__ import annotations
 import json
 import logging
 import math
-import os
-import tempfile
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from engine import fileio
 from engine.budgets import check_keyframe_count, limits_of
 from engine.errors import FormatError, ModelError, MotionError
+from engine.formats import strict_json
 from engine.motion import LINEAR, Motion, validate_motion
 
 if TYPE_CHECKING:
@@ -40,6 +40,7 @@ FORMAT = "gaitstudio-motion"
 VERSION = 1
 UNITS = {"angles": "deg", "tau": "s"}
 SCHEMA_PATH = Path(__file__).with_name("motion.schema.json")
+MAX_FILE_BYTES = 8 << 20  # 8 MiB: a 1,000-keyframe motion of 21 joints is about 1 MiB
 ANGLE_DECIMALS = 10  # degrees are written rounded to 1e-10° (≈ 2e-12 rad)
 
 _TOP_REQUIRED = ("format", "version", "robot", "joints", "keyframes")
@@ -85,6 +86,7 @@ def motion_from_dict(data: Any, robot: Robot | None = None, source: str = "<moti
         FormatError: malformed document, future version, unknown robot.
         MotionError: valid document, invalid motion for the robot (angle limits, τ, support, …).
     """
+    strict_json.check_text(data, source)  # lone surrogates, from any caller
     header = _parse_header(data, source)
     robot = _robot_for(header["robot"], robot, source)
     names = tuple(robot.joints.names)
@@ -118,18 +120,21 @@ def motion_from_dict(data: Any, robot: Robot | None = None, source: str = "<moti
 
 def load_motion(path: str | Path, robot: Robot | None = None) -> Motion:
     """Read a native motion file; the robot is loaded by its name unless given."""
+    return motion_from_dict(read_motion_document(path), robot, source=str(path))
+
+
+def read_motion_document(path: str | Path) -> Any:
+    """The JSON document of a motion file, read strictly (size, duplicates, numbers, depth)."""
     path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8")
+        with path.open("rb") as f:
+            raw = f.read(MAX_FILE_BYTES + 1)
+        if len(raw) > MAX_FILE_BYTES:
+            raise FormatError(f"{path}: larger than a motion file may be ({MAX_FILE_BYTES} bytes)")
+        text = raw.decode("utf-8")
     except (OSError, UnicodeDecodeError) as e:
         raise FormatError(f"{path}: cannot read motion file: {e}") from e
-    try:
-        data = json.loads(text)
-    except json.JSONDecodeError as e:
-        raise FormatError(
-            f"{path}: not valid JSON: {e.msg} at line {e.lineno}, column {e.colno}"
-        ) from e
-    return motion_from_dict(data, robot, source=str(path))
+    return strict_json.loads(text, str(path))  # duplicate keys, huge numbers, depth, surrogates
 
 
 def save_motion(motion: Motion, path: str | Path, robot: Robot | None = None) -> None:
@@ -149,24 +154,12 @@ def save_motion(motion: Motion, path: str | Path, robot: Robot | None = None) ->
 
 
 def write_atomic(path: Path, text: str) -> None:
-    """Write ``text`` to ``path`` via a temporary file in the same folder and os.replace."""
-    tmp = None
+    """Write ``text`` to ``path`` whole or not at all, with the user's umask (engine.fileio)."""
     try:
-        mode = path.stat().st_mode & 0o777 if path.is_file() else 0o644
-        fd, name = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-        tmp = Path(name)
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            f.write(text)
-            f.flush()
-            os.fsync(f.fileno())
-        os.chmod(tmp, mode)
-        os.replace(tmp, path)
-        tmp = None
-    except OSError as e:
-        raise FormatError(f"{path}: could not write: {e}") from e
-    finally:
-        if tmp is not None:
-            tmp.unlink(missing_ok=True)
+        fileio.write_atomic(path, text, FormatError)
+    except FormatError as e:
+        cause = e.__cause__ if isinstance(e.__cause__, OSError) else e
+        raise FormatError(f"{path}: could not write: {cause}") from e
 
 
 def _robot_for(name: str, robot: Robot | None, source: str) -> Robot:
@@ -176,7 +169,14 @@ def _robot_for(name: str, robot: Robot | None, source: str) -> Robot:
             raise MotionError(f"{source}: motion is for robot {name!r}, not {robot.name!r}")
         return robot
     from engine.robot import load_robot  # lazy: loading MuJoCo/Pinocchio is slow
+    from engine.robot.registry import shipped_names
 
+    known = shipped_names()
+    if name not in known:  # never a path: MuJoCo must not open files a document points at
+        raise FormatError(
+            f"{source}: robot: unknown robot {name!r}; known robots: {known} (a robot described "
+            "in a file is given with --robot-file FILE)"
+        )
     try:
         return load_robot(name)
     except ModelError as e:
@@ -204,7 +204,7 @@ def _parse_header(data: Any, source: str) -> dict[str, Any]:
             f"this one reads versions up to {VERSION}"
         )
     order = data.get("interpolation_order", LINEAR)
-    if order not in (1, 3) or isinstance(order, bool):
+    if type(order) is not int or order not in (1, 3):  # 3.0 and true are not orders
         raise FormatError(f"{source}: interpolation_order: expected 1 or 3, got {order!r}")
     if data.get("units", UNITS) != UNITS:
         raise FormatError(f"{source}: units: expected {UNITS}, got {data['units']!r}")

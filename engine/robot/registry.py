@@ -38,6 +38,11 @@ def shipped_models(models_dir: Path = MODELS_DIR) -> list[ModelEntry]:
     return sorted(out, key=lambda e: e.name)
 
 
+def shipped_names() -> list[str]:
+    """The registered robot names (the shipped variants), sorted."""
+    return [e.name for e in shipped_models()]
+
+
 def find_model(name_or_path: str | Path, variant: str | None = None) -> ModelEntry:
     """The entry for a shipped variant name, or for a table path (with its default variant)."""
     text = str(name_or_path)

@@ -2,43 +2,30 @@
 
 from __future__ import annotations
 
-import os
-import tempfile
+import re
 from pathlib import Path
 
 from engine.errors import FormatError
+from engine.fileio import write_atomic_files
 
 MAX_FILE_BYTES = 1 << 20  # 1 MiB: far above any 100-pose board file
+MAX_INT_DIGITS = 9  # board numbers are at most 65535; anything longer is not a board file
+_BOARD_INT = re.compile(rf"[+-]?[0-9]{{1,{MAX_INT_DIGITS}}}", re.ASCII)
+
+
+def board_int(text: str) -> int | None:
+    """The integer of a board file's field (ASCII digits, optional sign, ≤ 9 digits), or None.
+
+    Stricter than ``int()``: ``1_0``, full-width or other non-ASCII digits, spaces inside and
+    over-long numbers are not integers in the board's files (the board software writes none).
+    """
+    text = text.strip(" \t")
+    return int(text) if _BOARD_INT.fullmatch(text) else None
 
 
 def write_atomic(files: dict[Path, bytes]) -> list[Path]:
-    """Write every ``path → data`` or none: temporaries first, then one rename per file.
-
-    An existing file is replaced only once all the new contents are on disk; on any failure the
-    temporaries are removed and every existing file is left as it was.
-    """
-    temps: list[tuple[Path, Path]] = []
-    try:
-        for path, data in files.items():
-            path = Path(path)
-            if not path.parent.is_dir():
-                raise FormatError(f"{path}: directory {path.parent} does not exist")
-            mode = path.stat().st_mode & 0o777 if path.is_file() else 0o644
-            fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-            temps.append((Path(tmp), path))
-            with os.fdopen(fd, "wb") as f:
-                f.write(data)
-                f.flush()
-                os.fsync(f.fileno())
-            os.chmod(tmp, mode)
-        for tmp, path in temps:
-            os.replace(tmp, path)
-    except OSError as e:
-        raise FormatError(f"could not write {', '.join(str(p) for p in files)}: {e}") from e
-    finally:
-        for tmp, _ in temps:
-            tmp.unlink(missing_ok=True)
-    return [Path(p) for p in files]
+    """Write every ``path → data`` or none, with the user's umask (engine.fileio)."""
+    return write_atomic_files({Path(p): d for p, d in files.items()}, FormatError)
 
 
 def read_guarded(path: str | Path, max_bytes: int = MAX_FILE_BYTES) -> bytes:

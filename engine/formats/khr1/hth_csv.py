@@ -21,7 +21,7 @@ import numpy as np
 
 from engine.errors import FormatError
 from engine.formats.khr1.channels import N_CHANNELS, SERVO_MAX_DEG, SERVO_MIN_DEG, ChannelMap
-from engine.formats.khr1.fileio import decode_text, read_guarded, write_atomic
+from engine.formats.khr1.fileio import board_int, decode_text, read_guarded, write_atomic
 from engine.formats.khr1.quantise import (
     RCB1_UNUSED,
     BoardPoses,
@@ -161,16 +161,22 @@ def read_hth_csv(
 
 
 def _int(field: str, source: str, line: int, col: int, what: str) -> int:
-    try:
-        return int(field)
-    except ValueError:
+    v = board_int(field)
+    if v is None:
         raise FormatError(
             f"{source}: line {line}, field {col} ({what}): {field[:20]!r} is not an integer"
-        ) from None
+        )
+    return v
 
 
 def _absolute(rel: int, c: int, home: np.ndarray, cmap: ChannelMap, source: str, line: int) -> int:
     if not cmap.used[c]:
+        if rel != RCB1_UNUSED:  # a position on a channel this robot has no servo on
+            raise FormatError(
+                f"{source}: line {line}, field {4 + c} (channel {c + 1}): {rel} is a position, "
+                f"but robot {cmap.robot} has no servo on channel {c + 1} (225 marks an unused "
+                f"channel): the file is for another variant; import it for that robot"
+            )
         return RCB1_UNUSED
     if rel == RCB1_UNUSED:
         return int(home[c])  # HTH: 225 on a channel means "at home"

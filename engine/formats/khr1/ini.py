@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from engine.errors import FormatError
+from engine.formats.khr1.fileio import board_int
 
 
 @dataclass
@@ -97,10 +98,10 @@ def parse_ini(text: str, source: str) -> IniFile:
 
 
 def _to_int(raw: str, where: str) -> int:
-    try:
-        return int(raw.strip())
-    except ValueError:
-        raise FormatError(f"{where}: {raw.strip()[:20]!r} is not an integer") from None
+    v = board_int(raw)
+    if v is None:
+        raise FormatError(f"{where}: {raw.strip()[:20]!r} is not an integer")
+    return v
 
 
 def _check_range(v: int, lo: int | None, hi: int | None, where: str) -> None:

@@ -172,6 +172,13 @@ def _channels(values: list[int], cmap, prof, source: str, line: int, item: int) 
     out = []
     for c in range(N_CHANNELS):
         if not cmap.used[c]:
+            if values[c] < RCB3_UNUSED:  # an angle on a channel this robot has no servo on
+                raise FormatError(
+                    f"{source}: line {line}: [Item{item}] Prm field {c + 2} (channel {c + 1}): "
+                    f"{values[c]} is an angle, but robot {cmap.robot} has no servo on channel "
+                    f"{c + 1} (32768 marks an unused channel): the file is for another variant; "
+                    "import it for that robot"
+                )
             out.append(RCB3_UNUSED)
             continue
         where = f"{source}: line {line}: [Item{item}] Prm field {c + 2} (channel {c + 1}, "

@@ -1,0 +1,131 @@
+"""What the commands share about their inputs: robots by name or ``--robot-file``, writable
+outputs checked before long work starts, and argparse types that refuse what the stores cannot
+hold (SQLite's integer range, text that is not UTF-8)."""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from engine.errors import ModelError, StudioError
+
+if TYPE_CHECKING:
+    from engine.motion import Motion
+    from engine.robot import Robot
+
+SQLITE_INT_MIN, SQLITE_INT_MAX = -(2**63), 2**63 - 1
+
+
+def add_robot_file_option(p: argparse.ArgumentParser) -> None:
+    """``--robot-file FILE``: a robot description table (TOML) instead of a registered robot."""
+    p.add_argument(
+        "--robot-file",
+        metavar="FILE",
+        help="robot description table (TOML) to use instead of the registered robots",
+    )
+
+
+def robot_by_name(name: str, robot_file: str | None = None) -> Robot:
+    """A registered robot by name, or variant ``name`` of ``robot_file`` (never a path by name)."""
+    from engine.robot import load_robot
+    from engine.robot.registry import shipped_names
+
+    if robot_file:
+        return load_robot(Path(robot_file), _variant_of(Path(robot_file), name))
+    known = shipped_names()
+    if name not in known:
+        raise ModelError(
+            f"unknown robot {name!r}; known robots: {known} (a robot described in a file is "
+            "given with --robot-file FILE)"
+        )
+    return load_robot(name)
+
+
+def load_motion_and_robot(path: str | Path, robot_file: str | None = None) -> tuple[Motion, Robot]:
+    """A native motion file and its robot: the registered one it names, or from ``robot_file``."""
+    from engine.formats.native import motion_from_dict, read_motion_document
+    from engine.robot import load_robot
+    from engine.robot.registry import shipped_names
+
+    data = read_motion_document(path)
+    name = data.get("robot") if isinstance(data, dict) else None
+    if robot_file:
+        robot = load_robot(Path(robot_file), _variant_of(Path(robot_file), name))
+    elif isinstance(name, str) and name in shipped_names():
+        robot = load_robot(name)
+    else:
+        robot = None  # motion_from_dict names the problem with the file
+    motion = motion_from_dict(data, robot, source=str(path))
+    return motion, robot if robot is not None else robot_by_name(motion.robot)
+
+
+def _variant_of(table: Path, name: Any) -> str | None:
+    """``name`` if ``table`` declares that variant, else None (its default variant)."""
+    from engine.robot.table import list_variants
+
+    if not table.is_file():
+        raise ModelError(f"{table}: description file not found")
+    variants, _ = list_variants(table)
+    return name if isinstance(name, str) and name in variants else None
+
+
+def check_writable(path: str | Path | None, what: str = "output") -> None:
+    """Refuse, before any work, an output whose folder is missing or not writable."""
+    if path is None:
+        return
+    p = Path(path)
+    parent = p.parent if str(p.parent) else Path(".")
+    if p.is_dir():
+        raise StudioError(f"{what} {p}: is a directory, not a file")
+    if not parent.is_dir():
+        raise StudioError(f"{what} {p}: folder {parent} does not exist")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise StudioError(f"{what} {p}: folder {parent} is not writable")
+    if p.exists() and not os.access(p, os.W_OK):
+        raise StudioError(f"{what} {p}: file is not writable")
+
+
+def utf8_text(value: str) -> str:
+    """argparse type: text that UTF-8 can encode (a non-UTF-8 byte arrives as a surrogate)."""
+    try:
+        value.encode("utf-8")
+    except UnicodeEncodeError:
+        shown = value.encode("utf-8", "backslashreplace").decode("utf-8")
+        raise argparse.ArgumentTypeError(f"{shown!r} is not UTF-8 text") from None
+    return value
+
+
+def int_in(low: int, high: int):
+    """argparse type: an integer in [low, high] (ASCII digits; e.g. SQLite's 64-bit range)."""
+
+    def parse(text: str) -> int:
+        t = text.strip()
+        body = t[1:] if t[:1] in "+-" else t
+        if not (body.isascii() and body.isdigit()) or len(body) > 20:
+            raise argparse.ArgumentTypeError(f"{text[:30]!r} is not an integer")
+        v = int(t)
+        if not low <= v <= high:
+            raise argparse.ArgumentTypeError(f"{v} is outside {low}…{high}")
+        return v
+
+    parse.__name__ = "integer"
+    return parse
+
+
+def seconds(text: str) -> float:
+    """argparse type: a finite duration > 0 and at most a day [s]."""
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text[:30]!r} is not a number of seconds") from None
+    if not (math.isfinite(v) and 0 < v <= 86400.0):
+        raise argparse.ArgumentTypeError(f"{v!r} s is outside (0, 86400] s")
+    return v
+
+
+def sqlite_int(text: str) -> int:
+    """argparse type: an integer SQLite can store (−2⁶³ … 2⁶³−1)."""
+    return int_in(SQLITE_INT_MIN, SQLITE_INT_MAX)(text)
