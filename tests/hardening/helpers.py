@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import json
 import resource
 from pathlib import Path
@@ -16,9 +17,15 @@ ROOT = Path(__file__).resolve().parents[2]
 MEMORY_LIMIT_BYTES = 1 << 30  # the fuzz must-show: the process stays below 1 GB
 
 
+@functools.cache
+def cached_robot(name: str):
+    """A shipped robot, loaded once per test process."""
+    return load_robot(name)
+
+
 def small_motion(robot_name: str = "khr1-21", tau: float = 0.3, n: int = 3) -> Motion:
     """Home, a small knee bend, home again: ``n`` phases of ``tau`` seconds on the left foot."""
-    r = load_robot(robot_name)
+    r = cached_robot(robot_name)
     theta = np.tile(r.joints.home, (n + 1, 1))
     theta[1:n, r.joints.index("left_knee")] += 0.1
     return Motion(r.name, r.joints.names, theta, [tau] * n, ("left_foot",) * n, name="small")
