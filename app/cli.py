@@ -10,6 +10,7 @@ import sys
 import traceback
 from collections.abc import Sequence
 
+from app.inputs import utf8_text
 from engine.errors import StudioError
 
 log = logging.getLogger("gaitstudio")
@@ -39,6 +40,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("-v", "--verbose", action="count", default=0, help="more log output")
     parser.add_argument(
         "--data-dir",
+        type=utf8_text,
         default=os.environ.get("GAITSTUDIO_DATA"),
         help="data directory (job store, autosaves); default $GAITSTUDIO_DATA, else the user's",
     )

@@ -22,6 +22,7 @@ def data_dir_parent() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(add_help=False)
     p.add_argument(
         "--data-dir",
+        type=utf8_text,
         default=argparse.SUPPRESS,
         help="data directory (job store); see gaitstudio -h",
     )

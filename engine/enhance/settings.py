@@ -7,7 +7,7 @@ import math
 import numbers
 from dataclasses import dataclass, fields
 
-from engine.budgets import check_enhance_settings
+from engine.budgets import check_enhance_settings, is_finite
 from engine.errors import EnhanceError
 
 METHODS = ("lm", "nlcg")
@@ -91,6 +91,7 @@ class EnhanceSettings:
         for name in ("gtol", "ftol", "lm_damping"):
             _non_negative(name, getattr(self, name))
         _positive("tau_min", self.tau_min)
+        _positive("tau_max", self.tau_max)
         _positive("sample_dt", self.sample_dt)
         _non_negative("settle_time", self.settle_time)
         if not self.tau_max > self.tau_min:
@@ -154,12 +155,12 @@ class EnhanceSettings:
 
 
 def _positive(name: str, v) -> None:
-    if not isinstance(v, int | float) or not math.isfinite(v) or v <= 0:
+    if not isinstance(v, int | float) or not is_finite(v) or v <= 0:
         raise EnhanceError(f"{name} must be a finite number > 0, got {v!r}")
 
 
 def _non_negative(name: str, v) -> None:
-    if not isinstance(v, int | float) or not math.isfinite(v) or v < 0:
+    if not isinstance(v, int | float) or not is_finite(v) or v < 0:
         raise EnhanceError(f"{name} must be a finite number >= 0, got {v!r}")
 
 

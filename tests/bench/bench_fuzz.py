@@ -39,7 +39,8 @@ def main(results_dir: Path) -> None:
         "memory_ok": peak_mb < MEMORY_LIMIT_MB,
     }
     text = (
-        "| scale | result | wall [s] | peak RSS [MB] | below 1 GB |\n| --- | --- | --- | --- | --- |\n"
+        "| scale | result | wall [s] | peak RSS [MB] | below 1 GB |\n"
+        "| --- | --- | --- | --- | --- |\n"
         f"| {FUZZ_SCALE}× | {summary} | {res['wall_s']} | {res['peak_rss_mb']} | "
         f"{'yes' if res['memory_ok'] else 'NO'} |"
     )

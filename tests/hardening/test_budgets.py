@@ -120,3 +120,9 @@ def test_a_normal_motion_passes_every_budget(robot):
     validate_motion(m, robot)
     budgets.check_enhance_budget(m, EnhanceSettings().validate(), robot)
     assert np.isfinite(simulate(DynamicModel(robot), m).positions).all()
+
+
+@pytest.mark.parametrize("name", ["fd_step_theta", "settle_time", "tau_max", "max_iter", "threads"])
+def test_an_int_too_large_for_a_float_is_refused_not_overflowing(name):
+    with pytest.raises(EnhanceError, match=name):
+        prepare(small_motion(), {name: 10**400})

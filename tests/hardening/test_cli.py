@@ -271,3 +271,13 @@ def test_a_refused_command_leaves_an_existing_output_unchanged(tmp_path, motion_
         assert rc == 2
     capsys.readouterr()
     assert out.read_text() == "precious"
+
+
+def test_non_utf8_data_dir_refused(tmp_path, motion_file, capsys):
+    for argv in (
+        ["--data-dir", "x\udcff", "jobs", "list"],
+        ["jobs", "list", "--data-dir", "\udcff"],
+    ):
+        with pytest.raises(SystemExit) as e:
+            main(argv)
+        assert e.value.code == 2 and "not UTF-8 text" in capsys.readouterr().err

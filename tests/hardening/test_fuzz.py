@@ -109,10 +109,12 @@ fields = st.sampled_from(
 def test_fuzz_motion_reader_fields(robots, changes):
     doc = small_document()
     for field, value in changes:
-        if field in ("tau", "support", "angles"):
-            doc["keyframes"][1][field] = value
-        elif field == "head_yaw":
-            doc["keyframes"][2]["angles"]["head_yaw"] = value
+        keys = doc.get("keyframes")
+        ok = isinstance(keys, list) and len(keys) > 2 and all(isinstance(k, dict) for k in keys)
+        if field in ("tau", "support", "angles") and ok:
+            keys[1][field] = value
+        elif field == "head_yaw" and ok and isinstance(keys[2].get("angles"), dict):
+            keys[2]["angles"]["head_yaw"] = value
         else:
             doc[field] = value
     with no_hang():
