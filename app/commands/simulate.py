@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 import sys
 
+from app.inputs import add_robot_file_option, load_motion_and_robot
+
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add `simulate MOTION [--json]` to the command line."""
@@ -12,18 +14,16 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("motion", help="motion file (JSON)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     _add_export_options(p)
+    add_robot_file_option(p)
     p.set_defaults(func=cmd_simulate)
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:
     """Simulate the motion once and print its measure (χ against the drawn motion, fall, feet)."""
     from app.output import print_json, print_table
-    from engine.formats.native import load_motion
-    from engine.measure import MeasureSettings, measure_model, measure_motion
-    from engine.robot import load_robot
+    from engine.measure import measure_model, measure_motion
 
-    drawn = load_motion(args.motion)
-    robot = load_robot(drawn.robot)
+    drawn, robot = load_motion_and_robot(args.motion, args.robot_file)
     motion, exported = _as_exported(args, drawn, robot)
     report = measure_motion(measure_model(robot), drawn, motion)
     if args.json:

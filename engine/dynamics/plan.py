@@ -20,6 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from engine.budgets import check_simulation_budget
 from engine.dynamics.model import DynamicModel
 from engine.dynamics.prefix import Nominal, plan_start, save_steps
 from engine.errors import SimulationError
@@ -69,6 +70,9 @@ class SimulationPlan:
         steps = model.steps_of(t)
         if prefix is not None and not np.array_equal(prefix.sample_steps, steps):
             raise SimulationError("prefix reuse needs the nominal's sample grid")
+        n_steps = int(steps[-1]) + 1
+        sims = min(model.settings.chunk, len(ms))  # one chunk's arrays exist at a time
+        check_simulation_budget(model.mj_model, sims, n_steps, len(steps), keep or save)
         t.setflags(write=False)
         steps.setflags(write=False)
         return cls(ms, t, steps, prefix, save, keep)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import logging
 from collections.abc import Callable
 
+from engine.budgets import check_enhance_budget
 from engine.dynamics import DynamicModel
 from engine.enhance.backend import Backend
 from engine.enhance.optimise import optimise
@@ -53,6 +54,7 @@ def enhance(
         raise EnhanceError(
             f"motion joints {list(motion.joints)} differ from robot {robot.name}'s joints"
         )
+    check_enhance_budget(motion, settings, robot)  # before anything is allocated
     work = subdivide(motion, settings.subdivide)
     if start is None:
         start = work

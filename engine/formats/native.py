@@ -24,8 +24,10 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from engine.budgets import check_keyframe_count, limits_of
 from engine.errors import FormatError, ModelError, MotionError
 from engine.fileio import write_atomic
+from engine.formats import strict_json
 from engine.motion import LINEAR, Motion, validate_motion
 
 if TYPE_CHECKING:
@@ -37,6 +39,7 @@ FORMAT = "gaitstudio-motion"
 VERSION = 1
 UNITS = {"angles": "deg", "tau": "s"}
 SCHEMA_PATH = Path(__file__).with_name("motion.schema.json")
+MAX_FILE_BYTES = 8 << 20  # 8 MiB: a 1,000-keyframe motion of 21 joints is about 1 MiB
 ANGLE_DECIMALS = 10  # degrees are written rounded to 1e-10° (≈ 2e-12 rad)
 
 _TOP_REQUIRED = ("format", "version", "robot", "joints", "keyframes")
@@ -82,6 +85,7 @@ def motion_from_dict(data: Any, robot: Robot | None = None, source: str = "<moti
         FormatError: malformed document, future version, unknown robot.
         MotionError: valid document, invalid motion for the robot (angle limits, τ, support, …).
     """
+    strict_json.check_text(data, source)  # lone surrogates, from any caller
     header = _parse_header(data, source)
     robot = _robot_for(header["robot"], robot, source)
     names = tuple(robot.joints.names)
@@ -93,6 +97,8 @@ def motion_from_dict(data: Any, robot: Robot | None = None, source: str = "<moti
             f"{source}: joints: robot {robot.name} needs {list(names)}; "
             f"missing {missing}, unknown {unknown}"
         )
+    if isinstance(data["keyframes"], list):  # counted before any is parsed (engine/budgets.py)
+        check_keyframe_count(len(data["keyframes"]), limits_of(robot), source)
     theta, tau, support = _parse_keyframes(data["keyframes"], names, source)
     motion = Motion(
         robot=header["robot"],
@@ -113,18 +119,21 @@ def motion_from_dict(data: Any, robot: Robot | None = None, source: str = "<moti
 
 def load_motion(path: str | Path, robot: Robot | None = None) -> Motion:
     """Read a native motion file; the robot is loaded by its name unless given."""
+    return motion_from_dict(read_motion_document(path), robot, source=str(path))
+
+
+def read_motion_document(path: str | Path) -> Any:
+    """The JSON document of a motion file, read strictly (size, duplicates, numbers, depth)."""
     path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8")
+        with path.open("rb") as f:
+            raw = f.read(MAX_FILE_BYTES + 1)
+        if len(raw) > MAX_FILE_BYTES:
+            raise FormatError(f"{path}: larger than a motion file may be ({MAX_FILE_BYTES} bytes)")
+        text = raw.decode("utf-8")
     except (OSError, UnicodeDecodeError) as e:
         raise FormatError(f"{path}: cannot read motion file: {e}") from e
-    try:
-        data = json.loads(text)
-    except json.JSONDecodeError as e:
-        raise FormatError(
-            f"{path}: not valid JSON: {e.msg} at line {e.lineno}, column {e.colno}"
-        ) from e
-    return motion_from_dict(data, robot, source=str(path))
+    return strict_json.loads(text, str(path))  # duplicate keys, huge numbers, depth, surrogates
 
 
 def save_motion(motion: Motion, path: str | Path, robot: Robot | None = None) -> None:
@@ -150,7 +159,14 @@ def _robot_for(name: str, robot: Robot | None, source: str) -> Robot:
             raise MotionError(f"{source}: motion is for robot {name!r}, not {robot.name!r}")
         return robot
     from engine.robot import load_robot  # lazy: loading MuJoCo/Pinocchio is slow
+    from engine.robot.registry import shipped_names
 
+    known = shipped_names()
+    if name not in known:  # never a path: MuJoCo must not open files a document points at
+        raise FormatError(
+            f"{source}: robot: unknown robot {name!r}; known robots: {known} (a robot described "
+            "in a file is given with --robot-file FILE)"
+        )
     try:
         return load_robot(name)
     except ModelError as e:
@@ -178,7 +194,7 @@ def _parse_header(data: Any, source: str) -> dict[str, Any]:
             f"this one reads versions up to {VERSION}"
         )
     order = data.get("interpolation_order", LINEAR)
-    if order not in (1, 3) or isinstance(order, bool):
+    if type(order) is not int or order not in (1, 3):  # 3.0 and true are not orders
         raise FormatError(f"{source}: interpolation_order: expected 1 or 3, got {order!r}")
     if data.get("units", UNITS) != UNITS:
         raise FormatError(f"{source}: units: expected {UNITS}, got {data['units']!r}")

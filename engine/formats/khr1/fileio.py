@@ -2,11 +2,24 @@
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 from engine.errors import FormatError
 
 MAX_FILE_BYTES = 1 << 20  # 1 MiB: far above any 100-pose board file
+MAX_INT_DIGITS = 9  # board numbers are at most 65535; anything longer is not a board file
+_BOARD_INT = re.compile(rf"[+-]?[0-9]{{1,{MAX_INT_DIGITS}}}", re.ASCII)
+
+
+def board_int(text: str) -> int | None:
+    """The integer of a board file's field (ASCII digits, optional sign, ≤ 9 digits), or None.
+
+    Stricter than ``int()``: ``1_0``, full-width or other non-ASCII digits, spaces inside and
+    over-long numbers are not integers in the board's files (the board software writes none).
+    """
+    text = text.strip(" \t")
+    return int(text) if _BOARD_INT.fullmatch(text) else None
 
 
 def read_guarded(path: str | Path, max_bytes: int = MAX_FILE_BYTES) -> bytes:
