@@ -21,7 +21,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 def cmd_simulate(args: argparse.Namespace) -> int:
     """Simulate the motion once and print its measure (χ against the drawn motion, fall, feet)."""
     from app.output import print_json, print_table
-    from engine.measure import measure_model, measure_motion
+    from engine.measure import MeasureSettings, measure_model, measure_motion
 
     drawn, robot = load_motion_and_robot(args.motion, args.robot_file)
     motion, exported = _as_exported(args, drawn, robot)
