@@ -12,7 +12,7 @@ import viser
 
 from engine.motion import Motion, phase_of
 from engine.robot import Robot, load_robot
-from studio import documents, world
+from studio import documents, security, world
 from studio.gizmos import Gizmos
 from studio.overlays import PATH_PERIOD_S, Overlays
 from studio.panels import PanelContext, document, ik, joints, keyframes, playback
@@ -22,7 +22,6 @@ from studio.session import Session
 
 log = logging.getLogger(__name__)
 
-LOOPBACK = ("127.0.0.1", "localhost", "::1")
 SUPPORT_COLOR = (60, 170, 90)
 PLAYBACK_FPS = 30.0
 TRACK_RATE_HZ = 60.0  # playback samples the kinematic reference at this rate
@@ -41,6 +40,7 @@ class Studio:
         self.frames_drawn = 0
         self._track: tuple[int, np.ndarray] | None = None  # (version, (N, J+1, 4, 4) [m])
         self._stop = False
+        self.url = f"http://127.0.0.1:{server.get_port()}/"  # start_studio sets it, token included
         server.scene.add_grid("/floor", width=1.0, height=1.0, cell_size=0.05)
         self.robot_view = RobotView(server, robot)
         self.overlays = Overlays(server, robot)
@@ -164,18 +164,25 @@ def start_studio(
     data_dir: str | Path | None = None,
     motion_path: str | None = None,
     demo: bool = False,
+    access: security.Access | None = None,
 ) -> Studio:
-    """Start a studio on ``host:port`` (0: a free port) editing ``motion``; returns it running."""
-    if host not in LOOPBACK:
-        log.warning("the studio is bound to %s: anyone who can reach it can edit", host)
+    """Start a studio on ``host:port`` (0: a free port) editing ``motion``; returns it running.
+
+    ``access`` (default: a random token, the studio's own origins) says who may connect; the URL
+    to open, token included, is ``studio.url``.
+    """
+    access = access or security.Access.make(host)
+    if not security.is_loopback(host):
+        log.warning("the studio is bound to %s: anyone with its token can edit", host)
     r = load_robot(robot)
     autosave_path = autosave_file(data_dir, r.name)
     if motion is None:
         motion = initial_motion(r, motion_path, demo, autosave_path)
     session = Session(r, motion, autosave=documents.Autosaver(autosave_path))
-    server = viser.ViserServer(host=host, port=port, label="gaitstudio", verbose=False)
+    server = security.start_viser(access, port, label="gaitstudio", verbose=False)
     studio = Studio(server, r, session, data_dir)
-    log.info("studio on http://%s:%d (autosave %s)", host, server.get_port(), autosave_path)
+    studio.url = access.url(server.get_port())
+    log.info("studio on %s (autosave %s)", studio.url, autosave_path)
     return studio
 
 

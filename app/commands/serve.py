@@ -17,6 +17,14 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--demo", action="store_true", help="open the demo motion (the 3 cm forward step)"
     )
     p.add_argument("motion", nargs="?", help="motion file to open")
+    p.add_argument(
+        "--token", help="the token the page and its websocket must carry (default: a random one)"
+    )
+    p.add_argument("--no-token", action="store_true", help="no token (only with a loopback --host)")
+    p.add_argument(
+        "--allow-origin", action="append", default=[], metavar="ORIGIN",
+        help="also accept websockets from this origin (scheme://host:port; repeatable)",
+    )  # fmt: skip
     # jobs hook: local enhancer workers live as long as the studio (engine/jobs/local.py)
     p.add_argument("--workers", type=int, default=1, help="local job workers to start (0: none)")
     p.set_defaults(func=cmd_serve)
@@ -26,6 +34,10 @@ def cmd_serve(args: argparse.Namespace) -> int:
     """Serve the studio until interrupted."""
     from engine.jobs.local import start_local_workers
     from studio.app import serve_forever
+    from studio.security import Access
+
+    # checked before anything starts: a bad --token/--no-token/--allow-origin is exit 2
+    access = Access.make(args.host, args.token, args.no_token, args.allow_origin)
 
     # jobs hook: local workers start with the studio and are stopped (SIGTERM too) with it
     workers = start_local_workers(args.data_dir, args.workers) if args.workers > 0 else None
@@ -38,6 +50,7 @@ def cmd_serve(args: argparse.Namespace) -> int:
             data_dir=args.data_dir,
             motion_path=args.motion,
             demo=args.demo,
+            access=access,
         )
     finally:
         if workers is not None:

@@ -87,7 +87,8 @@ def _playback_fps(studio, n_clients: int) -> tuple[float, float]:
     received = [0] * n_clients
     stop = threading.Event()
     ready = threading.Barrier(2)
-    url = f"ws://127.0.0.1:{studio.server.get_port()}"
+    token = studio.server.gaitstudio_guard.access.token
+    url = f"ws://127.0.0.1:{studio.server.get_port()}/?token={token}"
 
     async def client(i: int) -> None:
         import websockets

@@ -104,7 +104,7 @@ def main(results_dir: Path) -> None:
 
 def _open(browser, studio):
     page = browser.new_page(viewport={"width": 1400, "height": 1000})
-    page.goto(f"http://127.0.0.1:{studio.server.get_port()}/")
+    page.goto(studio.url)
     page.get_by_text("Keyframes").first.wait_for(timeout=60_000)
     return page
 

@@ -65,7 +65,7 @@ def context(tmp_path_factory):
 
 def _open(context, studio):
     page = context.new_page()
-    page.goto(f"http://127.0.0.1:{studio.server.get_port()}/")
+    page.goto(studio.url)
     page.get_by_text("Keyframes").first.wait_for(timeout=30_000)
     slider_input(page, "left_knee").wait_for(timeout=30_000)
     return page

@@ -74,7 +74,7 @@ def _wait_loaded(page) -> None:
 @pytest.fixture(scope="module")
 def page(context, studio):
     pg = context.new_page()
-    pg.goto(f"http://127.0.0.1:{studio.server.get_port()}/")
+    pg.goto(studio.url)
     _wait_loaded(pg)
     return pg
 
