@@ -12,7 +12,7 @@ import viser
 
 from engine.motion import Motion, phase_of
 from engine.robot import Robot, load_robot
-from studio import documents, security, world
+from studio import documents, guards, security, world
 from studio.gizmos import Gizmos
 from studio.overlays import PATH_PERIOD_S, Overlays
 from studio.panels import PanelContext, document, ik, joints, keyframes, playback
@@ -180,7 +180,13 @@ def start_studio(
         motion = initial_motion(r, motion_path, demo, autosave_path)
     session = Session(r, motion, autosave=documents.Autosaver(autosave_path))
     server = security.start_viser(access, port, label="gaitstudio", verbose=False)
+    try:
+        client_guards = guards.install(server, documents.MAX_UPLOAD_BYTES)  # before any widget
+    except guards.GuardError:
+        server.stop()
+        raise
     studio = Studio(server, r, session, data_dir)
+    studio.guards = client_guards
     studio.url = access.url(server.get_port())
     log.info("studio on %s (autosave %s)", studio.url, autosave_path)
     return studio
