@@ -13,7 +13,7 @@ import numpy as np
 
 from engine.errors import FormatError, MotionError, StudioError
 from engine.formats.native import motion_from_dict, motion_to_dict
-from engine.motion import Motion
+from engine.motion import Motion, validate_motion
 from engine.robot import Robot
 
 log = logging.getLogger(__name__)
@@ -36,14 +36,19 @@ def parse(data: bytes, robot: Robot, name: str = "upload") -> Motion:
         raise FormatError(f"{name}: not UTF-8 text ({e.reason} at byte {e.start})") from e
     except json.JSONDecodeError as e:
         raise FormatError(f"{name}: not JSON ({e.msg} at line {e.lineno}, column {e.colno})") from e
+    except RecursionError:
+        raise FormatError(f"{name}: JSON nested too deeply") from None
+    except ValueError as e:  # e.g. an integer of more than 4300 digits
+        raise FormatError(f"{name}: not a motion document ({str(e)[:200]})") from None
     if not isinstance(obj, dict):
         raise FormatError(f"{name}: a motion document is a JSON object, got {type(obj).__name__}")
     try:
         motion = motion_from_dict(obj, robot, name)
     except StudioError as e:
         raise FormatError(str(e)) from e
-    except (KeyError, TypeError, ValueError) as e:
-        raise FormatError(f"{name}: not a motion document ({type(e).__name__}: {e})") from e
+    except (KeyError, TypeError, ValueError, OverflowError, RecursionError) as e:
+        text = str(e)[:200]
+        raise FormatError(f"{name}: not a motion document ({type(e).__name__}: {text})") from None
     try:
         return check_for_robot(motion, robot)
     except MotionError as e:
@@ -51,7 +56,8 @@ def parse(data: bytes, robot: Robot, name: str = "upload") -> Motion:
 
 
 def check_for_robot(motion: Motion, robot: Robot) -> Motion:
-    """``motion`` if it fits ``robot`` (joints, finite, limits, supports), else MotionError."""
+    """``motion`` if it fits ``robot`` (joints, finite, limits, supports, and the engine's budgets:
+    τ, duration, keyframe count, engine/budgets.py), else MotionError."""
     if tuple(motion.joints) != robot.joints.names:
         raise MotionError(
             f"motion joints {list(motion.joints)} differ from "
@@ -72,6 +78,7 @@ def check_for_robot(motion: Motion, robot: Robot) -> Motion:
     unknown = sorted(set(motion.support) - set(robot.segment_names))
     if unknown:
         raise MotionError(f"unknown support segments {unknown}; segments: {robot.segment_names}")
+    validate_motion(motion, robot)
     return motion
 
 

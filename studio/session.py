@@ -17,10 +17,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from engine import motion_edit as edit
+from engine.budgets import check_motion_budget
 from engine.errors import MotionError
 from engine.motion import Motion
 from engine.robot import Robot
-from studio import documents, world
+from studio import documents, validation, world
 from studio.history import History
 
 log = logging.getLogger(__name__)
@@ -123,7 +124,7 @@ class Session:
     def select(self, k: int) -> None:
         """Select keyframe k (not an undo step)."""
         with self._lock:
-            edit._check_key(self.motion, k)
+            k = validation.key_index(k, "keyframe", self.motion.n_phases)
             if k == self.selected:
                 return
             self._state = dataclasses.replace(self._state, selected=k)
@@ -148,25 +149,35 @@ class Session:
 
     def move(self, offset: int) -> None:
         """Move the selected keyframe ``offset`` places (−1 earlier, +1 later)."""
+        if not isinstance(offset, int) or isinstance(offset, bool):
+            raise MotionError(f"a move is a whole number of places, got {offset!r:.40}")
         k = self.selected
         to = int(np.clip(k + offset, 0, self.motion.n_phases))
         self._commit(lambda m: edit.move(m, k, to), to)
 
     def set_tau(self, phase: int, tau_s: float) -> None:
-        """Set the interval τ [s] of phase ``phase`` (0…K−1)."""
+        """Set the interval τ [s] of phase ``phase`` (0…K−1); τ within the τ field's range."""
+        phase = validation.key_index(phase, "phase", self.motion.n_phases - 1)
+        tau_s = validation.tau(tau_s)
         self._commit(lambda m: edit.set_tau(m, phase, tau_s), group=("tau", phase))
 
     def set_support(self, phase: int, segment: str) -> None:
         """Set the support segment of phase ``phase``."""
         names = self.robot.segment_names
+        if segment not in names:
+            raise MotionError(f"unknown support segment {str(segment)[:40]!r}; segments: {names}")
         self._commit(lambda m: edit.set_support(m, phase, segment, names))
 
     # --- pose edits ------------------------------------------------------------------------------
 
     def set_joint(self, name: str, angle_rad: float) -> None:
         """Set one joint of the selected keyframe to ``angle_rad`` [rad], clipped to its limits."""
+        if name not in self.robot.joints.names:
+            raise MotionError(f"unknown joint {str(name)[:40]!r}")
         j = self.robot.joints.index(name)
         lo, hi = self.robot.joints.lower[j], self.robot.joints.upper[j]
+        if isinstance(angle_rad, bool) or not isinstance(angle_rad, (int, float, np.number)):
+            raise MotionError(f"{name}: an angle is a number [rad], got {angle_rad!r:.40}")
         if not np.isfinite(angle_rad):
             raise MotionError(f"{name}: angle must be finite, got {angle_rad}")
         value = float(np.clip(angle_rad, lo, hi))
@@ -175,6 +186,7 @@ class Session:
 
     def set_pose(self, q: np.ndarray) -> None:
         """Replace the selected keyframe's angles with q (J,) [rad] (inside the joint limits)."""
+        q = validation.pose(q, len(self.robot.joints.names))
         k = self.selected
         limits = (self.robot.joints.lower, self.robot.joints.upper)
         self._commit(lambda m: edit.set_pose(m, k, q, limits))
@@ -208,6 +220,9 @@ class Session:
         """
         from studio import posing
 
+        if segment not in POSE_TARGETS:
+            raise MotionError(f"{str(segment)[:40]!r} is not posed by IK; targets: {POSE_TARGETS}")
+        T_world_target = validation.target(T_world_target)
         with self._lock:
             k = self.selected
             support = world.key_support(self.motion, k)
@@ -277,6 +292,7 @@ class Session:
         with self._lock:
             before = self._state
             motion = change(before.motion)
+            check_motion_budget(motion, self.robot)  # τ, duration, keyframes (engine/budgets.py)
             sel = before.selected if selected is None else selected
             sel = int(np.clip(sel, 0, motion.n_phases))
             self._history.record(before, group)

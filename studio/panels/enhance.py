@@ -9,8 +9,10 @@ import logging
 import re
 from typing import Any
 
+from engine.budgets import limits_of
 from engine.errors import EnhanceError, StudioError
 from engine.robot import Robot
+from studio import validation
 from studio.panels import PanelContext, notify
 
 log = logging.getLogger(__name__)
@@ -18,21 +20,9 @@ log = logging.getLogger(__name__)
 LIMBS = ("all", "legs", "arms", "head")
 
 
-def parse_indices(text: str, what: str) -> tuple[int, ...] | None:
-    """'' → None (the default set), 'none' → (), '1, 3-5' → (1, 3, 4, 5)."""
-    text = text.strip().lower()
-    if not text:
-        return None
-    if text == "none":
-        return ()
-    out: list[int] = []
-    for part in re.split(r"[,\s]+", text):
-        m = re.fullmatch(r"(\d+)(?:-(\d+))?", part)
-        if m is None:
-            raise EnhanceError(f"{what}: {part!r} is not an index or a range like 2-4")
-        a, b = int(m.group(1)), int(m.group(2) or m.group(1))
-        out.extend(range(a, b + 1))
-    return tuple(out)
+def parse_indices(text: str, what: str, highest: int = 1000) -> tuple[int, ...] | None:
+    """'' → None (the default set), 'none' → (), '1, 3-5' → (1, 3, 4, 5) (indices ≤ highest)."""
+    return validation.indices(text, what, highest)
 
 
 def free_joints(robot: Robot, limb: str, names: str) -> tuple[str, ...] | None:
@@ -51,15 +41,20 @@ def free_joints(robot: Robot, limb: str, names: str) -> tuple[str, ...] | None:
     return tuple(n for n in robot.joints.names if any(k in n for k in key))
 
 
-def settings_from_form(robot: Robot, form: dict[str, Any]) -> dict[str, Any]:
-    """The enhancer settings dict (EnhanceSettings fields) the form's values ask for."""
+def settings_from_form(
+    robot: Robot, form: dict[str, Any], n_phases: int | None = None
+) -> dict[str, Any]:
+    """The enhancer settings dict (EnhanceSettings fields) the form's values ask for, after the
+    server-side check of every field (studio/validation.py; indices ≤ ``n_phases``)."""
+    n_phases = limits_of(robot).keyframes_max if n_phases is None else n_phases
+    validation.check_enhance_form(form, n_phases)
     out: dict[str, Any] = {
         "method": str(form["method"]),
         "max_iter": int(form["max_iter"]),
         "time_limit": float(form["time_limit"]) if float(form["time_limit"]) > 0 else None,
-        "free_keyframes": parse_indices(form["free_keyframes"], "free keyframes"),
+        "free_keyframes": parse_indices(form["free_keyframes"], "free keyframes", n_phases),
         "free_joints": free_joints(robot, form["limb"], form["joints"]),
-        "free_intervals": parse_indices(form["free_intervals"], "free intervals"),
+        "free_intervals": parse_indices(form["free_intervals"], "free intervals", n_phases),
         "export_aware": bool(form["export_aware"]),
         "ftol": float(form["ftol"]),
         "subdivide": int(form.get("subdivide", 1)),
@@ -115,8 +110,9 @@ class EnhancePanel:
     def launch_job(self, client=None) -> int | None:
         """Queue an enhancement of the current motion; returns the job id (None if refused)."""
         try:
-            settings = settings_from_form(self._ctx.robot, self.form())
-            job = self._jobs.submit(self._ctx.session.motion, settings)
+            motion = self._ctx.session.motion
+            settings = settings_from_form(self._ctx.robot, self.form(), motion.n_phases)
+            job = self._jobs.submit(motion, settings)
         except (StudioError, ValueError) as e:
             log.info("job refused: %s", e)
             notify(self._ctx.server, client, "Job not queued", str(e), color="red")

@@ -136,3 +136,23 @@ def test_a_half_sent_upload_times_out_and_is_dropped(studio):
     finally:
         g.idle_timeout_s = 10.0
     assert "half" not in g._states and waited < 5.0
+
+
+def test_free_keyframes_beyond_the_motion_are_refused_before_expansion(studio):
+    jobs_before = len(studio.part2.jobs.store.list())
+    K = studio.session.motion.n_phases
+
+    async def script(c):
+        await c.wait_widgets("Free keyframes", "Launch job")
+        await c.set_value("Free keyframes", "1-5000000")
+        await c.receive(0.5)
+        t0 = time.perf_counter()
+        await c.set_value("Launch job", True)
+        notice = await c.wait_notice("beyond the motion's last index")
+        await c.set_value("Free keyframes", "")
+        await c.receive(0.5)
+        return notice, time.perf_counter() - t0
+
+    notice, took_s = run(studio, script)
+    assert f"5000000 is beyond the motion's last index {K}" in str(notice) and took_s < 5
+    assert len(studio.part2.jobs.store.list()) == jobs_before
