@@ -1,5 +1,6 @@
 # gaitstudio: two commands on a fresh clone.
-#   make studio  — set up .venv (only if missing or stale) and launch the studio on http://127.0.0.1:8080
+#   make studio  — set up .venv (only if missing or stale) and launch the studio on 127.0.0.1:8080
+#                  (open the URL it prints: http://127.0.0.1:8080/?token=…)
 #   make test    — the same set-up (plus Chromium for the browser tests) and the whole suite
 PYTHON ?= python3
 VENV := .venv

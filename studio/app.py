@@ -148,7 +148,7 @@ class Studio:
 def initial_motion(robot: Robot, motion_path: str | None, demo: bool, autosave: Path) -> Motion:
     """The document to open: a file, the demo step, the last autosave, or a new one."""
     if motion_path:
-        return documents.parse(Path(motion_path).read_bytes(), robot, motion_path)
+        return documents.read(Path(motion_path), robot)
     if demo:
         from engine.gaits.step import forward_step
 

@@ -55,6 +55,14 @@ def parse(data: bytes, robot: Robot, name: str = "upload") -> Motion:
         raise FormatError(f"{name}: {e}") from e
 
 
+def read(path: Path, robot: Robot) -> Motion:
+    """The motion in file ``path``; its size is checked before it is read (FormatError)."""
+    size = path.stat().st_size
+    if size > MAX_UPLOAD_BYTES:
+        raise FormatError(f"{path}: {size} bytes is larger than the {MAX_UPLOAD_BYTES} allowed")
+    return parse(path.read_bytes(), robot, str(path))
+
+
 def check_for_robot(motion: Motion, robot: Robot) -> Motion:
     """``motion`` if it fits ``robot`` (joints, finite, limits, supports, and the engine's budgets:
     τ, duration, keyframe count, engine/budgets.py), else MotionError."""
@@ -152,8 +160,8 @@ def load_autosave(path: Path, robot: Robot) -> Motion | None:
     if not path.is_file():
         return None
     try:
-        return parse(path.read_bytes(), robot, str(path))
-    except (FormatError, OSError) as e:
+        return read(path, robot)
+    except (FormatError, MotionError, OSError) as e:
         log.warning("ignoring autosave %s: %s", path, e)
         return None
 

@@ -129,3 +129,21 @@ def test_allowed_origins_are_configurable():
     lan = security.Guard(Access.make("192.168.1.5"))
     assert lan.origin_ok("http://192.168.1.5:8080", None, 8080)
     assert not lan.origin_ok("http://localhost:8080", None, 8080)
+
+
+def test_the_client_input_guards_are_in_viser_handlers(studio):
+    """viser still dispatches widget updates and uploads through GuiApi's handlers on the
+    websocket server, and those are the guarded ones (studio/guards.py)."""
+    from viser import _messages
+
+    handlers = studio.server._websock_server._incoming_handlers
+    for message_cls, name in (
+        (_messages.GuiUpdateMessage, "gui_update"),
+        (_messages.FileTransferStartUpload, "upload_start"),
+        (_messages.FileTransferPart, "upload_part"),
+    ):
+        qualnames = [cb.__qualname__ for cb in handlers[message_cls]]
+        assert f"ClientGuards.{name}.<locals>.guarded" in qualnames, qualnames
+    gui = studio.server.gui
+    assert isinstance(gui._current_file_upload_states, dict)
+    assert isinstance(gui._gui_input_handle_from_uuid, dict)

@@ -106,10 +106,11 @@ class Client:
         await self.send(_messages.GuiUpdateMessage(uuid, {"value": value}))
 
     async def start_upload(self, label: str, transfer: str, size: int, parts: int) -> None:
+        """Announce an upload named ``transfer`` (its file name too) of ``size`` bytes."""
         uuid = self.widgets[label]["uuid"]
         await self.send(
             _messages.FileTransferStartUpload(
-                uuid, transfer, "x.json", "application/json", parts, size
+                uuid, transfer, transfer, "application/json", parts, size
             )
         )
 
