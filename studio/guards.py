@@ -122,10 +122,18 @@ class ClientGuards:
                 if reason is not None:
                     label = getattr(handle, "label", "") or type(handle).__name__
                     self._refuse(client_id, "Value refused", f"{label}: {reason}")
+                    self._restore(client_id, message.uuid, handle)
                     return
             await inner(client_id, message)
 
         return guarded
+
+    def _restore(self, client_id: int, uuid: str, handle) -> None:
+        """Put the server's value back in the refused client's widget (it shows what it sent)."""
+        client = self.server.get_clients().get(client_id)
+        conn = getattr(client, "_websock_connection", None)
+        if conn is not None and hasattr(handle, "value"):
+            conn.queue_message(_messages.GuiUpdateMessage(uuid, {"value": handle.value}))
 
     # --- uploads ---------------------------------------------------------------------------------
 

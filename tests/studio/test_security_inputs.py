@@ -46,6 +46,9 @@ def test_max_iter_beyond_the_widgets_500_is_refused(studio):
     async def script(c):
         await c.set_value("Max iterations", 100_000)
         await c.wait_notice("Max iterations")
+        uuid = c.widgets["Max iterations"]["uuid"]
+        await c.receive(5.0, until=lambda: c.updates.get(uuid) == {"value": 20})
+        assert c.updates.get(uuid) == {"value": 20}  # the tab's widget is put back
         await c.set_value("Max iterations", 300)  # within the widget's range: accepted
         await c.receive(1.0)
 

@@ -36,6 +36,7 @@ class Client:
         self.url, self.kwargs = url, connect_kwargs
         self.widgets: dict[str, dict] = {}  # label → its creation message
         self.notifications: list[dict] = []
+        self.updates: dict[str, dict] = {}  # widget uuid → its last GuiUpdateMessage's updates
         self.first_message_s: float | None = None  # seconds from connect to the first frame
 
     async def __aenter__(self) -> Client:
@@ -73,6 +74,8 @@ class Client:
                 )
                 if label is not None and "uuid" in m:
                     self.widgets.setdefault(label, m)
+                if m.get("type") == "GuiUpdateMessage":
+                    self.updates[m["uuid"]] = m["updates"]
                 if m.get("type") in ("NotificationShowMessage", "NotificationUpdateMessage"):
                     self.notifications.append(m)
             if until():
