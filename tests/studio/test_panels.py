@@ -131,9 +131,14 @@ def test_a_studio_stops_its_preview_thread(tmp_path):
 
 
 def _record(**overrides) -> IterationRecord:
+    from engine.enhance import IterLog
+
     fields = dict(iteration=2, attempt=1, chi=0.25, grad_norm=0.5, step=0.1)
-    fields |= dict(simulations=44, wall_time=2.0, fell=False, at=1.7e9)
-    return IterationRecord(**(fields | overrides))
+    fields |= dict(simulations=44, wall_time=2.0, fell=False, at=1.7e9) | overrides
+    attempt, at = fields.pop("attempt"), fields.pop("at")
+    if fields["grad_norm"] is None:
+        fields["grad_norm"] = float("nan")  # the enhancer's "no gradient" (None in JSON)
+    return IterationRecord(IterLog(motion=None, **fields), attempt, at)
 
 
 def test_history_point_is_one_adapter_for_records_and_events():

@@ -14,6 +14,7 @@ import time
 
 import pytest
 
+from studio.panels.enhance import EnhancePanel
 from tests.studio.wsclient import Client
 
 
@@ -41,7 +42,7 @@ def run(studio, script):
 
 
 def test_max_iter_beyond_the_widgets_500_is_refused(studio):
-    field = studio.part2.enhance.max_iter
+    field = studio.sidebar[EnhancePanel].max_iter
 
     async def script(c):
         await c.set_value("Max iterations", 100_000)
@@ -73,7 +74,7 @@ def test_non_numbers_and_huge_numbers_are_refused(studio, value):
 
 
 def test_an_option_not_offered_and_other_properties_are_refused(studio):
-    method = studio.part2.enhance.method
+    method = studio.sidebar[EnhancePanel].method
 
     async def script(c):
         await c.set_value("Method", "rm -rf")
@@ -85,7 +86,7 @@ def test_an_option_not_offered_and_other_properties_are_refused(studio):
         await c.wait_notice("only a widget's value")
 
     run(studio, script)
-    assert method.value == "lm" and studio.part2.enhance.max_iter.max == 500
+    assert method.value == "lm" and studio.sidebar[EnhancePanel].max_iter.max == 500
 
 
 def _rss_kb() -> int:
@@ -142,7 +143,7 @@ def test_a_half_sent_upload_times_out_and_is_dropped(studio):
 
 
 def test_free_keyframes_beyond_the_motion_are_refused_before_expansion(studio):
-    jobs_before = len(studio.part2.jobs.store.list())
+    jobs_before = len(studio.jobs.store.list())
     K = studio.session.motion.n_phases
 
     async def script(c):
@@ -158,4 +159,4 @@ def test_free_keyframes_beyond_the_motion_are_refused_before_expansion(studio):
 
     notice, took_s = run(studio, script)
     assert f"5000000 is beyond the motion's last index {K}" in str(notice) and took_s < 5
-    assert len(studio.part2.jobs.store.list()) == jobs_before
+    assert len(studio.jobs.store.list()) == jobs_before

@@ -11,7 +11,7 @@ import pytest
 
 from engine.errors import EnhanceError, MotionError
 from studio import validation
-from studio.panels.enhance import settings_from_form
+from studio.panels.enhance import EnhancePanel, settings_from_form
 from studio.session import Session
 
 FORM = {
@@ -67,7 +67,7 @@ def test_the_server_limits_are_the_widgets_limits(tmp_path):
 
     st = start_studio(port=0, demo=True, data_dir=tmp_path)
     try:
-        e = st.part2.enhance
+        e = st.sidebar[EnhancePanel]
         for name, (low, high, _) in validation.ENHANCE_FIELDS.items():
             widget = getattr(e, name)
             assert widget.min == low, name
