@@ -122,13 +122,14 @@ def test_worker_with_the_ray_backend_runs_a_job_like_a_local_one(ray_head, robot
     from engine.jobs.codec import motion_to_json
 
     with JobStore.open(tmp_path) as store:
-        job_id = store.submit(arm_motion(robot), TINY).id
+        submitted = store.submit(arm_motion(robot), TINY)
+        job_id = submitted.id
     worker = start_worker(tmp_path, "--backend", "ray", "--address", ray_head, "--exit-when-idle")
     assert worker.wait(180) == 0, worker_logs(tmp_path)
-    direct = enhance(robot, arm_motion(robot), EnhanceSettings.from_dict(TINY))
+    # the motion as the job keeps it: a native document (angles to 1e-10°, like a motion file)
+    direct = enhance(robot, submitted.motion, EnhanceSettings.from_dict(TINY))
     with JobStore.open(tmp_path) as store:
         job = store.get(job_id)
         assert job.state == JobState.SUCCEEDED, (job.error, worker_logs(tmp_path))
         assert job.result["chi_final"] == direct.chi_final
-        # the job keeps motions as native documents (angles to 1e-10°): the same document
         assert job.best_motion_json == motion_to_json(direct.motion)

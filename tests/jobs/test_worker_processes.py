@@ -7,6 +7,7 @@ import signal
 
 import numpy as np
 
+from app.cli import main as cli_main
 from engine.jobs import EventFeed, JobState, JobStore
 from tests.jobs.procs import (
     LONG,
@@ -97,8 +98,8 @@ def test_cancel_stops_a_running_job_and_keeps_its_best_motion(tmp_path, robot):
         worker = start_worker(tmp_path)
         try:
             _wait_iteration(store, job_id, 1, timeout=120)
-            out = gaitstudio(tmp_path, "jobs", "cancel", str(job_id))
-            assert out.returncode == 0, out.stderr
+            # in-process CLI: a new interpreter's start-up could outlast the job on a busy machine
+            assert cli_main(["--data-dir", str(tmp_path), "jobs", "cancel", str(job_id)]) == 0
             wait_for(lambda: all_terminal(store, [job_id]), 60, "the cancelled job to stop")
         finally:
             worker.terminate()
