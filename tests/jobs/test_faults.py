@@ -75,23 +75,32 @@ def test_workers_killed_at_every_write_and_at_random_times_end_like_an_uninterru
             )
             assert victim.wait(300) == -9, (point, worker_logs(tmp_path))
 
+        # a resumed attempt's own write, its `resumed` note: killed before and after its commit
+        note_id = store.submit(motion, SETTINGS, priority=50, max_attempts=10, name="note").id
+        for point in ("3:after", "2:before", "2:after"):  # after iteration 1; then the note
+            _wait_not_running(store, [*killed, note_id])
+            victim = start_worker(
+                tmp_path, "--max-jobs", "1", "--exit-when-idle", env={**ENV, FAULT_ENV: point}
+            )
+            assert victim.wait(300) == -9, (point, worker_logs(tmp_path))
+
         # random times: three workers in a row killed somewhere inside the same job's attempts
         rand_id = store.submit(motion, SETTINGS, priority=100, max_attempts=10, name="rand").id
         rng = random.Random(19)
         for _ in range(3):
-            _wait_not_running(store, killed + [rand_id])
+            _wait_not_running(store, [*killed, note_id, rand_id])
             victim = start_worker(tmp_path, "--max-jobs", "1", "--exit-when-idle", env=ENV)
             wait_for(lambda v=victim: _holds(store, rand_id, v), 300, "the victim's claim")
             time.sleep(rng.uniform(0.0, 1.5))
             victim.kill()
             victim.wait()
-        _wait_not_running(store, killed + [rand_id])
+        _wait_not_running(store, [*killed, note_id, rand_id])
 
         rescuer = start_worker(tmp_path, "--exit-when-idle", env=ENV)
         assert rescuer.wait(600) == 0, worker_logs(tmp_path)
         _check_like_reference(store, ref_id, ref_id)
         assert store.get(ref_id).attempts == 1
-        for job_id in [*killed, rand_id]:
+        for job_id in [*killed, note_id, rand_id]:
             _check_like_reference(store, job_id, ref_id)
         # a checkpoint existed (iteration 0 committed, job not finished): resumed from it
         with_checkpoint = {
@@ -101,3 +110,5 @@ def test_workers_killed_at_every_write_and_at_random_times_end_like_an_uninterru
         }
         resumed = {e.job_id for e in store.events() if e.kind == "resumed"}
         assert with_checkpoint <= resumed and ref_id not in resumed
+        notes = [e for e in store.events(job_id=note_id) if e.kind == "resumed"]
+        assert len(notes) == 2  # the one killed before its commit left nothing behind

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import sqlite3
 import threading
 import time
 
@@ -155,3 +156,20 @@ def test_list_filters_by_state(store, home_motion):
     store.cancel(a.id)
     assert [j.id for j in store.list(["queued"])] == [b.id]
     assert [j.id for j in store.list()] == [b.id, a.id]
+
+
+def test_unreadable_columns_make_a_failed_job_with_the_reason_not_an_exception(store, home_motion):
+    bad = store.submit(home_motion, {}).id
+    good = store.submit(home_motion, {}).id
+    with sqlite3.connect(store.path) as db:
+        db.execute("UPDATE jobs SET result = '[1, 2', priority = 'high' WHERE id = ?", (bad,))
+        db.execute("UPDATE events SET data = '{oops' WHERE job_id = ?", (bad,))
+    db.close()
+    job = store.get(bad)
+    assert job.state == JobState.FAILED and job.defect is not None
+    assert "result: result column is not JSON" in job.error and "priority" in job.error
+    assert [j.id for j in store.list()] == [good, bad]
+    assert "unreadable" in store.events(job_id=bad)[0].data
+    claimed, claim = store.claim("w")  # the bad row is marked failed on the way, good is taken
+    assert claimed.id == good and claim.attempt == 1
+    assert [e.kind for e in store.events(job_id=bad)][-1] == "failed"
