@@ -5,8 +5,22 @@ Levenberg–Marquardt least-squares method (``lm``) on x = (Θ, τ) with batched
 gradients and prefix reuse, inside the set D of motions in which the robot does not fall.
 """
 
-from engine.enhance.driver import enhance
+from typing import TYPE_CHECKING, Any
+
 from engine.enhance.result import EnhanceResult, IterLog, Status
 from engine.enhance.settings import EnhanceSettings
 
+if TYPE_CHECKING:
+    from engine.enhance.driver import enhance
+
 __all__ = ["EnhanceResult", "EnhanceSettings", "IterLog", "Status", "enhance"]
+
+
+def __getattr__(name: str) -> Any:
+    """``enhance`` is imported on first use: the result, settings and state types (what the job
+    store reads) do not pull in the dynamics (MuJoCo)."""
+    if name == "enhance":
+        from engine.enhance.driver import enhance
+
+        return enhance
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -16,7 +16,7 @@ import threading
 import time
 from typing import TYPE_CHECKING
 
-from engine.enhance import EnhanceResult, EnhanceSettings, IterLog, Status, enhance
+from engine.enhance import EnhanceResult, EnhanceSettings, IterLog, Status
 from engine.errors import JobError, StudioError
 from engine.jobs.codec import finite_or_none, motion_to_json, state_to_json
 from engine.jobs.model import Claim, IterationRecord, Job, JobState
@@ -141,6 +141,8 @@ def _run(
 
     def should_stop() -> bool:
         return beat.lost.is_set() or shutdown.is_set() or store.cancel_requested(claim)
+
+    from engine.enhance.driver import enhance  # first use: the dynamics (MuJoCo) load here
 
     robot = cached_robot(job.robot)
     res = enhance(
