@@ -16,7 +16,7 @@ import threading
 import time
 from typing import TYPE_CHECKING
 
-from engine.enhance import EnhanceResult, EnhanceSettings, IterLog, Status, enhance
+from engine.enhance import EnhanceResult, EnhanceSettings, IterLog, Status
 from engine.errors import JobError, StudioError
 from engine.jobs.codec import motion_to_json, state_to_json
 from engine.jobs.model import Claim, IterationRecord, Job, JobState
@@ -129,6 +129,7 @@ def _run(
     def should_stop() -> bool:
         return beat.lost.is_set() or shutdown.is_set() or store.cancel_requested(claim)
 
+    from engine.enhance.driver import enhance  # first use: the dynamics (MuJoCo) load here
     from engine.robot import cached_robot  # pinocchio and MuJoCo: only where a job runs
 
     robot = cached_robot(job.robot)
