@@ -14,7 +14,6 @@ import numpy as np
 import pytest
 
 import studio.panels as panels_pkg
-from engine.jobs import IterationRecord
 from studio.jobs_view import HistoryPoint, JobRecord, history_point
 from studio.panels import Panel
 from studio.panels.jobs import job_label, plot_data
@@ -130,19 +129,18 @@ def test_a_studio_stops_its_preview_thread(tmp_path):
     assert not mine.is_alive()
 
 
-def _record(**overrides) -> IterationRecord:
-    fields = dict(iteration=2, attempt=1, chi=0.25, grad_norm=0.5, step=0.1)
-    fields |= dict(simulations=44, wall_time=2.0, fell=False, at=1.7e9)
-    return IterationRecord(**(fields | overrides))
+def _row(**overrides) -> dict:
+    """An iteration as the store's events carry it (``IterationRecord.to_dict()``)."""
+    row = dict(iteration=2, attempt=1, chi=0.25, grad_norm=0.5, step=0.1)
+    row |= dict(simulations=44, wall_time=2.0, fell=False, at=1.7e9)
+    return row | overrides
 
 
-def test_history_point_is_one_adapter_for_records_and_events():
-    rec = _record()
-    point = history_point(rec)
+def test_history_point_is_one_typed_adapter():
+    point = history_point(_row())
     assert point == HistoryPoint(2, 1, 0.25, 0.5, 44, 2.0)
-    assert history_point(rec.to_dict()) == point  # an iteration event carries to_dict()
     assert point.sims_per_s == 22.0
-    fell = history_point(_record(chi=float("inf"), grad_norm=None, wall_time=0.0))
+    fell = history_point(_row(chi=None, grad_norm=None, wall_time=0.0))  # a fall: χ not finite
     assert fell.chi is None and fell.grad_norm is None and fell.sims_per_s == 0.0
     with pytest.raises(AttributeError):
         point.chi = 1.0  # frozen
@@ -152,14 +150,14 @@ def test_panels_read_typed_history():
     from engine.jobs import JobState
     from engine.jobs.model import Job
 
-    points = [history_point(_record(iteration=i, chi=c)) for i, c in enumerate((1.0, 0.5))]
-    points.append(history_point(_record(iteration=2, chi=float("nan"))))
+    points = [history_point(_row(iteration=i, chi=c)) for i, c in enumerate((1.0, 0.5))]
+    points.append(history_point(_row(iteration=2, chi=None)))
     it, chi = plot_data(points)
     np.testing.assert_array_equal(it, [0, 1, 2])
     assert chi[:2].tolist() == [1.0, 0.5] and np.isnan(chi[2])
     fields = {f: None for f in Job.__dataclass_fields__}
     job = Job(**(fields | {"id": 3, "state": JobState.RUNNING, "best_chi": 0.5}))
     rec = JobRecord(job, points[:2])
-    rec.add_iteration(history_point(_record(iteration=1, chi=0.4, attempt=2)))  # a resumed attempt
+    rec.add_iteration(history_point(_row(iteration=1, chi=0.4, attempt=2)))  # a resumed attempt
     assert [(h.iteration, h.chi, h.attempt) for h in rec.history] == [(0, 1.0, 1), (1, 0.4, 2)]
     assert job_label(rec) == "#3 running · it 1 · χ 0.5"
