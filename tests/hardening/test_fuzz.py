@@ -5,6 +5,7 @@ counts, deadlines); ``make bench`` (bench_fuzz) runs the same properties with ma
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import subprocess
@@ -65,6 +66,7 @@ def files(tmp_path_factory, robots):
     write_rcb3(small_motion("khr1-21"), robots["khr1-21"], d / "good.RCB")
     (d / "dir").mkdir()
     (d / "out").mkdir()
+    (d / "cwd").mkdir()
     return d
 
 
@@ -234,7 +236,7 @@ def test_fuzz_every_command_in_process(files, capsys, data):
     argv = data.draw(command_lines(files))
     existing = files / "out" / "existing.json"
     existing.write_text(PRECIOUS)
-    with no_hang():
+    with no_hang(), contextlib.chdir(files / "cwd"):  # relative paths land in the test's folder
         try:
             rc = main(["--data-dir", str(files / "data"), *argv])
         except SystemExit as e:  # argparse: usage errors exit 2, --help 0
@@ -259,7 +261,9 @@ def test_fuzz_commands_as_real_processes(files, data):
     raw = [
         os.fsencode(a) if "\udcff" not in a else a.encode("utf-8", "surrogateescape") for a in cmd
     ]
-    out = subprocess.run(raw, env=env, capture_output=True, timeout=110, check=False)
+    out = subprocess.run(
+        raw, env=env, cwd=files / "cwd", capture_output=True, timeout=110, check=False
+    )
     assert out.returncode in (0, 1, 2), (argv, out.stderr[-2000:])
     assert b"Traceback" not in out.stderr, (argv, out.stderr)
     assert b"error: unexpected " not in out.stderr, (argv, out.stderr)
