@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from engine.errors import FormatError, MotionError, StudioError
+from engine.formats import strict_json
 from engine.formats.native import motion_from_dict, motion_to_dict
 from engine.motion import Motion, validate_motion
 from engine.robot import Robot
@@ -29,17 +30,11 @@ def parse(data: bytes, robot: Robot, name: str = "upload") -> Motion:
             f"{name}: {len(data)} bytes is larger than the {MAX_UPLOAD_BYTES} allowed"
         )
     try:
-        obj = json.loads(data.decode("utf-8"), parse_constant=_reject_constant)
-    except FormatError as e:
-        raise FormatError(f"{name}: {e}") from e
+        text = data.decode("utf-8")
     except UnicodeDecodeError as e:
         raise FormatError(f"{name}: not UTF-8 text ({e.reason} at byte {e.start})") from e
-    except json.JSONDecodeError as e:
-        raise FormatError(f"{name}: not JSON ({e.msg} at line {e.lineno}, column {e.colno})") from e
-    except RecursionError:
-        raise FormatError(f"{name}: JSON nested too deeply") from None
-    except ValueError as e:  # e.g. an integer of more than 4300 digits
-        raise FormatError(f"{name}: not a motion document ({str(e)[:200]})") from None
+    # duplicate keys, huge numbers, deep nesting, lone surrogates: refused before parsing
+    obj = strict_json.loads(text, name)  # (NaN/Infinity: refused by check_for_robot)
     if not isinstance(obj, dict):
         raise FormatError(f"{name}: a motion document is a JSON object, got {type(obj).__name__}")
     try:
@@ -164,7 +159,3 @@ def load_autosave(path: Path, robot: Robot) -> Motion | None:
     except (FormatError, MotionError, OSError) as e:
         log.warning("ignoring autosave %s: %s", path, e)
         return None
-
-
-def _reject_constant(token: str):
-    raise FormatError(f"{token} is not a number a motion may contain")

@@ -282,7 +282,7 @@ def test_hostile_upload_shows_a_notice_and_keeps_the_document(page, studio):
     page.locator("input[type=file]").set_input_files(
         files=[{"name": "evil.json", "mimeType": "application/json", "buffer": b"{not json"}]
     )
-    page.get_by_text(re.compile("evil.json: not JSON")).first.wait_for(timeout=10_000)
+    page.get_by_text(re.compile("evil.json: not (valid )?JSON")).first.wait_for(timeout=10_000)
     assert s.motion is before and s.version == version
 
 

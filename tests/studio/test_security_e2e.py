@@ -35,7 +35,9 @@ class Served:
 
     def __init__(self, data_dir: Path) -> None:
         self.log_path = data_dir / "serve.log"
-        cmd = [sys.executable, "-m", "app", "--data-dir", str(data_dir), "serve", "--port", "0"]
+        # -v: the studio's INFO lines too (a refused document is logged as "refused: …")
+        cmd = [sys.executable, "-m", "app", "-v", "--data-dir", str(data_dir), "serve"]
+        cmd += ["--port", "0"]
         self.proc = subprocess.Popen(
             [*cmd, "--workers", "0", "--demo"],
             stdout=subprocess.DEVNULL,
