@@ -36,13 +36,13 @@ if TYPE_CHECKING:
 log = logging.getLogger(__name__)
 
 FORMAT = "gaitstudio-motion"
-VERSION = 1
+VERSION = 2  # 2: an optional board program beside the drawn motion (engine/formats/document.py)
 UNITS = {"angles": "deg", "tau": "s"}
 SCHEMA_PATH = Path(__file__).with_name("motion.schema.json")
 ANGLE_DECIMALS = 10  # degrees are written rounded to 1e-10° (≈ 2e-12 rad)
 
 _TOP_REQUIRED = ("format", "version", "robot", "joints", "keyframes")
-_TOP_OPTIONAL = ("name", "interpolation_order", "units", "meta")
+_TOP_OPTIONAL = ("name", "interpolation_order", "units", "meta", "program")
 
 
 def motion_schema() -> dict:
@@ -78,7 +78,8 @@ def motion_from_dict(data: Any, robot: Robot | None = None, source: str = "<moti
     """Parse and validate a native-format document; errors start with ``source`` (a file name).
 
     The robot is loaded by the document's name unless given. Columns follow the robot's joint
-    order whatever the order of the document's ``joints`` list.
+    order whatever the order of the document's ``joints`` list. A version 2 document's board
+    program is not read here (``engine.formats.document.document_from_dict`` reads it).
 
     Raises:
         FormatError: malformed document, future version, unknown robot.
@@ -114,19 +115,24 @@ def motion_from_dict(data: Any, robot: Robot | None = None, source: str = "<moti
 
 
 def load_motion(path: str | Path, robot: Robot | None = None) -> Motion:
-    """Read a native motion file; the robot is loaded by its name unless given."""
+    """Read a native motion file's drawn motion; the robot is loaded by its name unless given."""
+    path = Path(path)
+    return motion_from_dict(read_json(path), robot, source=str(path))
+
+
+def read_json(path: str | Path) -> Any:
+    """The JSON document in the file at ``path`` (a FormatError names the file and the place)."""
     path = Path(path)
     try:
         text = path.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as e:
         raise FormatError(f"{path}: cannot read motion file: {e}") from e
     try:
-        data = json.loads(text)
+        return json.loads(text)
     except json.JSONDecodeError as e:
         raise FormatError(
             f"{path}: not valid JSON: {e.msg} at line {e.lineno}, column {e.colno}"
         ) from e
-    return motion_from_dict(data, robot, source=str(path))
 
 
 def save_motion(motion: Motion, path: str | Path, robot: Robot | None = None) -> None:

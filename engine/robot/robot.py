@@ -55,6 +55,30 @@ class Robot:
         return self.description.name
 
     @cached_property
+    def model_hash(self) -> str:
+        """``sha256:…`` of what makes this robot model itself: the one place that says so.
+
+        Covers the variant name, the resolved description (joints, limits, channel map, masses,
+        servo model; not the table's file path) and every numeric array of the MuJoCo model
+        (so an in-memory change, e.g. calibrated gains, changes it), but no file names or paths.
+        A board program records it; a different hash makes the program stale.
+        """
+        import dataclasses
+        import hashlib
+
+        h = hashlib.sha256(self.name.encode())
+        h.update(repr(dataclasses.replace(self.description, source=Path())).encode())
+        m = self.mj_model
+        for key in sorted(dir(m)):
+            if key.startswith(("_", "name")) or key == "paths" or key.endswith("pathadr"):
+                continue
+            value = getattr(m, key, None)
+            if isinstance(value, np.ndarray):
+                h.update(key.encode())
+                h.update(np.ascontiguousarray(value).tobytes())
+        return "sha256:" + h.hexdigest()
+
+    @cached_property
     def joints(self) -> JointTable:
         """The joint table in model order."""
         js = self.description.joints

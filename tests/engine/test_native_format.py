@@ -71,7 +71,7 @@ def test_the_file_is_readable_degrees_by_joint_name(tmp_path, robot):
     path = tmp_path / "m.json"
     save_motion(make_motion(robot), path, robot)
     doc = json.loads(path.read_text())
-    assert (doc["format"], doc["version"], doc["robot"]) == ("gaitstudio-motion", 1, "khr1-21")
+    assert (doc["format"], doc["version"], doc["robot"]) == ("gaitstudio-motion", 2, "khr1-21")
     assert doc["units"] == {"angles": "deg", "tau": "s"}
     assert "tau" not in doc["keyframes"][0] and "support" not in doc["keyframes"][0]
     assert doc["keyframes"][0]["angles"]["left_knee"] == -30.0
@@ -95,7 +95,7 @@ def test_saved_files_match_the_json_schema(tmp_path, robot, khr1):
 @pytest.mark.parametrize(
     "edit",
     [
-        lambda d: d.update(version=2),
+        lambda d: d.update(version=3),
         lambda d: d.pop("keyframes"),
         lambda d: d["keyframes"][0].update(tau=0.2),
         lambda d: d["keyframes"][2].update(tau=-0.1),
@@ -132,7 +132,7 @@ def set_key(k: int, field: str, value):
 
 BAD_DOCUMENTS = [
     # (edit of a valid document, expected error class, pattern after the file name)
-    (lambda d: d.update(version=2), FormatError, "version 2 was written by a newer gaitstudio"),
+    (lambda d: d.update(version=3), FormatError, "version 3 was written by a newer gaitstudio"),
     (lambda d: d.update(version="1"), FormatError, "version: expected an integer"),
     (lambda d: d.update(format="other"), FormatError, "format: expected 'gaitstudio-motion'"),
     (lambda d: d.update(robot="khr9"), FormatError, "robot: unknown robot 'khr9'"),

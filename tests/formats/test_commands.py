@@ -31,7 +31,9 @@ def test_export_step_prints_the_timing_error_per_keyframe(step_file, tmp_path, c
     lines = [ln for ln in text.splitlines() if ln.strip()[:1].isdigit()]
     assert len(lines) == 8  # one row per keyframe 1…8
     assert "worst timing error" in text and f"wrote {out}" in text
-    assert out.read_text().count("\n") == 10  # header + 9 poses
+    poses = out.read_text().count("\n") - 1  # header, then one line per pose
+    assert 9 < poses <= 100  # the 9 keyframes, slow ones as sub-poses (RCB-1: 100 at most)
+    assert "duration 4.300 s -> 4.3" in text  # played as designed, not in 3.1 s
 
 
 @pytest.mark.parametrize(
@@ -90,7 +92,7 @@ def test_simulate_as_exported_plays_the_quantised_motion(khr1, tmp_path, capsys)
     assert main(["simulate", str(src), "--as-exported", "hth-csv", "--json"]) == 0
     report = json.loads(capsys.readouterr().out)
     played, _ = quantise_motion(load_motion(src), khr1, "hth-csv")
-    assert report["as_exported"]["keyframes"][0]["tau_played_s"] == pytest.approx(played.tau[0])
+    assert report["as_exported"]["keyframes"][0]["tau_played_s"] == pytest.approx(played.duration)
     assert report["duration"] == pytest.approx(played.duration)
 
 

@@ -37,8 +37,9 @@ def test_round_trip_within_quantisation_and_byte_identical_reexport(request, var
     motion = sway_motion(robot, 8, seed=1)
     files, report = write_hth_csv(motion, robot, tmp_path / "a.csv")
     back = read_hth_csv(files[0], robot)
-    assert np.degrees(np.abs(back.theta - motion.theta)).max() <= 0.5 + 1e-9
-    played, _ = quantise_motion(motion, robot, "hth-csv")
+    played, rep = quantise_motion(motion, robot, "hth-csv")
+    keys = list(rep.playback.key_pose)
+    assert np.degrees(np.abs(back.theta[keys] - motion.theta)).max() <= 0.5 + 1e-9
     np.testing.assert_allclose(back.theta, played.theta, atol=1e-12)
     np.testing.assert_allclose(back.tau, played.tau, atol=1e-12)
     again, _ = write_hth_csv(back, robot, tmp_path / "b.csv")

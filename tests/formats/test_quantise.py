@@ -19,7 +19,8 @@ def test_rcb1_angles_become_whole_servo_degrees(request, variant):
     servo = channel_map(robot).to_servo(played.theta)[:, channel_map(robot).used]
     np.testing.assert_allclose(servo, np.round(servo), atol=1e-9)
     assert report.max_angle_error_deg <= 0.5 + 1e-9
-    np.testing.assert_allclose(report.angle_error, played.theta - motion.theta)
+    keys = list(report.playback.key_pose)
+    np.testing.assert_allclose(report.angle_error, played.theta[keys] - motion.theta)
 
 
 def test_rcb3_angle_error_is_within_half_a_unit_away_from_the_limits(khr1):
@@ -53,14 +54,27 @@ def test_intervals_are_the_profile_durations_and_errors_are_reported(khr1):
     played, report = quantise_motion(motion, khr1, "hth-csv", prof)
     servo = channel_map(khr1).to_servo(played.theta)[:, channel_map(khr1).used]
     moves = np.abs(np.diff(servo, axis=0)).max(axis=1)
-    for k in range(motion.n_phases):
-        code = report.poses.codes[k + 1]
-        assert played.tau[k] == pytest.approx(prof.duration(code, moves[k]))
-        best = np.min(np.abs(prof.durations(moves[k]) - motion.tau[k]))
-        assert abs(report.tau_error[k]) == pytest.approx(best)
-    np.testing.assert_allclose(report.tau_error, played.tau - motion.tau)
+    for i in range(played.n_phases):  # every pose, sub-poses included, plays by its code
+        assert played.tau[i] == pytest.approx(prof.duration(report.poses.codes[i + 1], moves[i]))
+    pb = report.playback
+    np.testing.assert_allclose(played.times[list(pb.key_pose)], pb.played)
+    np.testing.assert_allclose(report.tau_error, np.diff(pb.played) - motion.tau)
+    assert np.all(np.abs(pb.time_error) <= pb.quantum + 1e-9)  # each keyframe within a quantum
     assert report.poses.codes[0] == prof.start_code
     assert len(report.summary()["keyframes"]) == motion.n_phases
+
+
+def test_a_slow_keyframe_is_played_as_sub_poses_on_the_drawn_line(khr1):
+    m = two_pose_motion(khr1, 2.0)  # 30° in 2 s: the slowest level plays 30° in 0.53 s
+    played, report = quantise_motion(m, khr1, "hth-csv")
+    pb = report.playback
+    assert pb.parts[0] > 1 and played.n_phases == pb.parts[0]
+    assert abs(played.duration - 2.0) <= pb.quantum[0]
+    servo = channel_map(khr1).to_servo(played.theta)[:, channel_map(khr1).used]
+    assert np.all(np.diff(servo, axis=0) * np.sign(servo[-1] - servo[0]) >= 0)  # monotone
+    assert report.not_close() == []
+    fast, rep = quantise_motion(two_pose_motion(khr1, 0.01), khr1, "hth-csv")  # too fast
+    assert rep.not_close() == [1] and fast.n_phases == 1
 
 
 def test_quantising_twice_changes_nothing(khr1_21):
@@ -74,8 +88,8 @@ def test_quantising_twice_changes_nothing(khr1_21):
 def test_the_board_plays_linearly_and_keeps_support(khr1):
     m = two_pose_motion(khr1, 0.3)
     cubic = Motion(m.robot, m.joints, m.theta, m.tau, m.support, order=CUBIC)
-    played, _ = quantise_motion(cubic, khr1, "rcb1-upload")
-    assert played.order == 1 and played.support == m.support
+    played, report = quantise_motion(cubic, khr1, "rcb1-upload")
+    assert played.order == 1 and played.support == m.support * report.playback.parts[0]
     assert played.meta["as_exported"] == "rcb1-upload"
 
 

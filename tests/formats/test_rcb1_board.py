@@ -20,7 +20,7 @@ def test_upload_stream_reads_back_identical_from_the_board(khr1_21):
         n = upload(board.port, report.poses, slot=7)
         back = read_slot(board.port, 7)
         assert board.chain.rejected == 0
-    assert n == 2 * 12 + 2
+    assert n == 2 * report.poses.values.shape[0] + 2
     assert back.codes == report.poses.codes
     np.testing.assert_array_equal(back.values, report.poses.values)
 

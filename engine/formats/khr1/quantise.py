@@ -27,6 +27,7 @@ from engine.formats.khr1.channels import (
     ChannelMap,
     channel_map,
 )
+from engine.formats.khr1.playback import Playback, plan, pose_limit
 from engine.formats.khr1.timing import TimingProfile, load_profile
 from engine.motion import LINEAR, Motion
 
@@ -70,8 +71,10 @@ class QuantiseReport:
 
     Attributes:
         fmt: export format; profile: timing profile name.
-        angle_error: (K+1, J) [rad]; tau_error: (K,) [s]; move_deg: largest move per phase (K,).
-        poses: the board poses written.
+        angle_error: (K+1, J) [rad] at the keyframes; tau_error: (K,) [s] played − designed
+        interval; move_deg: largest move per phase (K,) [deg].
+        poses: the board poses written (P+1 ≥ K+1: sub-poses of slow keyframes included).
+        playback: the keyframes' designed and played times, sub-poses and timing quanta.
     """
 
     fmt: str
@@ -82,6 +85,7 @@ class QuantiseReport:
     tau_played: np.ndarray
     move_deg: np.ndarray
     poses: BoardPoses = field(repr=False)
+    playback: Playback | None = field(default=None, repr=False)
 
     @property
     def max_angle_error_deg(self) -> float:
@@ -93,19 +97,43 @@ class QuantiseReport:
         """Largest |interval error| [s]."""
         return float(np.max(np.abs(self.tau_error))) if self.tau_error.size else 0.0
 
+    @property
+    def duration_designed_s(self) -> float:
+        """The motion's designed duration [s]."""
+        return float(np.sum(self.tau_played - self.tau_error))
+
+    @property
+    def duration_played_s(self) -> float:
+        """The duration the board plays [s]."""
+        return float(np.sum(self.tau_played))
+
+    def not_close(self) -> list[int]:
+        """Keyframes (1…K) the board plays further than one timing quantum from their time."""
+        if self.playback is None:
+            return []
+        return [k + 1 for k in np.flatnonzero(~self.playback.close)]
+
     def summary(self) -> dict:
-        """JSON-ready report: per-keyframe code, τ played and error [s], worst angle error [deg]."""
+        """JSON-ready report: per-keyframe code, sub-poses, τ and time played, errors [s, deg]."""
+        pb = self.playback
         return {
             "format": self.fmt,
             "profile": self.profile,
             "max_angle_error_deg": self.max_angle_error_deg,
             "max_tau_error_s": self.max_tau_error_s,
+            "duration_designed_s": self.duration_designed_s,
+            "duration_played_s": self.duration_played_s,
+            "poses": int(self.poses.values.shape[0]),
+            "keyframes_not_close": self.not_close(),
             "keyframes": [
                 {
                     "keyframe": k + 1,
-                    "code": self.poses.codes[k + 1],
+                    "code": self.poses.codes[pb.key_pose[k + 1] if pb else k + 1],
+                    "poses": int(pb.parts[k]) if pb else 1,
                     "tau_played_s": float(self.tau_played[k]),
                     "tau_error_s": float(self.tau_error[k]),
+                    "time_error_s": float(pb.time_error[k]) if pb else None,
+                    "quantum_s": float(pb.quantum[k]) if pb else None,
                     "largest_move_deg": float(self.move_deg[k]),
                     "max_angle_error_deg": float(np.degrees(np.abs(self.angle_error[k + 1]).max())),
                 }
@@ -205,12 +233,13 @@ def largest_moves(servo: np.ndarray, cmap: ChannelMap) -> np.ndarray:
 
 def board_poses(
     motion: Motion, cmap: ChannelMap, prof: TimingProfile
-) -> tuple[BoardPoses, np.ndarray, np.ndarray]:
-    """The board poses of ``motion``, the played intervals (K,) [s] and largest moves (K,) [deg]."""
+) -> tuple[BoardPoses, Playback]:
+    """The board poses of ``motion`` (sub-poses where a phase is too slow for one pose) and how
+    they play its keyframes (:mod:`engine.formats.khr1.playback`)."""
     values = to_board_values(motion_columns(motion, cmap), cmap, prof)
-    moves = largest_moves(servo_of_values(values, cmap, prof), cmap)
-    codes, played = prof.quantise(motion.tau, moves)
-    return BoardPoses(prof.board, values, (prof.start_code, *codes)), played, moves
+    limit = pose_limit(prof.board, values.shape[0])
+    pb = plan(values, cmap.used, lambda v: servo_of_values(v, cmap, prof), motion.tau, prof, limit)
+    return BoardPoses(prof.board, pb.values, pb.codes), pb
 
 
 def motion_of_poses(
@@ -250,12 +279,14 @@ def quantise_motion(
 
     Returns:
         (played, report): played has whole-degree (RCB-1) or whole-unit (RCB-3) angles in
-        ``motion.joints`` order, tau by the profile, order 1; report holds the angle errors
-        (K+1, J) [rad] and interval errors (K,) [s], played − asked.
+        ``motion.joints`` order, one phase per board pose (P ≥ K: a keyframe too slow for one
+        pose is played as sub-poses), tau by the profile, order 1; report holds the angle errors
+        at the keyframes (K+1, J) [rad] and the played keyframe intervals (K,) [s].
     """
     cmap, prof = resolve(robot, fmt, profile, home)
-    poses, played_tau, moves = board_poses(motion, cmap, prof)
-    played = motion_of_poses(poses, cmap, prof, motion.support, motion.name)
+    poses, pb = board_poses(motion, cmap, prof)
+    support = [s for s, n in zip(motion.support, pb.parts, strict=True) for _ in range(n)]
+    played = motion_of_poses(poses, cmap, prof, support, motion.name)
     order = [cmap.joints.index(j) for j in motion.joints]
     theta = played.theta[:, order]
     played = Motion(
@@ -263,19 +294,23 @@ def quantise_motion(
         joints=motion.joints,
         theta=theta,
         tau=played.tau,
-        support=motion.support,
+        support=played.support,
         order=LINEAR,
         name=motion.name,
         meta={**motion.meta, "as_exported": fmt, "profile": prof.name},
     )
+    values = pb.values[list(pb.key_pose)]
+    moves = largest_moves(servo_of_values(values, cmap, prof), cmap)
+    tau_played = np.diff(pb.played)
     report = QuantiseReport(
         fmt=fmt,
         profile=prof.name,
         joints=motion.joints,
-        angle_error=theta - motion.theta,
-        tau_error=played.tau - motion.tau,
-        tau_played=played.tau,
+        angle_error=theta[list(pb.key_pose)] - motion.theta,
+        tau_error=tau_played - motion.tau,
+        tau_played=tau_played,
         move_deg=moves,
         poses=poses,
+        playback=pb,
     )
     return played, report
