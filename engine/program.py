@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import os
 from dataclasses import dataclass, field
 from datetime import UTC, datetime
 from typing import TYPE_CHECKING
@@ -37,7 +38,8 @@ class BoardProgram:
             of ``parts`` phases belongs to one drawn phase and has its support.
         parts: program phases per drawn phase (≥ 1).
         board_format: the export format it was made for (``hth-csv``, ``rcb1-upload``, ``rcb3``).
-        profile: the timing profile's name; profile_hash: ``sha256:…`` of its content.
+        profile: the timing profile (shipped name or TOML path); profile_hash: ``sha256:…`` of
+            its content.
         drawn_hash: :func:`drawn_hash` of the drawn motion it was made from.
         model_hash: ``Robot.model_hash`` of the robot model it was made for.
         export_aware: whether it was optimised as the board plays it (then simulating it means
@@ -199,11 +201,12 @@ def make_program(
 ) -> BoardProgram:
     """A program of ``motion`` made now from ``drawn`` for ``robot`` and the board's profile."""
     prof = resolve_profile(board_format, profile)
+    ref = str(profile) if isinstance(profile, str | os.PathLike) else prof.name
     program = BoardProgram(
         motion=motion,
         parts=parts,
         board_format=board_format,
-        profile=prof.name,
+        profile=ref,
         profile_hash=profile_hash(prof),
         drawn_hash=drawn_hash(drawn),
         model_hash=robot.model_hash,

@@ -17,9 +17,16 @@ from engine.measure import Measurement
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add `enhance` to the command line."""
-    p = sub.add_parser("enhance", help="enhance a motion against the dynamic model")
+    p = sub.add_parser(
+        "enhance",
+        help="make a board program of a motion against the dynamic model",
+        description="Keeps the drawn keyframes and writes, beside them, a board program: denser "
+        "keyframes for this robot model and board, optimised (by default) as the board plays "
+        "them, with chi always against the drawn motion. A program already in the file is the "
+        "starting point.",
+    )
     p.add_argument("motion", help="motion file (native JSON)")
-    p.add_argument("-o", "--output", required=True, help="where to write the enhanced motion")
+    p.add_argument("-o", "--output", required=True, help="where to write drawn motion + program")
     p.add_argument("--method", choices=METHODS, default="lm", help="lm (default) or nlcg (paper)")
     p.add_argument("--max-iter", type=int, default=EnhanceSettings.max_iter, help="iterations")
     p.add_argument("--time-limit", type=float, default=None, help="wall-clock budget [s]")
@@ -30,7 +37,21 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--subdivide",
         type=int,
         default=None,
-        help="split every interval into this many with interpolated keyframes first (default 1)",
+        help="program parts per drawn phase (default: as many as help and fit the board's "
+        "pose limit, up to 4)",
+    )
+    p.add_argument(
+        "--format",
+        dest="board_format",
+        default="hth-csv",
+        choices=("hth-csv", "rcb1-upload", "rcb3"),
+        help="the board format the program is for (default hth-csv)",
+    )
+    p.add_argument("--profile", help="board timing profile: shipped name or TOML file")
+    p.add_argument(
+        "--no-export-aware",
+        action="store_true",
+        help="simulate the program's keyframes as they are, not as the board plays them",
     )
     p.add_argument("--quiet", action="store_true", help="no progress lines")
     p.add_argument(
@@ -88,14 +109,15 @@ class Progress:
 
 def cmd_enhance(args: argparse.Namespace) -> int:
     """Run the enhancer; Ctrl-C stops after the current batch and saves the best motion."""
-    from engine.enhance import enhance
     from engine.enhance.local import LocalBackend
-    from engine.formats.native import load_motion, save_motion
+    from engine.enhance.program import build_program
+    from engine.formats.document import load_document, save_document
     from engine.measure import measure_motion, measure_sim_settings
     from engine.robot import load_robot
 
     settings = settings_from_args(args)
-    motion = load_motion(args.motion)
+    doc = load_document(args.motion)
+    motion = doc.drawn
     robot = load_robot(motion.robot)
     if Path(args.output).resolve() == Path(args.motion).resolve():
         raise EnhanceError(f"-o {args.output} would overwrite the input motion; choose another")
@@ -115,11 +137,18 @@ def cmd_enhance(args: argparse.Namespace) -> int:
     previous = signal.signal(signal.SIGINT, on_sigint)
     progress = Progress(args.log, args.quiet or as_json)
     backend = LocalBackend()  # its dynamic model also measures the summary: one model here
+    parts = getattr(args, "subdivide", None) or (
+        settings.subdivide if settings.subdivide > 1 else None
+    )
     try:
-        result = enhance(
+        out_doc, result = build_program(
             robot,
-            motion,
+            doc,
             settings,
+            board_format=getattr(args, "board_format", "hth-csv"),
+            profile=getattr(args, "profile", None),
+            parts=parts,
+            export_aware=not getattr(args, "no_export_aware", False),
             iter_callback=progress,
             should_stop=lambda: stop["flag"],
             backend=backend,
@@ -127,16 +156,24 @@ def cmd_enhance(args: argparse.Namespace) -> int:
     finally:
         signal.signal(signal.SIGINT, previous)
         progress.close()
-    save_motion(result.motion, args.output, robot)
+    save_document(out_doc, args.output, robot)
     model = backend.model(robot, measure_sim_settings(settings, settings.threads))
     before = measure_motion(model, motion, settings=settings)
-    after = measure_motion(model, motion, result.motion, settings)
+    after = measure_motion(model, motion, result.played or result.motion, settings)
     if as_json:
         from app.output import print_json
 
-        print_json(summary_dict(result, before, after, args.output), out=sys.stdout)
+        data = summary_dict(result, before, after, args.output)
+        print_json({**data, "program": program_summary(out_doc.program)}, out=sys.stdout)
     else:
         _summary(result, before, after, args.output)
+        p = out_doc.program
+        how = "as the board plays it" if p.export_aware else "keyframes as they are"
+        print(
+            f"program: {p.parts} part(s) per drawn phase, {p.motion.n_phases + 1} keyframes for "
+            f"{p.board_format} ({p.profile} profile), chi {p.chi:.6g} {how}; drawn keyframes "
+            "unchanged"
+        )
     return 130 if result.status is Status.CANCELLED else 0
 
 
@@ -159,6 +196,18 @@ def summary_dict(result: EnhanceResult, before: Measurement, after: Measurement,
         "output": str(output),
         "before": {**before.to_dict(), "errors": before.errors()},
         "after": {**after.to_dict(), "errors": after.errors()},
+    }
+
+
+def program_summary(program) -> dict:
+    """The program part of ``enhance --json``: parts, keyframes, board, profile, χ."""
+    return {
+        "parts": program.parts,
+        "keyframes": program.motion.n_phases + 1,
+        "board_format": program.board_format,
+        "profile": program.profile,
+        "export_aware": program.export_aware,
+        "chi": program.chi,
     }
 
 

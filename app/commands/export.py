@@ -16,8 +16,10 @@ def register(sub: argparse._SubParsersAction) -> None:
         "export",
         help="write a motion as HTH CSV, HTH3 .RCB or an RCB-1 upload stream",
         description="Quantise a motion exactly as the KHR-1 board stores it (whole degrees or "
-        "RCB-3 units, speed codes by the board's timing profile) and write it. Prints the timing "
-        "error quantisation introduced per keyframe. Nothing is written if anything fails.",
+        "RCB-3 units, speed codes by the board's timing profile, keyframes too slow for one pose "
+        "as sub-poses) and write it: the document's board program when fresh, else its drawn "
+        "motion. Prints the timing error per keyframe; warns when the board cannot come close. "
+        "Nothing is written if anything fails.",
     )
     p.add_argument("motion", help="native motion file (.json)")
     p.add_argument("--format", "-f", required=True, choices=FORMATS, help="board format")
@@ -31,43 +33,69 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def cmd_export(args: argparse.Namespace) -> int:
-    """Export one motion; print the files and the per-keyframe timing error."""
-    from engine.formats.native import load_motion
+    """Export one document (its fresh program, else its drawn motion); print the timing."""
+    from engine.enhance.program import check_export
+    from engine.formats.document import load_document
     from engine.robot import load_robot
 
-    motion = load_motion(args.motion)
-    robot = load_robot(motion.robot)
+    doc = load_document(args.motion)
+    robot = load_robot(doc.drawn.robot)
+    check = check_export(robot, doc, args.format, args.profile, args.home, measure=args.json)
     files, report = export_motion(
-        motion, robot, args.format, args.output, args.home, args.profile, args.slot, args.split
+        check.motion,
+        robot,
+        args.format,
+        args.output,
+        args.home,
+        args.profile,
+        args.slot,
+        args.split,
     )
+    for line in check.warnings:
+        print(line, file=sys.stderr)
     if args.json:
-        print_json({**report.summary(), "files": [str(f) for f in files]}, out=sys.stdout)
+        print_json(
+            {
+                **report.summary(),
+                "files": [str(f) for f in files],
+                "exported": check.exported,
+                "stale": check.status.stale,
+                "chi_designed": check.chi_designed,
+                "chi_as_exported": check.chi_as_exported,
+                "warnings": list(check.warnings),
+            },
+            out=sys.stdout,
+        )
         return 0
-    print_report(report, motion.tau)
+    print(f"exported: the {check.exported} motion ({check.motion.n_phases + 1} keyframes)")
+    print_report(report, check.motion.tau)
     for f in files:
         print(f"wrote {f}")
     return 0
 
 
 def print_report(report: QuantiseReport, tau_asked) -> None:
-    """The per-keyframe table: code, τ asked and played [s], timing error [ms], angle error."""
+    """The per-keyframe table: τ asked, poses (sub-poses), code, τ played [s], its error and the
+    keyframe's played − designed time [ms], largest move and angle error [deg]."""
     s = report.summary()
     rows = [
         [
             k["keyframe"],
             f"{float(tau_asked[k['keyframe'] - 1]):.4f}",
+            k["poses"],
             k["code"],
             f"{k['tau_played_s']:.4f}",
             f"{1000 * k['tau_error_s']:+.1f}",
+            f"{1000 * k['time_error_s']:+.1f}",
             f"{k['largest_move_deg']:.1f}",
             f"{k['max_angle_error_deg']:.3f}",
         ]
         for k in s["keyframes"]
     ]
-    heads = ["key", "tau s", "code", "played s", "error ms", "move deg", "max angle err deg"]
+    heads = ["key", "tau s", "poses", "code", "played s", "error ms", "time error ms"]
+    heads += ["move deg", "max angle err deg"]
     print_table(heads, rows, out=sys.stdout)
-    total = sum(float(t) for t in tau_asked)
-    played = sum(k["tau_played_s"] for k in s["keyframes"])
+    total, played = s["duration_designed_s"], s["duration_played_s"]
     print(
         f"{report.fmt} ({report.profile} profile): worst timing error "
         f"{1000 * s['max_tau_error_s']:.1f} ms, duration {total:.3f} s -> {played:.3f} s; "

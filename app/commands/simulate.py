@@ -18,18 +18,35 @@ def register(sub: argparse._SubParsersAction) -> None:
 def cmd_simulate(args: argparse.Namespace) -> int:
     """Simulate the motion once and print its measure (χ against the drawn motion, fall, feet)."""
     from app.output import print_json, print_table
-    from engine.formats.native import load_motion
-    from engine.measure import measure_model, measure_motion
+    from engine.enhance.program import measure_document, playing
+    from engine.formats.document import load_document
     from engine.robot import load_robot
 
-    drawn = load_motion(args.motion)
+    doc = load_document(args.motion)
+    drawn = doc.drawn
     robot = load_robot(drawn.robot)
-    motion, exported = _as_exported(args, drawn, robot)
-    report = measure_motion(measure_model(robot), drawn, motion)
+    play = playing(robot, doc, args.as_exported, args.profile, args.home)
+    motion = play.motion
+    report = measure_document(robot, doc, play)
+    exported = {} if play.exported is None else {"as_exported": play.exported.summary()}
+    which = {"simulated": play.simulated, "stale": play.status.stale}
+    if play.status.stale:
+        which["stale_reasons"] = list(play.status.reasons)
     if args.json:
-        print_json({**report.to_dict(), **exported}, out=sys.stdout)
+        print_json({**report.to_dict(), **which, **exported}, out=sys.stdout)
         return 0
     out = sys.stdout
+    if play.status.stale:
+        out.write(
+            "warning: the board program is stale ("
+            + "; ".join(play.status.reasons)
+            + "): simulating the drawn motion\n"
+        )
+    out.write(f"simulated: the {play.simulated} motion")
+    if play.simulated == "program":
+        p = doc.program
+        out.write(f" ({p.parts} parts per phase, {p.board_format}, {p.profile} profile)")
+    out.write("; chi against the drawn motion\n")
     if exported:
         s = exported["as_exported"]
         out.write(
@@ -74,18 +91,8 @@ def _add_export_options(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--as-exported",
         choices=sorted(FORMAT_BOARD),
-        help="simulate the motion quantised as this KHR-1 format stores it (whole degrees, "
-        "speed codes by the timing profile)",
+        help="simulate exactly what this KHR-1 export plays (whole degrees, speed codes by "
+        "the timing profile, sub-poses of slow keyframes)",
     )
     p.add_argument("--profile", help="timing profile for --as-exported (board default)")
     p.add_argument("--home", help="home file (TOML) for --as-exported (factory home)")
-
-
-def _as_exported(args: argparse.Namespace, motion, robot):
-    """(motion as the board plays it, {"as_exported": report}) or (motion, {}) unless asked."""
-    if not args.as_exported:
-        return motion, {}
-    from engine.formats.khr1 import quantise_motion
-
-    played, report = quantise_motion(motion, robot, args.as_exported, args.profile, args.home)
-    return played, {"as_exported": report.summary()}

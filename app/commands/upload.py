@@ -3,9 +3,8 @@
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 
-from engine.formats.khr1.rcb1_protocol import N_SLOTS
+from engine.formats.khr1.exchange import N_SLOTS
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -29,10 +28,10 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def cmd_upload(args: argparse.Namespace) -> int:
     """Upload and report."""
-    from engine.formats.khr1.rcb1_serial import upload
+    from engine.formats.khr1.exchange import upload_poses
 
     poses = _board_poses(args)
-    n = upload(args.port, poses, args.slot, verify=not args.no_verify, timeout_s=args.timeout)
+    n = upload_poses(args.port, poses, args.slot, not args.no_verify, args.timeout)
     check = "" if args.no_verify else ", read back identical"
     print(f"uploaded {poses.values.shape[0]} poses to slot {args.slot} ({n} frames{check})")
     return 0
@@ -40,26 +39,6 @@ def cmd_upload(args: argparse.Namespace) -> int:
 
 def _board_poses(args: argparse.Namespace):
     """The board poses to send, from a native motion, an HTH CSV or an upload stream file."""
-    from engine.formats.khr1.exchange import detect_format
-    from engine.formats.khr1.fileio import decode_text, read_guarded
-    from engine.formats.khr1.hth_csv import parse_hth_csv
-    from engine.formats.khr1.quantise import quantise_motion, resolve
-    from engine.formats.khr1.rcb1_protocol import parse_upload
-    from engine.robot import load_robot
+    from engine.formats.khr1.exchange import board_poses_for_upload
 
-    path = Path(args.motion)
-    if path.suffix.lower() == ".json":
-        from engine.formats.native import load_motion
-
-        motion = load_motion(path)
-        robot = load_robot(motion.robot)
-        return quantise_motion(motion, robot, "rcb1-upload", args.profile, args.home)[1].poses
-    fmt = detect_format(path)
-    if fmt == "rcb1-upload":
-        return parse_upload(read_guarded(path), str(path)).poses
-    if fmt == "hth-csv":
-        cmap, prof = resolve(load_robot(args.robot), "hth-csv", args.profile, args.home)
-        return parse_hth_csv(decode_text(read_guarded(path), path, "ascii"), cmap, prof, str(path))
-    from engine.errors import FormatError
-
-    raise FormatError(f"{path}: an .RCB is for the RCB-3; the RCB-1 takes .json, .csv or a stream")
+    return board_poses_for_upload(args.motion, args.robot, args.home, args.profile)

@@ -63,7 +63,8 @@ def enhance(
     transform = make_transform(robot, settings)
     evaluator = SimulationEvaluator(robot, space, backend, reference, weights, sim, True, transform)
     out = optimise(evaluator, space, settings, iter_callback=iter_callback, should_stop=should_stop)
-    best = evaluator.motion(out.best.z) if out.trace else start
+    best = space.motion(out.best.z) if out.trace else start
+    played = evaluator.motion(out.best.z) if out.trace else None
     wall = out.trace[-1].wall_time if out.trace else 0.0
     log.info("enhance: %s, chi %.6g -> %.6g", out.status.value, out.initial.chi, out.best.chi)
     return EnhanceResult(
@@ -78,6 +79,7 @@ def enhance(
         trace=out.trace,
         simulated_steps=evaluator.simulated_steps,
         derivative_error=out.derivative_error,
+        played=played,
     )
 
 
@@ -106,8 +108,9 @@ def make_transform(robot, settings: EnhanceSettings):
     from engine.formats.khr1 import quantise_motion
 
     fmt = settings.export_format or "hth-csv"
+    profile = settings.export_profile
 
     def transform(m: Motion) -> Motion:
-        return quantise_motion(m, robot, fmt)[0]
+        return quantise_motion(m, robot, fmt, profile)[0]
 
     return transform

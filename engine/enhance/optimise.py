@@ -44,7 +44,7 @@ def optimise(
     """Minimise χ over the space from z = 0 with settings.method; χ never increases."""
     budget = budget or Budget(settings.time_limit, should_stop)
     method = METHOD_CLASSES[settings.method](evaluate, space, settings)
-    motion_of = getattr(evaluate, "motion", space.motion)  # what is simulated (export-aware)
+    motion_of = space.motion  # the decision motion (export-aware: its export is simulated)
     trace: list[IterLog] = []
 
     def emit(it: int, p: Point, gn: float, step: float) -> None:

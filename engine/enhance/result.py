@@ -82,7 +82,12 @@ class IterLog:
 
 @dataclass(frozen=True)
 class EnhanceResult:
-    """The outcome of one enhancement: the best motion, why it stopped, and the trace."""
+    """The outcome of one enhancement: the best motion, why it stopped, and the trace.
+
+    ``motion`` is the best decision motion (with ``export_aware``, the keyframes sent to the
+    board); ``played`` is what was simulated for it (its export as the board plays it when
+    ``export_aware``, else ``motion`` itself; None if nothing was simulated).
+    """
 
     motion: Motion
     status: Status
@@ -95,6 +100,7 @@ class EnhanceResult:
     trace: tuple[IterLog, ...]
     simulated_steps: int = 0
     derivative_error: float | None = None
+    played: Motion | None = None
 
     def to_dict(self) -> dict:
         """JSON-ready summary (trace without motions)."""

@@ -34,7 +34,10 @@ class EnhanceSettings:
     result has p·K phases; masks then index the refined motion. Linear motions only.
 
     ``export_aware``: simulate the motion as the board will play it after export to
-    ``export_format`` (default ``hth-csv``): whole degrees, the board's intervals; needs
+    ``export_format`` (default ``hth-csv``) with timing profile ``export_profile`` (a shipped
+    name or TOML path; default the board's): whole degrees, speed codes, slow keyframes as
+    sub-poses (engine/formats/khr1/playback.py); ``motion`` of the result stays the decision
+    motion, ``played`` its export. Needs
     ``fd_step_theta`` of at least one degree. ``check_derivatives``: compare forward with central
     differences at the start (reported as EnhanceResult.derivative_error). ``seed`` is recorded
     for reproducibility; both methods are deterministic for a fixed machine.
@@ -61,6 +64,7 @@ class EnhanceSettings:
     weights: dict | None = None
     export_aware: bool = False
     export_format: str | None = None
+    export_profile: str | None = None
     check_derivatives: bool = False
     seed: int = 0
     threads: int | None = None

@@ -169,8 +169,9 @@ def test_export_aware_enhancement_returns_what_the_board_plays(robot):
     res = enhance(robot, m, s)
     assert res.chi_final < res.chi_initial
     played = quantise_motion(res.motion, robot, "hth-csv")[0]
-    np.testing.assert_array_equal(played.theta, res.motion.theta)  # already as exported
-    np.testing.assert_array_equal(played.tau, res.motion.tau)
+    np.testing.assert_array_equal(played.theta, res.played.theta)  # what was simulated
+    np.testing.assert_array_equal(played.tau, res.played.tau)
+    assert res.motion.n_phases == m.n_phases  # the decision motion: a variant of the drawing
     np.testing.assert_array_equal(res.trace[-1].motion.theta, res.motion.theta)  # events too
     assert res.derivative_error is not None and res.derivative_error < 0.3
     with pytest.raises(EnhanceError, match="export_aware needs fd_step_theta >= 1 degree"):

@@ -6,11 +6,16 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from engine.errors import FormatError
-from engine.formats.khr1.fileio import read_guarded
-from engine.formats.khr1.hth_csv import read_hth_csv, write_hth_csv
-from engine.formats.khr1.quantise import FORMAT_BOARD, QuantiseReport
-from engine.formats.khr1.rcb1_protocol import SET_MOTION_POS, read_rcb1_upload, write_rcb1_upload
-from engine.formats.khr1.rcb3 import read_rcb3, write_rcb3
+from engine.formats.khr1.fileio import read_guarded, write_atomic
+from engine.formats.khr1.hth_csv import hth_csv_files, read_hth_csv
+from engine.formats.khr1.quantise import FORMAT_BOARD, BoardPoses, QuantiseReport, quantise_motion
+from engine.formats.khr1.rcb1_protocol import (
+    N_SLOTS,
+    SET_MOTION_POS,
+    rcb1_upload_bytes,
+    read_rcb1_upload,
+)
+from engine.formats.khr1.rcb3 import rcb3_bytes, read_rcb3
 from engine.motion import Motion
 
 if TYPE_CHECKING:
@@ -19,6 +24,7 @@ if TYPE_CHECKING:
 
 FORMATS = tuple(sorted(FORMAT_BOARD))  # hth-csv, rcb1-upload, rcb3
 SUFFIXES = {".csv": "hth-csv", ".rcb": "rcb3", ".rcb1": "rcb1-upload", ".bin": "rcb1-upload"}
+SUFFIX_OF = {"hth-csv": ".csv", "rcb3": ".RCB", "rcb1-upload": ".rcb1"}
 
 
 def export_motion(
@@ -36,13 +42,79 @@ def export_motion(
     ``slot`` is the RCB-1 motion slot of ``rcb1-upload``; ``split`` lets ``hth-csv`` write more
     than 100 poses as several files. Nothing is written if anything fails.
     """
+    files, report = export_files(motion, robot, fmt, path, home, profile, slot, split)
+    return write_atomic(files), report
+
+
+def export_files(
+    motion: Motion,
+    robot: RobotLike,
+    fmt: str,
+    path: str | Path,
+    home: HomeLike = None,
+    profile: ProfileLike = None,
+    slot: int = 0,
+    split: bool = False,
+) -> tuple[dict[Path, bytes], QuantiseReport]:
+    """The file(s) an export of ``motion`` to ``path`` in ``fmt`` consists of (path → bytes),
+    and the report; writes nothing (the studio offers the bytes as a download)."""
     if fmt == "hth-csv":
-        return write_hth_csv(motion, robot, path, home, profile, split=split)
+        return hth_csv_files(motion, robot, path, home, profile, split=split)
     if fmt == "rcb3":
-        return write_rcb3(motion, robot, path, home, profile)
+        data, report = rcb3_bytes(motion, robot, home, profile)
+        return {Path(path): data}, report
     if fmt == "rcb1-upload":
-        return write_rcb1_upload(motion, robot, path, slot, home, profile)
+        data, report = rcb1_upload_bytes(motion, robot, slot, home, profile)
+        return {Path(path): data}, report
     raise FormatError(f"unknown export format {fmt!r}; formats: {list(FORMATS)}")
+
+
+def export_bytes(
+    motion: Motion,
+    robot: RobotLike,
+    fmt: str,
+    home: HomeLike = None,
+    profile: ProfileLike = None,
+    slot: int = 0,
+    split: bool = False,
+) -> tuple[dict[str, bytes], QuantiseReport]:
+    """File name → content of the export of ``motion`` (named after it), and the report."""
+    name = f"{motion.name or 'motion'}{SUFFIX_OF.get(fmt, '')}"
+    files, report = export_files(motion, robot, fmt, name, home, profile, slot, split)
+    return {p.name: data for p, data in files.items()}, report
+
+
+def board_poses_for_upload(
+    path: str | Path,
+    robot_name: str = "khr1",
+    home: HomeLike = None,
+    profile: ProfileLike = None,
+) -> BoardPoses:
+    """The RCB-1 poses to upload from a native motion (its fresh program, else its drawn motion),
+    an HTH CSV or an upload stream file."""
+    from engine.formats.khr1.fileio import decode_text
+    from engine.formats.khr1.hth_csv import parse_hth_csv
+    from engine.formats.khr1.quantise import resolve
+    from engine.formats.khr1.rcb1_protocol import parse_upload
+    from engine.robot import load_robot
+
+    path = Path(path)
+    if path.suffix.lower() == ".json":
+        from engine.formats.document import load_document
+        from engine.program import program_status
+
+        doc = load_document(path)
+        robot = load_robot(doc.drawn.robot)
+        fresh = program_status(doc, robot, "rcb1-upload", profile).fresh
+        motion = doc.program.motion if fresh else doc.drawn
+        return quantise_motion(motion, robot, "rcb1-upload", profile, home)[1].poses
+    fmt = detect_format(path)
+    if fmt == "rcb1-upload":
+        return parse_upload(read_guarded(path), str(path)).poses
+    if fmt == "hth-csv":
+        cmap, prof = resolve(load_robot(robot_name), "hth-csv", profile, home)
+        return parse_hth_csv(decode_text(read_guarded(path), path, "ascii"), cmap, prof, str(path))
+    raise FormatError(f"{path}: an .RCB is for the RCB-3; the RCB-1 takes .json, .csv or a stream")
 
 
 def detect_format(path: str | Path) -> str:
@@ -77,3 +149,25 @@ def import_motion(
     if fmt == "rcb1-upload":
         return read_rcb1_upload(path, robot, home, profile)
     raise FormatError(f"unknown import format {fmt!r}; formats: {list(FORMATS)}")
+
+
+def upload_poses(
+    port: str, poses: BoardPoses, slot: int, verify: bool = True, timeout_s: float = 0.25
+) -> int:
+    """Send ``poses`` into RCB-1 motion ``slot`` over the serial ``port``; frames sent."""
+    from engine.formats.khr1.rcb1_serial import upload
+
+    return upload(port, poses, slot, verify=verify, timeout_s=timeout_s)
+
+
+__all__ = [
+    "FORMATS",
+    "N_SLOTS",
+    "board_poses_for_upload",
+    "detect_format",
+    "export_bytes",
+    "export_files",
+    "export_motion",
+    "import_motion",
+    "upload_poses",
+]

@@ -86,6 +86,19 @@ def write_hth_csv(
 
     More than 100 poses raise FormatError unless ``split``: then ``stem_1.csv``, ``stem_2.csv``…
     """
+    targets, report = hth_csv_files(motion, robot, path, home, profile, split)
+    return write_atomic(targets), report
+
+
+def hth_csv_files(
+    motion: Motion,
+    robot: RobotLike,
+    path: str | Path,
+    home: HomeLike = None,
+    profile: ProfileLike = None,
+    split: bool = False,
+) -> tuple[dict[Path, bytes], QuantiseReport]:
+    """The HTH CSV file(s) of ``motion`` named after ``path`` (path → bytes) and the report."""
     path = Path(path)
     cmap, prof = resolve(robot, "hth-csv", profile, home)
     _, report = quantise_motion(motion, robot, "hth-csv", prof, cmap)
@@ -104,7 +117,7 @@ def write_hth_csv(
             )
             for i, c in enumerate(chunks)
         }
-    return write_atomic(targets), report
+    return targets, report
 
 
 def parse_hth_csv(text: str, cmap: ChannelMap, prof: TimingProfile, source: str) -> BoardPoses:

@@ -187,10 +187,21 @@ def write_rcb1_upload(
     profile: ProfileLike = None,
 ) -> tuple[list[Path], QuantiseReport]:
     """Write the upload byte stream of ``motion`` into ``slot`` at ``path`` (atomically)."""
+    data, report = rcb1_upload_bytes(motion, robot, slot, home, profile)
+    return write_atomic({Path(path): data}), report
+
+
+def rcb1_upload_bytes(
+    motion: Motion,
+    robot: RobotLike,
+    slot: int = 0,
+    home: HomeLike = None,
+    profile: ProfileLike = None,
+) -> tuple[bytes, QuantiseReport]:
+    """The upload byte stream of ``motion`` into ``slot``, and the report."""
     cmap, prof = resolve(robot, "rcb1-upload", profile, home)
     _, report = quantise_motion(motion, robot, "rcb1-upload", prof, cmap)
-    data = b"".join(upload_frames(report.poses, slot))
-    return write_atomic({Path(path): data}), report
+    return b"".join(upload_frames(report.poses, slot)), report
 
 
 def read_rcb1_upload(

@@ -69,6 +69,14 @@ def write_rcb3(
     profile: ProfileLike = None,
 ) -> tuple[list[Path], QuantiseReport]:
     """Write ``motion`` as an HTH3 .RCB file at ``path`` (atomically); returns files and report."""
+    data, report = rcb3_bytes(motion, robot, home, profile)
+    return write_atomic({Path(path): data}), report
+
+
+def rcb3_bytes(
+    motion: Motion, robot: RobotLike, home: HomeLike = None, profile: ProfileLike = None
+) -> tuple[bytes, QuantiseReport]:
+    """The .RCB file content of ``motion`` (Shift-JIS bytes), and the report."""
     cmap, prof = resolve(robot, "rcb3", profile, home)
     _, report = quantise_motion(motion, robot, "rcb3", prof, cmap)
     text = rcb3_text(report.poses, motion.name)
@@ -78,7 +86,7 @@ def write_rcb3(
         raise FormatError(
             f"motion name {motion.name!r}: {text[e.start]!r} cannot be stored in Shift-JIS"
         ) from None
-    return write_atomic({Path(path): data}), report
+    return data, report
 
 
 def parse_rcb3(text: str, cmap, prof, source: str) -> tuple[BoardPoses, str]:
