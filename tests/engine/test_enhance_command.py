@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 from app.cli import main
+from engine.formats.document import load_document
 from engine.formats.native import load_motion, save_motion
 from engine.motion import Motion
 from engine.robot import load_robot
@@ -51,10 +52,12 @@ def test_enhance_writes_motion_log_and_summary(files, capsys):
     assert f"chi: {chis[0]:.6g} -> {chis[2]:.6g}" in text
     assert "left_sole final error" in text and "right_sole final error" in text
     assert f"2 iterations, {rows[-1]['simulations']} simulations" in text
-    enhanced = load_motion(out)
-    assert enhanced.theta.shape == (4, 21) and not np.array_equal(
-        enhanced.theta, load_motion(files / "arm.json").theta
-    )
+    doc = load_document(out)
+    np.testing.assert_allclose(doc.drawn.theta, load_motion(files / "arm.json").theta, atol=1e-11)
+    program = doc.program  # the drawn keyframes stay; the enhancement is the program beside them
+    assert program.motion.theta.shape == (13, 21) and program.parts == 4  # auto: 4 per phase
+    assert not np.allclose(program.motion.theta[4], doc.drawn.theta[1])
+    assert "program: 4 part(s) per drawn phase, 13 keyframes" in text
 
 
 def test_ctrl_c_saves_the_best_motion_so_far(files):
@@ -94,7 +97,7 @@ def test_subdivide_flag_refines_the_motion_first(files, capsys):
     argv = ["enhance", str(files / "arm.json"), "-o", str(out), "--settings", str(files / "s.json")]
     assert main([*argv, "--max-iter", "1", "--subdivide", "2", "--quiet"]) == 0
     capsys.readouterr()
-    refined = load_motion(out)
+    refined = load_document(out).program.motion
     assert refined.theta.shape == (7, 21) and len(refined.tau) == 6  # 3 intervals → 6
     authored = load_motion(files / "arm.json")
     np.testing.assert_array_equal(refined.theta[[0, -1]], authored.theta[[0, -1]])  # ends fixed
