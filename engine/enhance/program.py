@@ -265,3 +265,23 @@ def check_export(
         chi_played = measure_motion(model, doc.drawn, played, spec).chi
     exported = "program" if fresh else "drawn"
     return ExportCheck(motion, exported, status, report, tuple(warnings), chi_designed, chi_played)
+
+
+def attach_result(
+    robot, drawn: Motion, motion: Motion, settings: EnhanceSettings, chi: float | None
+) -> MotionDocument:
+    """The document of a finished enhancement run elsewhere (a job): ``drawn`` with ``motion``
+    (the run's best, ``settings.subdivide`` parts per phase) attached as its program."""
+    board_format = settings.export_format or DEFAULT_FORMAT
+    program = make_program(
+        robot,
+        drawn,
+        motion,
+        settings.subdivide,
+        board_format,
+        settings.export_profile,
+        settings.export_aware,
+        chi,
+        settings.to_dict(),
+    )
+    return MotionDocument(drawn, program)

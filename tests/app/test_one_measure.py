@@ -80,8 +80,9 @@ def test_simulate_enhance_job_studio_and_report_show_one_measure(tmp_path):
     worker = start_worker(data, "--exit-when-idle")
     simulate = _cli("simulate", str(path), "--json")
     out = str(tmp_path / "enhanced.json")
+    # keyframes as they are (not as exported): its iteration 0 is then the drawn motion itself
     enhance = _cli("enhance", str(path), "-o", out, "--settings", str(settings), "--max-iter", "1",
-                   "--json")  # fmt: skip
+                   "--no-export-aware", "--json")  # fmt: skip
     try:
         # the studio's Dynamics panel, in this process (no browser): Simulate, then its text
         from studio.app import start_studio

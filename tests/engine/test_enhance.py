@@ -173,7 +173,9 @@ def test_export_aware_enhancement_returns_what_the_board_plays(robot):
     np.testing.assert_array_equal(played.tau, res.played.tau)
     assert res.motion.n_phases == m.n_phases  # the decision motion: a variant of the drawing
     np.testing.assert_array_equal(res.trace[-1].motion.theta, res.motion.theta)  # events too
-    assert res.derivative_error is not None and res.derivative_error < 0.3
+    # whole degrees and speed codes make χ piecewise constant: forward and central differences
+    # of 1° agree only roughly
+    assert res.derivative_error is not None and res.derivative_error < 0.5
     with pytest.raises(EnhanceError, match="export_aware needs fd_step_theta >= 1 degree"):
         EnhanceSettings(export_aware=True).validate()
 

@@ -146,3 +146,17 @@ def test_a_program_warm_starts_the_next_enhancement_even_at_other_parts(doc):
     back = resample(four, doc.drawn, 4, 2)
     np.testing.assert_allclose(back.theta, doc.program.motion.theta, atol=1e-12)
     np.testing.assert_allclose(back.tau, doc.program.motion.tau, atol=1e-12)
+
+
+def test_a_job_carries_the_drawn_motion_and_its_result_comes_back_as_the_program(robot, doc):
+    from engine.enhance.program import attach_result
+    from engine.jobs.codec import motion_from_json, motion_to_json
+
+    sent = motion_from_json(motion_to_json(doc.drawn))  # what the job store keeps of the input
+    assert drawn_hash(sent) == drawn_hash(doc.drawn)
+    settings = EnhanceSettings(subdivide=2, export_aware=True, fd_step_theta=np.radians(1))
+    best = motion_from_json(motion_to_json(doc.program.motion))  # the job's best motion
+    back = attach_result(robot, sent, best, settings, 0.0123)
+    assert drawn_hash(back.drawn) == drawn_hash(doc.drawn)  # the drawing intact
+    assert back.program.parts == 2 and back.program.chi == 0.0123
+    assert program_status(back, robot, "hth-csv").fresh
