@@ -73,6 +73,14 @@ class MotionDocument:
         """The same drawing with ``program`` attached (None: drawn only)."""
         return MotionDocument(self.drawn, program)
 
+    def baked(self) -> MotionDocument:
+        """The program's keyframes as the new drawn motion, without a program (*Bake*)."""
+        if self.program is None:
+            raise MotionError("bake: this document has no board program")
+        m = self.program.motion
+        return MotionDocument(Motion(m.robot, m.joints, m.theta, m.tau, m.support, m.order,
+                                     self.drawn.name, dict(self.drawn.meta)))  # fmt: skip
+
 
 @dataclass(frozen=True)
 class ProgramStatus:

@@ -160,3 +160,11 @@ def test_a_job_carries_the_drawn_motion_and_its_result_comes_back_as_the_program
     assert drawn_hash(back.drawn) == drawn_hash(doc.drawn)  # the drawing intact
     assert back.program.parts == 2 and back.program.chi == 0.0123
     assert program_status(back, robot, "hth-csv").fresh
+
+
+def test_baking_makes_the_program_the_drawn_motion(doc):
+    baked = doc.baked()
+    assert baked.program is None and baked.drawn.n_phases == 16
+    np.testing.assert_array_equal(baked.drawn.theta, doc.program.motion.theta)
+    with pytest.raises(MotionError, match="no board program"):
+        baked.baked()
