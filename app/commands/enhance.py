@@ -171,8 +171,8 @@ def cmd_enhance(args: argparse.Namespace) -> int:
         how = "as the board plays it" if p.export_aware else "keyframes as they are"
         print(
             f"program: {p.parts} part(s) per drawn phase, {p.motion.n_phases + 1} keyframes for "
-            f"{p.board_format} ({p.profile} profile), chi {p.chi:.6g} {how}; drawn keyframes "
-            "unchanged"
+            f"{p.board_format} ({p.profile} profile), chi {p.chi:.6g} {how} (the drawn motion "
+            f"as drawn: {before.chi:.6g}); drawn keyframes unchanged"
         )
     return 130 if result.status is Status.CANCELLED else 0
 

@@ -2,7 +2,7 @@
 
 ::
 
-    {"format": "gaitstudio-motion", "version": 1, "robot": "khr1-21", "name": "step",
+    {"format": "gaitstudio-motion", "version": 2, "robot": "khr1-21", "name": "step",
      "interpolation_order": 1, "units": {"angles": "deg", "tau": "s"},
      "joints": ["head_yaw", ...],
      "keyframes": [{"angles": {"head_yaw": 0.0, ...}},
