@@ -14,6 +14,7 @@ from engine.errors import ModelError, StudioError
 
 if TYPE_CHECKING:
     from engine.motion import Motion
+    from engine.program import MotionDocument
     from engine.robot import Robot
 
 SQLITE_INT_MIN, SQLITE_INT_MAX = -(2**63), 2**63 - 1
@@ -45,8 +46,18 @@ def robot_by_name(name: str, robot_file: str | None = None) -> Robot:
 
 
 def load_motion_and_robot(path: str | Path, robot_file: str | None = None) -> tuple[Motion, Robot]:
-    """A native motion file and its robot: the registered one it names, or from ``robot_file``."""
-    from engine.formats.native import motion_from_dict, read_motion_document
+    """A native motion file's drawn motion and its robot (see :func:`load_document_and_robot`)."""
+    doc, robot = load_document_and_robot(path, robot_file)
+    return doc.drawn, robot
+
+
+def load_document_and_robot(
+    path: str | Path, robot_file: str | None = None
+) -> tuple[MotionDocument, Robot]:
+    """A native motion file (drawn motion + board program, if any) and its robot: the
+    registered one it names, or the one described in ``robot_file``."""
+    from engine.formats.document import document_from_dict
+    from engine.formats.native import read_motion_document
     from engine.robot import load_robot
     from engine.robot.registry import shipped_names
 
@@ -57,9 +68,9 @@ def load_motion_and_robot(path: str | Path, robot_file: str | None = None) -> tu
     elif isinstance(name, str) and name in shipped_names():
         robot = load_robot(name)
     else:
-        robot = None  # motion_from_dict names the problem with the file
-    motion = motion_from_dict(data, robot, source=str(path))
-    return motion, robot if robot is not None else robot_by_name(motion.robot)
+        robot = None  # the reader names the problem with the file
+    doc = document_from_dict(data, robot, source=str(path))
+    return doc, robot if robot is not None else robot_by_name(doc.drawn.robot)
 
 
 def _variant_of(table: Path, name: Any) -> str | None:

@@ -79,7 +79,9 @@ def enhance(
         should_stop=should_stop,
         resume=resume,
     )
-    best = evaluator.motion(out.best.z) if out.trace or resume is not None else start
+    ran = bool(out.trace) or resume is not None
+    best = space.motion(out.best.z) if ran else start
+    played = evaluator.motion(out.best.z) if ran else None
     wall = out.trace[-1].wall_time if out.trace else 0.0
     if out.trace:
         iterations = out.trace[-1].iteration
@@ -98,6 +100,7 @@ def enhance(
         trace=out.trace,
         simulated_steps=evaluator.simulated_steps,
         derivative_error=out.derivative_error,
+        played=played,
     )
 
 
@@ -126,8 +129,9 @@ def make_transform(robot, settings: EnhanceSettings):
     from engine.formats.khr1 import quantise_motion
 
     fmt = settings.export_format or "hth-csv"
+    profile = settings.export_profile
 
     def transform(m: Motion) -> Motion:
-        return quantise_motion(m, robot, fmt)[0]
+        return quantise_motion(m, robot, fmt, profile)[0]
 
     return transform

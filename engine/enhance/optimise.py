@@ -52,7 +52,7 @@ def optimise(
     """
     budget = budget or Budget(settings.time_limit, should_stop)
     method = METHOD_CLASSES[settings.method](evaluate, space, settings)
-    motion_of = getattr(evaluate, "motion", space.motion)  # what is simulated (export-aware)
+    motion_of = space.motion  # the decision motion (export-aware: its export is simulated)
     trace: list[IterLog] = []
 
     def emit(it: int, p: Point, gn: float, step: float, chi0: float, stop: Status | None) -> None:

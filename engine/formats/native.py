@@ -2,7 +2,7 @@
 
 ::
 
-    {"format": "gaitstudio-motion", "version": 1, "robot": "khr1-21", "name": "step",
+    {"format": "gaitstudio-motion", "version": 2, "robot": "khr1-21", "name": "step",
      "interpolation_order": 1, "units": {"angles": "deg", "tau": "s"},
      "joints": ["head_yaw", ...],
      "keyframes": [{"angles": {"head_yaw": 0.0, ...}},
@@ -36,14 +36,14 @@ if TYPE_CHECKING:
 log = logging.getLogger(__name__)
 
 FORMAT = "gaitstudio-motion"
-VERSION = 1
+VERSION = 2  # 2: an optional board program beside the drawn motion (engine/formats/document.py)
 UNITS = {"angles": "deg", "tau": "s"}
 SCHEMA_PATH = Path(__file__).with_name("motion.schema.json")
 MAX_FILE_BYTES = 8 << 20  # 8 MiB: a 1,000-keyframe motion of 21 joints is about 1 MiB
 ANGLE_DECIMALS = 10  # degrees are written rounded to 1e-10° (≈ 2e-12 rad)
 
 _TOP_REQUIRED = ("format", "version", "robot", "joints", "keyframes")
-_TOP_OPTIONAL = ("name", "interpolation_order", "units", "meta")
+_TOP_OPTIONAL = ("name", "interpolation_order", "units", "meta", "program")
 
 
 def motion_schema() -> dict:
@@ -79,7 +79,8 @@ def motion_from_dict(data: Any, robot: Robot | None = None, source: str = "<moti
     """Parse and validate a native-format document; errors start with ``source`` (a file name).
 
     The robot is loaded by the document's name unless given. Columns follow the robot's joint
-    order whatever the order of the document's ``joints`` list.
+    order whatever the order of the document's ``joints`` list. A version 2 document's board
+    program is not read here (``engine.formats.document.document_from_dict`` reads it).
 
     Raises:
         FormatError: malformed document, future version, unknown robot.
