@@ -159,7 +159,7 @@ def initial_motion(robot: Robot, motion_path: str | None, demo: bool, autosave: 
 def start_studio(
     host: str = "127.0.0.1",
     port: int = 8080,
-    robot: str = "khr1-21",
+    robot: str | Robot = "khr1-21",
     motion: Motion | None = None,
     data_dir: str | Path | None = None,
     motion_path: str | None = None,
@@ -168,7 +168,9 @@ def start_studio(
     """Start a studio on ``host:port`` (0: a free port) editing ``motion``; returns it running."""
     if host not in LOOPBACK:
         log.warning("the studio is bound to %s: anyone who can reach it can edit", host)
-    r = load_robot(robot)
+    r = robot if isinstance(robot, Robot) else load_robot(robot)
+    if r.model_id != r.name:
+        log.info("simulating model %s: %s", r.model_id, r.model_label)
     autosave_path = autosave_file(data_dir, r.name)
     if motion is None:
         motion = initial_motion(r, motion_path, demo, autosave_path)

@@ -47,6 +47,7 @@ class JobsView:
         self, data_dir: str | os.PathLike | None, on_change: Callable[[int], None]
     ) -> None:
         self.store = JobStore.open(data_dir)
+        self.robot: Any = None  # the studio's robot model (its overlay and --set go with jobs)
         self._on_change = on_change
         self._lock = threading.Lock()
         cursor = self.store.last_event_id()
@@ -60,7 +61,7 @@ class JobsView:
         """Check and queue an enhancement of ``motion``; raises the reason it cannot be queued."""
         from engine.jobs.submission import prepare
 
-        motion, full = prepare(motion, settings)
+        motion, full = prepare(motion, settings, self.robot)
         job = self.store.submit(motion, full, name=name)
         with self._lock:
             self._jobs.setdefault(job.id, JobRecord(job))

@@ -27,6 +27,7 @@ class Part2:
         self._wake = wake
         self.dynamics = DynamicsPanel(ctx, wake)
         self.jobs = JobsView(data_dir, self._job_changed)
+        self.jobs.robot = ctx.robot  # jobs carry the studio's model (overlay, --set values)
         self.jobs_panel = JobsPanel(ctx, self.jobs)
         self.enhance = EnhancePanel(ctx, self.jobs, self.jobs_panel.select)
         self.compare = ComparePanel(ctx, self.jobs_panel, wake)

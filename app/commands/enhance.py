@@ -9,6 +9,7 @@ import sys
 import time
 from pathlib import Path
 
+from app.robot_options import add_robot_options, robot_from_args
 from engine.enhance.result import EnhanceResult, IterLog, Status
 from engine.enhance.settings import METHODS, EnhanceSettings
 from engine.errors import EnhanceError
@@ -32,6 +33,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="split every interval into this many with interpolated keyframes first (default 1)",
     )
     p.add_argument("--quiet", action="store_true", help="no progress lines")
+    add_robot_options(p)
     p.set_defaults(func=cmd_enhance)
 
 
@@ -85,11 +87,10 @@ def cmd_enhance(args: argparse.Namespace) -> int:
     from engine.enhance import enhance
     from engine.enhance.report import foot_errors
     from engine.formats.native import load_motion, save_motion
-    from engine.robot import load_robot
 
     settings = settings_from_args(args)
     motion = load_motion(args.motion)
-    robot = load_robot(motion.robot)
+    robot = robot_from_args(args, motion)
     if Path(args.output).resolve() == Path(args.motion).resolve():
         raise EnhanceError(f"-o {args.output} would overwrite the input motion; choose another")
     stop = {"flag": False}

@@ -10,6 +10,7 @@ from pathlib import Path
 from typing import Any
 
 from app.output import print_json, print_table
+from app.robot_options import add_robot_options, other_sets, robot_from_args
 from engine.errors import EnhanceError, JobError
 from engine.jobs import EventFeed, Job, JobState, JobStore
 from engine.jobs.events import TERMINAL_KINDS
@@ -47,6 +48,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         metavar="KEY=VALUE",
         help="one enhancer setting (VALUE is JSON, else a string); repeatable",
     )
+    add_robot_options(s)
     s.add_argument("--name", default="", help="job name (default: the motion's)")
     s.add_argument("--priority", type=int, default=0, help="higher runs first")
     s.add_argument("--max-attempts", type=int, default=3, help="tries before it fails")
@@ -101,7 +103,7 @@ def _settings_from_args(args: argparse.Namespace) -> dict[str, Any]:
             raise EnhanceError(f"{args.settings}: cannot read settings: {e.strerror}") from e
         except json.JSONDecodeError as e:
             raise EnhanceError(f"{args.settings}: not JSON: {e}") from e
-    for item in args.set:
+    for item in other_sets(args):
         key, sep, raw = item.partition("=")
         if not sep or not key:
             raise EnhanceError(f"--set {item!r}: expected KEY=VALUE")
@@ -122,7 +124,8 @@ def cmd_submit(args: argparse.Namespace) -> int:
     if not args.motion.is_file():
         raise JobError(f"{args.motion}: motion file not found")
     motion = load_checked_motion(args.motion, args.robot)
-    motion, settings = prepare(motion, _settings_from_args(args))
+    robot = robot_from_args(args, motion, only_model_names=True)
+    motion, settings = prepare(motion, _settings_from_args(args), robot)
     with _store(args) as store:
         job = store.submit(
             motion,
@@ -134,7 +137,7 @@ def cmd_submit(args: argparse.Namespace) -> int:
         if args.json:
             print_json(job.summary(), sys.stdout)
         else:
-            print(f"job {job.id} queued ({motion.robot}, {job.settings.get('method')})")
+            print(f"job {job.id} queued ({robot.model_id}, {job.settings.get('method')})")
         if args.wait:
             return _follow(store, job.id, as_json=False, quiet=args.json)
     return 0

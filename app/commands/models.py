@@ -8,8 +8,10 @@ import math
 import numpy as np
 
 from app.output import print_json, print_table
-from engine.robot import load_robot, shipped_models
+from app.robot_options import add_robot_options, robot_from_args
+from engine.robot import Robot, load_robot, shipped_models
 from engine.robot.generate import write_generated
+from engine.robot.overrides import effective_options
 from engine.robot.registry import MODELS_DIR
 
 
@@ -24,6 +26,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     show = actions.add_parser("show", help="joints, channels, limits, masses, mass and height")
     show.add_argument("name", help="variant name (e.g. khr1-21) or path to a description table")
     show.add_argument("--json", action="store_true", help="print JSON")
+    add_robot_options(show)
     show.set_defaults(func=cmd_show)
     gen = actions.add_parser("generate", help="regenerate MJCF, URDF and meshes from the tables")
     gen.set_defaults(func=cmd_generate)
@@ -42,14 +45,17 @@ def cmd_list(args: argparse.Namespace) -> int:
     return 0
 
 
-def model_summary(name: str) -> dict:
+def model_summary(name: str | Robot) -> dict:
     """Everything `models show` prints, as a JSON-ready dict (SI units, degrees marked)."""
-    robot = load_robot(name)
+    robot = name if isinstance(name, Robot) else load_robot(name)
     desc = robot.description
     servo = desc.servo
     data = _home_data(robot)
     return {
         "name": robot.name,
+        "model_id": robot.model_id,
+        "model": robot.model_label,
+        "identity_sha256": robot.identity_hash(),
         "table": str(robot.entry.table),
         "total_mass_kg": float(np.sum(robot.mj_model.body_mass)),
         "height_m": _standing_height(robot, data),
@@ -80,16 +86,25 @@ def model_summary(name: str) -> dict:
             },
             "damping": {"value": servo.damping, "unit": "N·m·s/rad", "derived": True},
         },
+        "options": effective_options(desc),
     }
 
 
 def cmd_show(args: argparse.Namespace) -> int:
     """Print one variant's joint and segment tables."""
-    s = model_summary(args.name)
+    if args.robot_file or args.set:
+        robot = robot_from_args(argparse.Namespace(**{**vars(args), "robot_file": args.robot_file
+                                or (args.name if args.name.endswith(".toml") else None)}),
+                                None, default=args.name)  # fmt: skip
+    else:
+        robot = load_robot(args.name)
+    s = model_summary(robot)
     if args.json:
         print_json(s)
         return 0
-    print(f"{s['name']}  ({s['table']})")
+    print(f"{s['model_id']}  ({s['table']})")
+    if s["model_id"] != s["name"]:
+        print(f"model: {s['model']}")
     print(f"total mass {s['total_mass_kg']:.4f} kg, standing height {s['height_m']:.4f} m\n")
     print_table(
         ["joint", "ch", "sign", "offset°", "home°", "servo home°", "lower°", "upper°"],
@@ -118,7 +133,19 @@ def cmd_show(args: argparse.Namespace) -> int:
             if isinstance(v, dict)
         ],
     )
+    print()
+    print_table(
+        ["model option", "value", "unit", "uncertainty", "source"],
+        [
+            [o["name"], o["value"], o["unit"], _span(o["uncertainty"]), o["source"]]
+            for o in s["options"]
+        ],
+    )
     return 0
+
+
+def _span(span: list | None) -> str:
+    return "" if not span else f"[{span[0]:g}, {span[1]:g}]"
 
 
 def cmd_generate(args: argparse.Namespace) -> int:

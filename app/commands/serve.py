@@ -6,6 +6,8 @@ import argparse
 import signal
 import sys
 
+from app.robot_options import add_robot_options, robot_from_args
+
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add `serve` to the command line."""
@@ -19,6 +21,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("motion", nargs="?", help="motion file to open")
     # jobs hook: local enhancer workers live as long as the studio (engine/jobs/local.py)
     p.add_argument("--workers", type=int, default=1, help="local job workers to start (0: none)")
+    add_robot_options(p)
     p.set_defaults(func=cmd_serve)
 
 
@@ -27,6 +30,7 @@ def cmd_serve(args: argparse.Namespace) -> int:
     from engine.jobs.local import start_local_workers
     from studio.app import serve_forever
 
+    robot = robot_from_args(args, None, default=args.robot)  # bad --set / overlay: exit 2 now
     # jobs hook: local workers start with the studio and are stopped (SIGTERM too) with it
     workers = start_local_workers(args.data_dir, args.workers) if args.workers > 0 else None
     signal.signal(signal.SIGTERM, lambda *_: sys.exit(0))
@@ -34,7 +38,7 @@ def cmd_serve(args: argparse.Namespace) -> int:
         serve_forever(
             host=args.host,
             port=args.port,
-            robot=args.robot,
+            robot=robot,
             data_dir=args.data_dir,
             motion_path=args.motion,
             demo=args.demo,

@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 import sys
 
+from app.robot_options import add_robot_options, robot_from_args
+
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add `simulate MOTION [--json]` to the command line."""
@@ -12,6 +14,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("motion", help="motion file (JSON)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     _add_export_options(p)
+    add_robot_options(p)
     p.set_defaults(func=cmd_simulate)
 
 
@@ -21,14 +24,13 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     from engine.dynamics import DynamicModel
     from engine.dynamics.report import simulation_report
     from engine.formats.native import load_motion
-    from engine.robot import load_robot
 
     motion = load_motion(args.motion)
-    robot = load_robot(motion.robot)
+    robot = robot_from_args(args, motion)
     motion, exported = _as_exported(args, motion, robot)
     report = simulation_report(DynamicModel(robot), motion)
     if args.json:
-        print_json({**report.to_dict(), **exported}, out=sys.stdout)
+        print_json({**report.to_dict(), **exported, "model_id": robot.model_id}, out=sys.stdout)
         return 0
     out = sys.stdout
     if exported:
@@ -40,6 +42,8 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         )
     out.write(f"{args.motion}: {motion.name or '(unnamed)'} for {motion.robot}, ")
     out.write(f"{report.duration:.3f} s\n")
+    if robot.model_id != robot.name:
+        out.write(f"model {robot.model_id}: {robot.model_label}\n")
     out.write(f"chi = {report.chi:.6g}\n")
     if report.fell:
         out.write(f"fell at t = {report.fall_time:.3f} s ({report.fall_reason})\n")

@@ -144,7 +144,7 @@ class DynamicModel:
         data.qpos[:3] = T[:3, 3]
         mujoco.mju_mat2Quat(data.qpos[3:7], T[:3, :3].reshape(9))
         data.qpos[self.robot.mj_qpos_adr] = motion.theta[0]
-        data.ctrl[self.robot.mj_actuator_ids] = motion.theta[0]
+        data.ctrl[:] = motion.theta[0][self.robot.mj_ctrl_joint]  # every actuator: its joint
         row = np.empty(self.nstate)
         mujoco.mj_getState(self.mj_model, data, row, STATE_SPEC)
         return row
@@ -154,9 +154,7 @@ class DynamicModel:
         q = interpolate(motion, np.arange(nstep) * self.timestep)  # (nstep, J)
         if self._identity_actuators:
             return q
-        ctrl = np.empty((nstep, self.mj_model.nu))
-        ctrl[:, self.robot.mj_actuator_ids] = q
-        return ctrl
+        return q[:, self.robot.mj_ctrl_joint]  # (model options may add actuators per joint)
 
     @cached_property
     def _identity_actuators(self) -> bool:

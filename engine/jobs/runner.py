@@ -29,14 +29,16 @@ _ROBOTS: dict[str, Any] = {}
 _ROBOTS_LOCK = threading.Lock()
 
 
-def cached_robot(name: str) -> Any:
-    """The loaded robot ``name``, loaded once per process (model compilation is not free)."""
-    from engine.robot import load_robot
+def cached_robot(name: str, spec: dict | None = None) -> Any:
+    """The loaded robot ``name`` (or the model ``spec`` describes: overlay, --set values),
+    loaded once per process (model compilation is not free)."""
+    from engine.robot import load_robot, load_robot_spec
 
+    key = name if not spec else f"{name}|{spec.get('model_id')}"
     with _ROBOTS_LOCK:
-        if name not in _ROBOTS:
-            _ROBOTS[name] = load_robot(name)
-        return _ROBOTS[name]
+        if key not in _ROBOTS:
+            _ROBOTS[key] = load_robot_spec(spec) if spec else load_robot(name)
+        return _ROBOTS[key]
 
 
 class _Heartbeat:
@@ -100,7 +102,12 @@ def _run(
 ) -> JobState | None:
     from engine.enhance import EnhanceSettings, enhance
 
-    settings = EnhanceSettings.from_dict(job.settings)
+    spec = job.settings.get(
+        "robot_model"
+    )  # the model the job was submitted for, if not the table's
+    settings = EnhanceSettings.from_dict(
+        {k: v for k, v in job.settings.items() if k != "robot_model"}
+    )
     resumed = bool(history) and job.best_motion_json is not None
     done = history[-1].iteration if resumed else 0
     if resumed:
@@ -134,7 +141,7 @@ def _run(
     def should_stop() -> bool:
         return beat.lost.is_set() or shutdown.is_set() or store.cancel_requested(claim)
 
-    robot = cached_robot(job.robot)
+    robot = cached_robot(job.robot, spec)
     hooks = {"iter_callback": on_iteration, "should_stop": should_stop, "backend": backend}
     # a resumed attempt starts at the best motion, still scored against the motion that was drawn
     start = job.best_motion if resumed else None

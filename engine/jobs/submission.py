@@ -17,6 +17,8 @@ from engine.motion import Motion, validate_motion
 
 log = logging.getLogger(__name__)
 
+ROBOT_MODEL_KEY = "robot_model"  # settings key of a job's robot model spec (Robot.robot_spec())
+
 
 def load_checked_motion(path: str | Path, robot_name: str | None = None) -> Motion:
     """Read a native motion file and validate it (for ``robot_name`` if given)."""
@@ -35,6 +37,7 @@ def checked_settings(values: dict[str, Any], motion: Motion, robot: Any) -> dict
     from engine.enhance.space import build_space
 
     base = EnhanceSettings().to_dict()
+    values = {k: v for k, v in values.items() if k != ROBOT_MODEL_KEY}
     unknown = sorted(set(values) - set(base))
     if unknown:
         raise EnhanceError(f"unknown enhancer setting(s) {unknown}; settings: {sorted(base)}")
@@ -50,10 +53,20 @@ def checked_settings(values: dict[str, Any], motion: Motion, robot: Any) -> dict
     return settings.to_dict()
 
 
-def prepare(motion: Motion, settings: dict[str, Any]) -> tuple[Motion, dict[str, Any]]:
-    """(motion, full settings dict) ready to queue; raises the reason it cannot be queued."""
+def prepare(
+    motion: Motion, settings: dict[str, Any], robot: Any = None
+) -> tuple[Motion, dict[str, Any]]:
+    """(motion, full settings dict) ready to queue; raises the reason it cannot be queued.
+
+    ``robot``: the model to enhance on when it is not the table's (an overlay or --set values):
+    its spec is stored with the settings under ``robot_model`` so the worker builds the same.
+    """
     from engine.jobs.runner import cached_robot
 
-    robot = cached_robot(motion.robot)  # ModelError names the known robots
+    if robot is None:
+        robot = cached_robot(motion.robot)  # ModelError names the known robots
     validate_motion(motion, robot)
-    return motion, checked_settings(settings, motion, robot)
+    full = checked_settings(settings, motion, robot)
+    if robot.model_id != robot.name:
+        full[ROBOT_MODEL_KEY] = robot.robot_spec()
+    return motion, full

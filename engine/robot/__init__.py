@@ -2,7 +2,7 @@
 
 from engine.robot.description import JointSpec, RobotDescription, SegmentSpec
 from engine.robot.registry import ModelEntry, find_model, shipped_models
-from engine.robot.robot import Robot, load_robot
+from engine.robot.robot import Robot, load_robot, load_robot_spec
 from engine.robot.table import load_description
 
 __all__ = [
@@ -14,5 +14,6 @@ __all__ = [
     "find_model",
     "load_description",
     "load_robot",
+    "load_robot_spec",
     "shipped_models",
 ]

@@ -7,7 +7,7 @@ A description is the single source of truth from which the MJCF (MuJoCo) and the
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -24,6 +24,7 @@ class Param:
     unit: str
     assumed: bool
     source: str
+    uncertainty: tuple[float, float] | None = None  # the span the real value lies in
 
 
 @dataclass(frozen=True)
@@ -33,6 +34,7 @@ class ServoSpec:
     name: str
     description: str
     params: dict[str, Param]
+    stretch_ref: float = 60.0  # the table's ICS stretch, at which ``kp`` is given
 
     def value(self, key: str) -> float:
         """The numeric value of parameter ``key`` in its table unit."""
@@ -119,12 +121,11 @@ class FrameSpec:
 
 @dataclass(frozen=True)
 class SimulationSpec:
-    """MuJoCo settings: timestep [s], integrator, friction cone, floor friction, contact solref."""
+    """MuJoCo settings: timestep [s], integrator, friction cone, contact solref [s, 1]."""
 
     timestep: float
     integrator: str
     cone: str
-    floor_friction: tuple[float, float, float]
     solref: tuple[float, float]
 
 
@@ -140,6 +141,33 @@ class RobotDescription:
     frames: tuple[FrameSpec, ...]
     servo: ServoSpec
     simulation: SimulationSpec
+    floor: dict[str, Param] = field(default_factory=dict)
+    foot: dict[str, Param] = field(default_factory=dict)
+    joint_servo: dict[str, dict[str, Param]] = field(default_factory=dict)  # per-joint values
+    overrides: tuple[Any, ...] = ()  # the engine.robot.options.Override values applied
+
+    def servo_param(self, joint: str, key: str) -> Param:
+        """The servo parameter ``key`` of ``joint``'s servo (its own value, else the servo's)."""
+        own = self.joint_servo.get(joint, {})
+        return own[key] if key in own else self.servo.params[key]
+
+    def servo_value(self, joint: str, key: str) -> Any:
+        """The value of servo parameter ``key`` for ``joint`` in its table unit."""
+        return self.servo_param(joint, key).value
+
+    def option(self, name: str) -> Param:
+        """The all-joint value of option ``name`` (``servo.kp``, ``floor.friction``, …)."""
+        group, key = name.split(".", 1)
+        table = {"servo": self.servo.params, "floor": self.floor, "foot": self.foot}[group]
+        return table[key]
+
+    @property
+    def floor_friction(self) -> tuple[float, float, float]:
+        """MuJoCo geom friction (sliding [1], torsional [m], rolling [m]) of the sole–floor."""
+        f = self.floor
+        return tuple(  # type: ignore[return-value]
+            float(f[k].value) for k in ("friction", "torsional_friction", "rolling_friction")
+        )
 
     def segment(self, name: str) -> SegmentSpec:
         """The segment called ``name``."""

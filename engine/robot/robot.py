@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import logging
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
@@ -13,9 +14,14 @@ import pinocchio as pin
 
 from engine.errors import ModelError
 from engine.robot.description import RobotDescription
-from engine.robot.mjcf import ROOT_JOINT
+from engine.robot.mjcf import ROOT_JOINT, build_mjcf, mesh_assets
+from engine.robot.options import Override
+from engine.robot.overlay import Overlay, is_overlay, load_overlay
+from engine.robot.overrides import apply_overrides, identity_hash
 from engine.robot.registry import ModelEntry, find_model
 from engine.robot.table import load_description
+
+PLAY_SUFFIX = "_play"  # the gear-play hinge beside a servo joint (engine.robot.mjcf_options)
 
 log = logging.getLogger(__name__)
 
@@ -48,11 +54,52 @@ class Robot:
     entry: ModelEntry
     mj_model: mujoco.MjModel = field(repr=False)
     pin_model: pin.Model = field(repr=False)
+    overlay: Overlay | None = None
+    sets: tuple[Override, ...] = ()  # the --set values (after the overlay's)
 
     @property
     def name(self) -> str:
-        """The variant name, e.g. ``khr1-21``."""
+        """The variant name, e.g. ``khr1-21`` (motions name it; overrides keep it)."""
         return self.description.name
+
+    def identity_hash(self) -> str:
+        """SHA-256 (hex) of this model's identity: base variant, overlay content, --set values."""
+        sha = self.overlay.sha256 if self.overlay else ""
+        return identity_hash(self.name, self.sets, sha)
+
+    @property
+    def model_id(self) -> str:
+        """``khr1-21`` for the table's model, ``khr1-21+<12 hex>`` with an overlay or --set."""
+        if self.overlay is None and not self.sets:
+            return self.name
+        return f"{self.name}+{self.identity_hash()[:12]}"
+
+    @property
+    def model_label(self) -> str:
+        """What is simulated, for people: base, overlay file and --set values."""
+        parts = [self.name]
+        if self.overlay is not None:
+            parts.append(f"overlay {self.overlay.path.name}")
+        parts += [f"{o.name}={o.value}" for o in self.sets]
+        return " + ".join(parts)
+
+    def robot_spec(self) -> dict:
+        """JSON-ready spec that rebuilds this exact model elsewhere (a job's worker)."""
+        return {
+            "base": self.name,
+            "overlay": self.overlay.text if self.overlay else None,
+            "overlay_name": str(self.overlay.path) if self.overlay else None,
+            "set": [f"{o.name}={o.value}" for o in self.sets],
+            "model_id": self.model_id,
+        }
+
+    @cached_property
+    def mj_ctrl_joint(self) -> np.ndarray:
+        """For each MuJoCo actuator (nu,), the servo joint whose target it takes."""
+        m = self.mj_model
+        names = self.joints.names
+        return _ro(np.array([names.index(m.joint(int(m.actuator_trnid[a, 0])).name)
+                             for a in range(m.nu)], dtype=np.int64))  # fmt: skip
 
     @cached_property
     def joints(self) -> JointTable:
@@ -176,30 +223,85 @@ class Robot:
         return placo.HumanoidRobot(str(self.entry.urdf))
 
 
-def load_robot(name_or_path: str | Path = "khr1-21", variant: str | None = None) -> Robot:
-    """Load a robot by shipped variant name (``khr1``, ``khr1-21``) or description-table path."""
-    entry = find_model(name_or_path, variant)
+def load_robot(
+    name_or_path: str | Path = "khr1-21",
+    variant: str | None = None,
+    overrides: Sequence[Override] = (),
+    overlay: Overlay | str | Path | None = None,
+) -> Robot:
+    """Load a robot by shipped variant name (``khr1``, ``khr1-21``), description-table path or
+    calibration-overlay path, with an ``overlay`` and the ``overrides`` (--set) over it."""
+    if overlay is None and is_overlay(name_or_path):
+        overlay = name_or_path
+    if overlay is not None and not isinstance(overlay, Overlay):
+        overlay = load_overlay(overlay)
+    if overlay is not None:
+        try:
+            entry = find_model(_overlay_base(overlay, name_or_path))
+        except ModelError as e:
+            raise ModelError(f"{overlay.path}:{overlay.base_line}: base: {e}") from e
+    else:
+        entry = find_model(name_or_path, variant)
     desc = load_description(entry.table, entry.name)
     for path in (entry.mjcf, entry.urdf):
         if not path.is_file():
             raise ModelError(
                 f"{path}: generated model file not found (run `gaitstudio models generate`)"
             )
-    try:
-        mj_model = mujoco.MjModel.from_xml_path(str(entry.mjcf))
-    except ValueError as e:
-        raise ModelError(f"{entry.mjcf}: MuJoCo could not load it: {e}") from e
+    sets = tuple(overrides)
+    changes = (overlay.values if overlay else ()) + sets
+    if changes:
+        desc = apply_overrides(desc, changes)
+        try:
+            mj_model = mujoco.MjModel.from_xml_string(build_mjcf(desc), mesh_assets(desc))
+        except ValueError as e:
+            raise ModelError(f"{entry.table} with overrides: MuJoCo could not load it: {e}") from e
+    else:
+        try:
+            mj_model = mujoco.MjModel.from_xml_path(str(entry.mjcf))
+        except ValueError as e:
+            raise ModelError(f"{entry.mjcf}: MuJoCo could not load it: {e}") from e
     try:
         pin_model = pin.buildModelFromUrdf(str(entry.urdf), pin.JointModelFreeFlyer())
     except (ValueError, RuntimeError) as e:
         raise ModelError(f"{entry.urdf}: Pinocchio could not load it: {e}") from e
     _check_consistent(desc, entry, mj_model, pin_model)
-    return Robot(desc, entry, mj_model, pin_model)
+    return Robot(desc, entry, mj_model, pin_model, overlay, sets)
+
+
+def load_robot_spec(spec: dict) -> Robot:
+    """The robot a ``Robot.robot_spec()`` describes (a job's worker rebuilds its model so)."""
+    from engine.robot.overlay import parse_overlay
+    from engine.robot.overrides import overrides_from_sets
+
+    if not isinstance(spec, dict) or not isinstance(spec.get("base"), str):
+        raise ModelError(f"robot model spec: expected {{base, overlay, set}}, got {spec!r}")
+    sets = overrides_from_sets(spec.get("set") or ())
+    text = spec.get("overlay")
+    if text:
+        overlay = parse_overlay(text, Path(spec.get("overlay_name") or "overlay.toml"))
+        robot = load_robot(spec["base"], overrides=sets, overlay=overlay)
+    else:
+        robot = load_robot(spec["base"], overrides=sets)
+    want = spec.get("model_id")
+    if want and robot.model_id != want:
+        raise ModelError(f"robot model spec: rebuilt model {robot.model_id}, the spec says {want}")
+    return robot
+
+
+def _overlay_base(overlay: Overlay, asked: str | Path) -> str | Path:
+    """The base robot an overlay names: a variant name, or a table path beside the overlay."""
+    base = overlay.base
+    return overlay.path.parent / base if base.endswith(".toml") else base
 
 
 def _check_consistent(desc: RobotDescription, entry: ModelEntry, mj, pm) -> None:
     """Refuse generated files that no longer match the table (stale or hand-edited)."""
-    mj_joints = [mj.joint(i).name for i in range(mj.njnt) if mj.joint(i).name != ROOT_JOINT]
+    mj_joints = [
+        mj.joint(i).name
+        for i in range(mj.njnt)
+        if mj.joint(i).name != ROOT_JOINT and not mj.joint(i).name.endswith(PLAY_SUFFIX)
+    ]
     if mj_joints != desc.joint_names:
         raise ModelError(
             f"{entry.mjcf}: joints {mj_joints} differ from {entry.table}'s {desc.joint_names}; "

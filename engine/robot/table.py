@@ -23,9 +23,11 @@ from engine.robot.description import (
     SimulationSpec,
     _shift,
 )
+from engine.robot.table_options import parse_contact, parse_servo_options
 
 N_CHANNELS = 24  # two RCB-1 boards of 12 channels (khr1.md §1.1)
 SERVO_PARAMS = ("no_load_speed", "stall_torque", "kp", "armature", "frictionloss", "range_deg")
+REQUIRED_SERVO = SERVO_PARAMS[:-1]
 
 
 def list_variants(path: Path) -> tuple[list[str], str]:
@@ -54,6 +56,7 @@ def load_description(path: str | Path, variant: str | None = None) -> RobotDescr
         ctx.fail("robot.variants", f"unknown variant {variant!r}; variants: {variants}")
     servo = _parse_servo(ctx, table)
     sim = _parse_simulation(ctx, table)
+    floor, foot = parse_contact(ctx, table)
     segments = {s.name: s for s in _parse_segments(ctx, table)}
     frames = _parse_frames(ctx, table, segments)
     joints = _parse_joints(ctx, table, segments, servo, variants)
@@ -72,6 +75,8 @@ def load_description(path: str | Path, variant: str | None = None) -> RobotDescr
         frames=tuple(frames),
         servo=servo,
         simulation=sim,
+        floor=floor,
+        foot=foot,
     )
 
 
@@ -133,23 +138,22 @@ def _parse_servo(ctx: _Ctx, table: dict) -> ServoSpec:
     if len(servos) != 1:
         ctx.fail("servos", f"expected exactly one servo table, got {list(servos)}")
     ((name, body),) = servos.items()
-    params = {}
-    for key in SERVO_PARAMS:
-        field = f"servos.{name}.{key}"
-        p = ctx.get(body, key, dict, field)
-        if key == "range_deg":
-            value = ctx.vec(p, "value", 2, field + ".value")
-        else:
-            value = ctx.get(p, "value", float, field + ".value")
-            if value < 0 or (key in ("no_load_speed", "stall_torque", "kp") and value == 0):
-                ctx.fail(field + ".value", f"must be positive, got {value}")
-        params[key] = Param(
-            value=value,
-            unit=ctx.get(p, "unit", str, field + ".unit"),
-            assumed=ctx.get(p, "assumed", bool, field + ".assumed"),
-            source=ctx.get(p, "source", str, field + ".source"),
-        )
-    return ServoSpec(name, ctx.get(body, "description", str, f"servos.{name}.description"), params)
+    for key in REQUIRED_SERVO:
+        p = ctx.get(body, key, dict, f"servos.{name}.{key}")
+        value = ctx.get(p, "value", float, f"servos.{name}.{key}.value")
+        if value < 0 or (key in ("no_load_speed", "stall_torque", "kp") and value == 0):
+            ctx.fail(f"servos.{name}.{key}.value", f"must be positive, got {value}")
+    params = parse_servo_options(ctx, body, name, REQUIRED_SERVO)
+    field = f"servos.{name}.range_deg"
+    p = ctx.get(body, "range_deg", dict, field)
+    params["range_deg"] = Param(
+        value=ctx.vec(p, "value", 2, field + ".value"),
+        unit=ctx.get(p, "unit", str, field + ".unit"),
+        assumed=ctx.get(p, "assumed", bool, field + ".assumed"),
+        source=ctx.get(p, "source", str, field + ".source"),
+    )
+    desc = ctx.get(body, "description", str, f"servos.{name}.description")
+    return ServoSpec(name, desc, params, stretch_ref=float(params["stretch"].value))
 
 
 def _parse_simulation(ctx: _Ctx, table: dict) -> SimulationSpec:
@@ -161,7 +165,6 @@ def _parse_simulation(ctx: _Ctx, table: dict) -> SimulationSpec:
         timestep=dt,
         integrator=ctx.get(s, "integrator", str, "simulation.integrator"),
         cone=ctx.get(s, "cone", str, "simulation.cone"),
-        floor_friction=ctx.vec(s, "floor_friction", 3, "simulation.floor_friction"),
         solref=ctx.vec(s, "solref", 2, "simulation.solref"),
     )
 

@@ -1,0 +1,80 @@
+"""The robot-model options every simulating command takes: ``--set NAME=VALUE``, ``--robot-file``.
+
+``add_robot_options(parser)`` adds them (``--set`` and ``--robot-file`` only where the command
+has none yet: ``jobs submit`` already has a ``--set`` for enhancer settings, whose model names
+are told apart by their group, ``servo.``/``floor.``/``foot.``); ``robot_from_args(args, motion)``
+loads the robot the motion names with the overlay and the values over it.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import Any
+
+from engine.errors import ModelError
+from engine.robot.options import is_model_option
+
+SET_HELP = (
+    "a robot-model value over the table, e.g. servo.kp=10, servo.left_knee.backlash_deg=1, "
+    "floor.friction=0.5, foot.contact=point (docs/robot-model.md); repeatable"
+)
+
+
+def add_robot_options(parser: argparse.ArgumentParser) -> None:
+    """Add ``--set NAME=VALUE`` (repeatable) and ``--robot-file FILE`` unless already there."""
+    have = parser._option_string_actions  # noqa: SLF001 (argparse has no public query)
+    if "--set" not in have:
+        parser.add_argument(
+            "--set", action="append", default=[], metavar="NAME=VALUE", help=SET_HELP
+        )
+    if "--robot-file" not in have:
+        parser.add_argument(
+            "--robot-file",
+            metavar="FILE",
+            help="calibration overlay (TOML naming a `base` robot) or a description table",
+        )
+
+
+def model_sets(args: argparse.Namespace, only_model_names: bool = False) -> list[str]:
+    """The ``--set`` items that address the robot model (all of them unless told otherwise)."""
+    items = list(getattr(args, "set", None) or [])
+    if only_model_names:
+        items = [s for s in items if is_model_option(s.partition("=")[0].strip())]
+    return items
+
+
+def other_sets(args: argparse.Namespace) -> list[str]:
+    """The ``--set`` items that are not robot-model values (``jobs submit``'s enhancer ones)."""
+    return [s for s in (getattr(args, "set", None) or []) if s not in model_sets(args, True)]
+
+
+def robot_from_args(
+    args: argparse.Namespace,
+    motion: Any = None,
+    default: str | None = None,
+    only_model_names: bool = False,
+):
+    """The robot for ``motion`` (or ``default``) with ``--robot-file`` and ``--set`` applied."""
+    from engine.robot import load_robot
+    from engine.robot.overlay import is_overlay
+    from engine.robot.overrides import overrides_from_sets
+
+    name = motion.robot if motion is not None else default
+    sets = overrides_from_sets(model_sets(args, only_model_names))
+    robot_file = getattr(args, "robot_file", None)
+    if robot_file:
+        path = Path(robot_file)
+        if not path.is_file():
+            raise ModelError(f"{path}: robot file not found")
+        if is_overlay(path):
+            robot = load_robot(path, overrides=sets)
+        else:
+            robot = load_robot(path, variant=name, overrides=sets)
+    else:
+        robot = load_robot(name or "khr1-21", overrides=sets)
+    if motion is not None and robot.name != motion.robot:
+        raise ModelError(
+            f"{robot_file}: the model is robot {robot.name!r}, the motion is for {motion.robot!r}"
+        )
+    return robot
