@@ -131,3 +131,8 @@ def test_overlay_for_another_robot_is_refused_for_the_motion(tmp_path, motion_fi
     assert load_overlay(path).base == "khr1"
     rc, _, err = _run(capsys, "simulate", str(motion_file), "--robot-file", str(path))
     assert rc == 2 and "the model is robot 'khr1', the motion is for 'khr1-21'" in err
+
+
+def test_serve_refuses_a_bad_model_value_before_starting(capsys):
+    rc, _, err = _run(capsys, "serve", "--port", "0", "--workers", "0", "--set", "servo.kp=0")
+    assert rc == 2 and "servo.kp=0: 0 N·m/rad is outside the physical range (0, 1000]" in err

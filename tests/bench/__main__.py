@@ -25,6 +25,7 @@ def main() -> int:
     )
     RESULTS.mkdir(exist_ok=True)
     for name in names:
+        name = name if name.startswith("bench_") else f"bench_{name}"  # `bench sensitivity`
         module = importlib.import_module(f"tests.bench.{name}")
         print(f"\n=== {name} ===", flush=True)
         module.main(RESULTS)
