@@ -26,6 +26,7 @@ COMMANDS = [
     "app.commands.jobs",
     "app.commands.worker",
     "app.commands.bench",
+    "app.commands.calibrate",
 ]
 
 

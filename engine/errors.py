@@ -29,3 +29,7 @@ class JobError(StudioError):
 
 class FormatError(StudioError):
     """A keyframe file (native or a robot board's) could not be read or written."""
+
+
+class CalibrationError(StudioError):
+    """Measurements (trials, bench logs) or calibration settings are invalid."""

@@ -1,0 +1,206 @@
+"""Fit model options to whole-robot trials by least squares over the batched engine.
+
+Residuals: for each trial that did not fall, (predicted − measured) of the six outcome numbers,
+divided by the measuring accuracy (``sigma_mm`` for x/y, ``sigma_deg`` for yaw); a predicted fall
+that was not measured (or the reverse) adds ``FALL_PENALTY``. Every evaluation simulates all the
+trials' motions in one batched call on the model with the candidate values set over the base
+(``--set`` semantics). Continuous options are fitted within their uncertainty span (the table's;
+the physical range where the table gives none) by SciPy's bounded trust-region least squares
+with finite differences, started from the best point of a coarse grid over the spans (for up
+to three options); a choice option (``foot.contact``) is fitted by trying each choice.
+The estimate's ± is the linearised standard deviation from the Jacobian, scaled by the fit's
+residual variance; an option whose ± exceeds its span is reported as not identifiable.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.optimize import least_squares
+
+from engine.calibrate.trials import Trial, predict
+from engine.dynamics import DynamicModel, SimSettings
+from engine.errors import CalibrationError
+from engine.formats.native import load_motion
+from engine.robot import load_robot
+from engine.robot.options import OPTIONS, Override, resolve_name
+
+log = logging.getLogger(__name__)
+FALL_PENALTY = 10.0
+
+
+@dataclass(frozen=True)
+class FitResult:
+    """Estimates (name → value), their ± (name → σ or nan), the fit and the predictions.
+
+    ``predicted``/``measured``: (T, 6) per trial [mm, mm, deg, mm, mm, deg]; ``fell_*`` (T,).
+    """
+
+    base: str
+    values: dict[str, object]
+    sigma: dict[str, float]
+    identifiable: dict[str, bool]
+    spans: dict[str, tuple[float, float]]
+    rms_mm: float
+    rms_deg: float
+    cost: float
+    evaluations: int
+    trials: tuple[Trial, ...]
+    predicted: np.ndarray
+    measured: np.ndarray
+    fell_predicted: np.ndarray
+    fell_measured: np.ndarray
+    fixed: tuple[Override, ...] = field(default=())
+
+
+def fit_trials(
+    trials: Sequence[Trial],
+    fit: Sequence[str],
+    robot: str = "khr1-21",
+    fixed: Sequence[Override] = (),
+    sigma_mm: float = 1.0,
+    sigma_deg: float = 0.5,
+    max_nfev: int = 40,
+    threads: int = 0,
+) -> FitResult:
+    """Fit the options ``fit`` (dotted names) to ``trials`` on robot ``robot`` + ``fixed``."""
+    base = load_robot(robot, overrides=fixed)
+    names = list(fit)
+    if not names:
+        raise CalibrationError("--fit: name at least one model option to fit")
+    for n in names:
+        resolve_name(n, base.joints.names, f"--fit {n}")
+    paths = sorted({t.motion for t in trials})
+    motions = [load_motion(p, base) for p in paths]
+    index = np.array([paths.index(t.motion) for t in trials])
+    measured = np.array([t.outcome for t in trials])
+    fell_measured = np.array([t.fell for t in trials])
+    scale = np.array([sigma_mm, sigma_mm, sigma_deg] * 2)
+    choices = [n for n in names if OPTIONS[_key(n)].choices]
+    cont = [n for n in names if n not in choices]
+    spans = {n: _span(base, n) for n in cont}
+    settings = SimSettings(nthread=threads)
+    evaluations = 0
+
+    def outcome(values: dict[str, object]):
+        nonlocal evaluations
+        evaluations += 1
+        sets = tuple(fixed) + tuple(Override(k, v, f"calibrate {k}") for k, v in values.items())
+        model = DynamicModel(load_robot(robot, overrides=sets), settings)
+        return predict(model, motions)
+
+    def residuals(values: dict[str, object]) -> np.ndarray:
+        pred, fell = outcome(values)
+        r = (pred[index] - measured) / scale
+        r[fell_measured] = 0.0  # a fall's feet are not compared
+        miss = (fell[index] != fell_measured).astype(float) * FALL_PENALTY
+        return np.concatenate([r.ravel(), miss])
+
+    best = None
+    for choice in _product(base, choices):
+        lo = np.array([spans[n][0] for n in cont])
+        hi = np.array([spans[n][1] for n in cont])
+        x0 = np.clip([float(base.description.option(_key(n)).value) if "." not in n[6:]
+                      else float(_joint_value(base, n)) for n in cont], lo, hi)  # fmt: skip
+        x0 = np.minimum(np.maximum(x0, lo + 0.01 * (hi - lo)), hi - 0.01 * (hi - lo))
+
+        def fun(x, choice=choice):
+            return residuals({**choice, **dict(zip(cont, (float(v) for v in x), strict=True))})
+
+        if cont:
+            x0 = _coarse_start(fun, x0, lo, hi)
+            res = least_squares(fun, x0, bounds=(lo, hi), x_scale=hi - lo, diff_step=0.02,
+                                max_nfev=max_nfev, method="trf")  # fmt: skip
+            x, cost, jac = res.x, float(res.cost), res.jac
+        else:
+            x, jac = x0, np.zeros((0, 0))
+            cost = 0.5 * float(np.sum(fun(x0) ** 2))
+        log.info(
+            "calibrate %s: cost %.4g at %s", choice or "-", cost, dict(zip(cont, x, strict=True))
+        )
+        if best is None or cost < best[0]:
+            best = (cost, choice, x, jac)
+    cost, choice, x, jac = best
+    values: dict[str, object] = {**choice, **dict(zip(cont, (float(v) for v in x), strict=True))}
+    sigma = _sigma(jac, cost, cont, len(trials) * 6)
+    pred, fell = outcome(values)
+    ok = ~fell_measured
+    err = pred[index] - measured
+    rms_mm = _rms(err[ok][:, [0, 1, 3, 4]])
+    rms_deg = _rms(err[ok][:, [2, 5]])
+    ident = {n: bool(math.isfinite(sigma[n]) and sigma[n] < spans[n][1] - spans[n][0])
+             for n in cont}  # fmt: skip
+    ident |= {n: True for n in choices}
+    sigma |= {n: math.nan for n in choices}
+    return FitResult(robot, values, sigma, ident, spans, rms_mm, rms_deg, cost, evaluations,
+                     tuple(trials), pred[index], measured, fell[index], fell_measured,
+                     tuple(fixed))  # fmt: skip
+
+
+def _coarse_start(fun, x0: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """The best of the table's values and a coarse grid over the spans (the simulated outcome
+    is not smooth enough for finite differences to find a far minimum from the table's values).
+    """
+    n = len(x0)
+    per = 5 if n == 1 else 3 if n <= 3 else 1
+    if per == 1:
+        return x0
+    axes = [
+        np.linspace(a + 0.05 * (b - a), b - 0.05 * (b - a), per)
+        for a, b in zip(lo, hi, strict=True)
+    ]
+    grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, n)
+    best, best_cost = x0, float(np.sum(fun(x0) ** 2))
+    for x in grid:
+        cost = float(np.sum(fun(x) ** 2))
+        if cost < best_cost:
+            best, best_cost = x, cost
+    return best
+
+
+def _key(name: str) -> str:
+    parts = name.split(".")
+    return f"servo.{parts[2]}" if len(parts) == 3 else name
+
+
+def _joint_value(robot, name: str) -> float:
+    _, joint, key = name.split(".")
+    return float(robot.description.servo_value(joint, key))
+
+
+def _span(robot, name: str) -> tuple[float, float]:
+    key = _key(name)
+    p = robot.description.option(key)
+    if p.uncertainty:
+        return (float(p.uncertainty[0]), float(p.uncertainty[1]))
+    o = OPTIONS[key]
+    return (float(o.lo) + (1e-6 if o.lo_open else 0.0), float(o.hi))
+
+
+def _product(robot, choices: list[str]) -> list[dict[str, object]]:
+    out: list[dict[str, object]] = [{}]
+    for n in choices:
+        out = [{**c, n: v} for c in out for v in OPTIONS[n].choices]
+    return out
+
+
+def _sigma(jac: np.ndarray, cost: float, names: list[str], m: int) -> dict[str, float]:
+    if not names:
+        return {}
+    dof = max(m - len(names), 1)
+    s2 = max(2.0 * cost / dof, 1.0)  # residuals are in units of the measuring accuracy
+    try:
+        cov = np.linalg.pinv(jac.T @ jac) * s2
+        sd = np.sqrt(np.clip(np.diag(cov), 0.0, None))
+        sd[np.linalg.norm(jac, axis=0) < 1e-9] = math.inf
+    except np.linalg.LinAlgError:
+        sd = np.full(len(names), math.inf)
+    return {n: float(v) for n, v in zip(names, sd, strict=True)}
+
+
+def _rms(a: np.ndarray) -> float:
+    return float(np.sqrt(np.mean(np.square(a)))) if a.size else math.nan

@@ -1,0 +1,82 @@
+"""`gaitstudio calibrate` sim to sim: trials made on a hidden model give back its values."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from app.cli import main
+from engine.calibrate.trials import predict, read_trials, write_trials
+from engine.dynamics import DynamicModel
+from engine.errors import CalibrationError
+from engine.formats.native import save_motion
+from engine.gaits import forward_step
+from engine.robot import load_robot
+from engine.robot.overrides import overrides_from_sets
+
+TRUE = ["servo.kp=10.5", "servo.backlash_deg=1.0"]  # kp × 0.7 and 1° of gear play
+STEPS = [(0.03, "left"), (0.03, "right"), (0.04, "left"), (0.025, "right")]  # the last: held out
+
+
+@pytest.fixture(scope="module")
+def measured(tmp_path_factory):
+    """Trials CSV of the first three steps on the hidden model (±1 mm, ±0.5° noise, 2 each)."""
+    d = tmp_path_factory.mktemp("trials")
+    base = load_robot("khr1-21")
+    motions = []
+    for length, foot in STEPS:
+        m = forward_step(base, length, foot)
+        save_motion(m, d / f"step{round(length * 1000)}{foot}.json", base)
+        motions.append(m)
+    truth, fell = predict(DynamicModel(load_robot("khr1-21", overrides=overrides_from_sets(TRUE))),
+                          motions)  # fmt: skip
+    rng = np.random.default_rng(3)
+    rows = []
+    for k, ((length, foot), out) in enumerate(zip(STEPS[:3], truth[:3], strict=True)):
+        for trial in ("a", "b"):
+            noise = np.array([1.0, 1.0, 0.5] * 2) * rng.standard_normal(6)
+            rows.append((f"step{round(length * 1000)}{foot}.json", trial, out + noise, fell[k]))
+    (d / "trials.csv").write_text(write_trials(d / "trials.csv", rows))
+    return d, motions, truth
+
+
+def test_calibrate_recovers_the_hidden_values_and_predicts_a_held_out_step(measured, capsys):
+    d, motions, truth = measured
+    overlay, report = d / "fit.toml", d / "fit.html"
+    argv = ["calibrate", "--trials", str(d / "trials.csv"), "--fit", "servo.kp",
+            "--set", "servo.backlash_deg=1.0", "-o", str(overlay), "--report", str(report),
+            "--json", "--max-evals", "6"]  # fmt: skip
+    assert main(argv) == 0
+    doc = json.loads(capsys.readouterr().out)
+    kp = doc["estimates"]["servo.kp"]
+    assert kp["value"] == pytest.approx(10.5, rel=0.20) and kp["identifiable"]
+    assert doc["rms_mm"] < 2.0 and doc["rms_deg"] < 1.0
+    fitted = load_robot(overlay)  # the overlay loads as a model
+    assert fitted.description.option("servo.kp").value == pytest.approx(kp["value"], rel=1e-5)
+    assert fitted.description.option("servo.backlash_deg").value == 1.0
+    held, _ = predict(DynamicModel(fitted), [motions[3]])
+    err = held[0] - truth[3]
+    assert np.abs(err[[0, 1, 3, 4]]).max() < 2.0 and np.abs(err[[2, 5]]).max() < 1.0
+    assert "Calibration of khr1-21" in report.read_text()
+
+
+def test_bad_trials_are_refused_naming_file_line_and_field(measured, tmp_path):
+    d, _, _ = measured
+    text = (d / "trials.csv").read_text().splitlines()
+    bad = d / "bad.csv"
+    bad.write_text("\n".join([text[0], text[1].replace(",0\n", ",2").rsplit(",", 1)[0] + ",2"]))
+    with pytest.raises(CalibrationError, match=r"bad\.csv:2: fell: must be 0 or 1"):
+        read_trials(bad)
+    bad.write_text("motion,trial,x\n")
+    with pytest.raises(
+        CalibrationError, match=r"bad\.csv:1: header must be motion,trial,left_x_mm"
+    ):
+        read_trials(bad)
+    bad.write_text(text[0] + "\nnope.json,a,1,2,3,4,5,6,0\n")
+    with pytest.raises(CalibrationError, match=r"bad\.csv:2: motion: file .*nope\.json not found"):
+        read_trials(bad)
+    bad.write_text(text[0] + "\n" + text[1].replace(text[1].split(",")[3], "abc", 1) + "\n")
+    with pytest.raises(CalibrationError, match=r"bad\.csv:2: left_y_mm: not a number"):
+        read_trials(bad)
