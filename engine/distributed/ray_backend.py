@@ -35,18 +35,22 @@ def _import_ray():
     return ray
 
 
-def evaluate_chunk(robot_name: str, template: Any, motions: tuple) -> Any:
+def evaluate_chunk(robot_name: str | dict, template: Any, motions: tuple) -> Any:
     """Evaluate one chunk with this process's cached robot and local backend (on a Ray node).
 
     ``template`` is the batch without its motions (reference, weights, settings, prefix): put in
-    the object store once per batch and shared by every chunk's task.
+    the object store once per batch and shared by every chunk's task. ``robot_name``: a variant
+    name, or a ``Robot.robot_spec()`` dict for a model with an overlay or --set values.
     """
     from engine.enhance.local import LocalBackend
-    from engine.robot import load_robot
+    from engine.robot import load_robot, load_robot_spec
 
-    cached = _CACHE.get(robot_name)
+    key = robot_name if isinstance(robot_name, str) else str(robot_name.get("model_id"))
+    cached = _CACHE.get(key)
     if cached is None:
-        cached = _CACHE[robot_name] = (load_robot(robot_name), LocalBackend(threads=1))
+        robot = (load_robot(robot_name) if isinstance(robot_name, str)
+                 else load_robot_spec(robot_name))  # fmt: skip
+        cached = _CACHE[key] = (robot, LocalBackend(threads=1))
     robot, local = cached  # the backend caches the compiled dynamic model per settings
     return local.evaluate(robot, dataclasses.replace(template, motions=tuple(motions)))
 
@@ -91,6 +95,8 @@ class RayBackend:
         from engine.enhance.backend import concat_evaluations
 
         name = getattr(getattr(robot, "entry", None), "name", None) or robot.name
+        if getattr(robot, "model_id", name) != name:  # an overlay or --set values: send the spec
+            name = robot.robot_spec()
         template = self._ray.put(dataclasses.replace(batch, motions=()))
         n = self.chunk_size
         motions = tuple(batch.motions)

@@ -54,3 +54,36 @@ def test_bad_model_values_are_refused_before_queueing(tmp_path, capsys, robot):
     assert "floor.friction=9: 9 is outside the physical range" in capsys.readouterr().err
     with JobStore.open(tmp_path) as store:
         assert store.list() == []
+
+
+def test_a_ray_task_rebuilds_the_overridden_model_from_its_spec(robot):
+    import dataclasses
+
+    import numpy as np
+
+    from engine.distributed.ray_backend import evaluate_chunk
+    from engine.enhance import EnhanceSettings, enhance
+    from engine.enhance.local import LocalBackend
+    from engine.robot import load_robot
+    from engine.robot.overrides import overrides_from_sets
+
+    changed = load_robot("khr1-21", overrides=overrides_from_sets(["servo.backlash_deg=1.0"]))
+    batches = []
+
+    class Keep(LocalBackend):
+        def evaluate(self, robot, batch):
+            batches.append(batch)
+            return super().evaluate(robot, batch)
+
+    settings = EnhanceSettings(max_iter=1, free_keyframes=(1,), threads=1)
+    enhance(changed, arm_motion(changed), settings, backend=Keep(threads=1))
+    batch = max(batches, key=lambda b: len(b.motions))
+    template = dataclasses.replace(batch, motions=())
+    here = LocalBackend(threads=1).evaluate(changed, batch)
+    there = evaluate_chunk(changed.robot_spec(), template, tuple(batch.motions))
+    assert np.array_equal(here.chi, there.chi) and np.array_equal(here.residuals, there.residuals)
+    whole = dataclasses.replace(template, prefix=None)  # the nominal's states fit one model only
+    plain = evaluate_chunk("khr1-21", whole, tuple(batch.motions))
+    again = evaluate_chunk(changed.robot_spec(), whole, tuple(batch.motions))
+    np.testing.assert_allclose(again.chi, there.chi, rtol=0, atol=1e-9)
+    assert np.all(plain.chi != there.chi)

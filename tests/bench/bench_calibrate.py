@@ -1,0 +1,98 @@
+"""Benchmark: `calibrate` sim to sim (issue #13). A hidden model makes the trials; fit; check.
+
+Hidden: floor friction 0.5, 1° of gear play, kp × 0.7, one contact point per sole. Trials:
+three drawn steps (3 cm left, 3 cm right, 4 cm left), two trials each with ±1 mm / ±0.5° noise.
+Full: fit foot.contact, floor.friction, servo.kp and servo.backlash_deg. Quick
+(``GAITSTUDIO_BENCH_QUICK=1``): fit servo.kp and servo.backlash_deg, the others held at the
+hidden values. Reports each estimate against the hidden value (within 20 %, or its ±) and the
+held-out 2.5 cm right step's predicted landing against the hidden model's (2 mm, 1°).
+Writes bench_calibrate.md and .json to results/.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+from pathlib import Path
+from tempfile import TemporaryDirectory
+
+import numpy as np
+
+from engine.calibrate.fit import fit_trials
+from engine.calibrate.trials import predict, read_trials, write_trials
+from engine.dynamics import DynamicModel
+from engine.errors import StudioError
+from engine.fileio import write_atomic
+from engine.formats.native import save_motion
+from engine.gaits import forward_step
+from engine.robot import load_robot
+from engine.robot.options import Override
+from engine.robot.overrides import overrides_from_sets
+
+HIDDEN = {"floor.friction": 0.5, "servo.backlash_deg": 1.0, "servo.kp": 10.5,
+          "foot.contact": "point"}  # fmt: skip
+STEPS = [(0.03, "left"), (0.03, "right"), (0.04, "left"), (0.025, "right")]
+
+
+def main(results_dir: Path) -> None:
+    """Run the sim-to-sim calibration; write the table."""
+    quick = os.environ.get("GAITSTUDIO_BENCH_QUICK", "") not in ("", "0")
+    fit = ["servo.kp", "servo.backlash_deg"] if quick else list(HIDDEN)
+    held = [Override(k, v, "bench: held") for k, v in HIDDEN.items() if k not in fit]
+    base = load_robot("khr1-21")
+    hidden = load_robot(
+        "khr1-21", overrides=overrides_from_sets([f"{k}={v}" for k, v in HIDDEN.items()])
+    )
+    with TemporaryDirectory() as tmp:
+        d = Path(tmp)
+        motions = [forward_step(base, length, foot) for length, foot in STEPS]
+        names = [f"step{round(length * 1000)}{foot}.json" for length, foot in STEPS]
+        for m, n in zip(motions, names, strict=True):
+            save_motion(m, d / n, base)
+        truth, fell = predict(DynamicModel(hidden), motions)
+        rng = np.random.default_rng(0)
+        rows = [(names[k], t, truth[k] + np.array([1.0, 1.0, 0.5] * 2) * rng.standard_normal(6),
+                 fell[k]) for k in range(3) for t in ("a", "b")]  # fmt: skip
+        (d / "trials.csv").write_text(write_trials(d / "trials.csv", rows))
+        t0 = time.perf_counter()
+        r = fit_trials(read_trials(d / "trials.csv"), fit, fixed=held)
+        wall = time.perf_counter() - t0
+    fitted = load_robot("khr1-21", overrides=held + tuple(
+        Override(k, v, "fit") for k, v in r.values.items()))  # fmt: skip
+    pred, _ = predict(DynamicModel(fitted), [motions[3]])
+    err = pred[0] - truth[3]
+    est = {}
+    for k, v in r.values.items():
+        want = HIDDEN[k]
+        ok = (
+            v == want
+            if isinstance(want, str)
+            else abs(v - want) <= max(0.2 * abs(want), r.sigma[k])
+        )
+        est[k] = {"hidden": want, "estimate": v, "sigma": r.sigma.get(k), "ok": bool(ok),
+                  "identifiable": r.identifiable[k]}  # fmt: skip
+    doc = {
+        "quick": quick, "estimates": est, "rms_mm": r.rms_mm, "rms_deg": r.rms_deg,
+        "evaluations": r.evaluations, "wall_s": wall,
+        "held_out_error_mm": float(np.abs(err[[0, 1, 3, 4]]).max()),
+        "held_out_error_deg": float(np.abs(err[[2, 5]]).max()),
+    }  # fmt: skip
+    lines = [
+        "# calibrate, sim to sim" + (" (quick)" if quick else ""),
+        "",
+        "| option | hidden | estimate | ± | within 20 % or ± |",
+        "| --- | --- | --- | --- | --- |",
+    ]
+    for k, e in est.items():
+        lines.append(f"| {k} | {e['hidden']} | {e['estimate']} | {e['sigma']} | {e['ok']} |")
+    lines += ["", f"fit RMS {r.rms_mm:.2f} mm, {r.rms_deg:.2f}°; {r.evaluations} evaluations, "
+              f"{wall:.0f} s; held-out 2.5 cm right step: worst {doc['held_out_error_mm']:.2f} mm, "
+              f"{doc['held_out_error_deg']:.2f}° (goal 2 mm, 1°)"]  # fmt: skip
+    text = "\n".join(lines) + "\n"
+    results_dir.mkdir(parents=True, exist_ok=True)
+    write_atomic(
+        results_dir / "bench_calibrate.json", json.dumps(doc, indent=2) + "\n", StudioError
+    )
+    write_atomic(results_dir / "bench_calibrate.md", text, StudioError)
+    print(text, flush=True)
