@@ -79,6 +79,8 @@ def fit_trials(
     index = np.array([paths.index(t.motion) for t in trials])
     measured = np.array([t.outcome for t in trials])
     fell_measured = np.array([t.fell for t in trials])
+    if fell_measured.all():
+        raise CalibrationError("every trial fell: there are no landings to fit")
     scale = np.array([sigma_mm, sigma_mm, sigma_deg] * 2)
     choices = [n for n in names if OPTIONS[_key(n)].choices]
     cont = [n for n in names if n not in choices]

@@ -154,7 +154,8 @@ class Robot:
         return {f.name: (f.segment, np.array(f.pos)) for f in self.description.frames}
 
     def home_qpos(self) -> np.ndarray:
-        """MuJoCo qpos (7+J,) of the home pose standing on the floor: [x y z qw qx qy qz, q]."""
+        """MuJoCo qpos (nq,) of the home pose on the floor: [x y z qw qx qy qz, q] (7+J; a model
+        with gear play has a zero after each servo angle: use ``mj_qpos_adr``)."""
         key = self.mj_model.key("home")
         return key.qpos.copy()
 

@@ -1,6 +1,6 @@
 """Benchmark: `calibrate` sim to sim (issue #13). A hidden model makes the trials; fit; check.
 
-Hidden: floor friction 0.5, 1° of gear play, kp × 0.7, one contact point per sole. Trials:
+Hidden: floor friction 0.5, 1° of gear play, kp × 0.7, box soles (see HIDDEN). Trials:
 three drawn steps (3 cm left, 3 cm right, 4 cm left), two trials each with ±1 mm / ±0.5° noise.
 Full: fit foot.contact, floor.friction, servo.kp and servo.backlash_deg. Quick
 (``GAITSTUDIO_BENCH_QUICK=1``): fit servo.kp and servo.backlash_deg, the others held at the
@@ -30,8 +30,10 @@ from engine.robot import load_robot
 from engine.robot.options import Override
 from engine.robot.overrides import overrides_from_sets
 
+# One contact point per sole with 1° of play makes every drawn step fall (measured), so the
+# hidden soles are the table's box; the fit still tries every contact model in full mode.
 HIDDEN = {"floor.friction": 0.5, "servo.backlash_deg": 1.0, "servo.kp": 10.5,
-          "foot.contact": "point"}  # fmt: skip
+          "foot.contact": "box"}  # fmt: skip
 STEPS = [(0.03, "left"), (0.03, "right"), (0.04, "left"), (0.025, "right")]
 
 
@@ -58,7 +60,7 @@ def main(results_dir: Path) -> None:
         t0 = time.perf_counter()
         r = fit_trials(read_trials(d / "trials.csv"), fit, fixed=held)
         wall = time.perf_counter() - t0
-    fitted = load_robot("khr1-21", overrides=held + tuple(
+    fitted = load_robot("khr1-21", overrides=tuple(held) + tuple(
         Override(k, v, "fit") for k, v in r.values.items()))  # fmt: skip
     pred, _ = predict(DynamicModel(fitted), [motions[3]])
     err = pred[0] - truth[3]
