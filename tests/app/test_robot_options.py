@@ -136,3 +136,19 @@ def test_overlay_for_another_robot_is_refused_for_the_motion(tmp_path, motion_fi
 def test_serve_refuses_a_bad_model_value_before_starting(capsys):
     rc, _, err = _run(capsys, "serve", "--port", "0", "--workers", "0", "--set", "servo.kp=0")
     assert rc == 2 and "servo.kp=0: 0 N·m/rad is outside the physical range (0, 1000]" in err
+
+
+def test_enhance_runs_on_the_model_set_on_its_command_line(motion_file, tmp_path, capsys):
+    from tests.jobs.procs import TINY
+
+    settings = tmp_path / "tiny.json"
+    settings.write_text(json.dumps(TINY))
+    outs = []
+    for extra in ([], ["--set", "servo.backlash_deg=1.5", "--set", "servo.kp=9"]):
+        out = tmp_path / f"enhanced{len(extra)}.json"
+        argv = ["enhance", str(motion_file), "-o", str(out), "--settings", str(settings),
+                "--max-iter", "1", "--quiet", *extra]  # fmt: skip
+        rc, text, _ = _run(capsys, *argv)
+        assert rc == 0 and out.is_file()
+        outs.append(text.split("chi: ")[1].split(" ->")[0])
+    assert outs[0] != outs[1]  # the initial χ of the same motion on another model
