@@ -14,6 +14,29 @@ from engine.calibrate.fit import FitResult
 from engine.calibrate.trials import OUTCOME
 
 
+def bench_overlay_text(
+    base: str, values: dict, sigma: dict, fixed, bench_path: Path, rms_deg: float
+) -> str:
+    """The overlay TOML of a bench-only fit (all-servo values with ±, --set values held)."""
+    stamp = time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())
+    src = f"gaitstudio calibrate {stamp}: bench log {bench_path.name}; fit RMS {rms_deg:.3f} deg"
+    tables: dict[str, list[str]] = {"servo": []}
+    for name, v in values.items():
+        tables["servo"].append(
+            f"{name.split('.', 1)[1]} = {{ value = {v:.6g}, uncertainty = {sigma[name]:.6g}, "
+            'source = "bench fit" }'
+        )
+    for o in fixed:
+        table, key = o.name.rsplit(".", 1)
+        entry = f'{{ value = {json.dumps(o.value)}, source = "fixed (--set)" }}'
+        tables.setdefault(table, []).append(f"{key} = {entry}")
+    lines = [f"base = {json.dumps(base)}", 'description = "calibrated"',
+             f"source = {json.dumps(src)}"]  # fmt: skip
+    for table in sorted(tables):
+        lines += ["", f"[{table}]", *tables[table]]
+    return "\n".join(lines) + "\n"
+
+
 def overlay_text(r: FitResult, trials_path: Path) -> str:
     """The overlay TOML of a fit: base, source, each value with its ± and where it came from."""
     stamp = time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())
@@ -34,7 +57,10 @@ def overlay_text(r: FitResult, trials_path: Path) -> str:
         elif name in r.values:
             entry = f'{{ value = {json.dumps(value)}, source = "fit (best choice)" }}'
         else:
-            entry = f'{{ value = {json.dumps(value)}, source = "fixed (--set)" }}'
+            o = next(o for o in r.fixed if o.name == name)
+            unc = f", uncertainty = {o.uncertainty:.6g}" if o.uncertainty is not None else ""
+            what = json.dumps(o.origin or "fixed (--set)")
+            entry = f"{{ value = {json.dumps(value)}{unc}, source = {what} }}"
         tables.setdefault(table, []).append(f"{key} = {entry}")
     for table in sorted(tables):
         lines += ["", f"[{table}]", *tables[table]]

@@ -80,3 +80,40 @@ def test_bad_trials_are_refused_naming_file_line_and_field(measured, tmp_path):
     bad.write_text(text[0] + "\n" + text[1].replace(text[1].split(",")[3], "abc", 1) + "\n")
     with pytest.raises(CalibrationError, match=r"bad\.csv:2: left_y_mm: not a number"):
         read_trials(bad)
+
+
+def test_calibrate_from_a_servo_bench_log_recovers_the_hidden_servo(tmp_path, capsys):
+    from engine.calibrate.bench import BenchLog, replay
+    from engine.robot import load_description
+    from engine.robot.overrides import apply_overrides
+    from engine.robot.registry import MODELS_DIR
+
+    base = load_description(MODELS_DIR / "khr1" / "khr1.toml", "khr1-21")
+    hidden = {"servo.kp": 10.5, "servo.backlash_deg": 1.0, "servo.frictionloss": 0.02}
+    desc = apply_overrides(base, overrides_from_sets([f"{k}={v}" for k, v in hidden.items()]))
+    t = np.arange(0.0, 4.0, 0.01)
+    cmd = np.select([t < 1, t < 2, t < 3], [0.0, 40.0, -30.0], 10.0)
+    angle = replay(desc, BenchLog(tmp_path, 0.1, 0.1, t, cmd, np.zeros_like(t)))
+    angle += 0.2 * np.random.default_rng(5).standard_normal(t.size)  # ±0.2° read-back noise
+    log = tmp_path / "bench.csv"
+    rows = "\n".join(f"{a:.3f},{c:.2f},{m:.3f}" for a, c, m in zip(t, cmd, angle, strict=True))
+    log.write_text(
+        f"# pendulum mass_kg=0.1 length_m=0.1\ntime_s,commanded_deg,measured_deg\n{rows}\n"
+    )
+    out = tmp_path / "servo.toml"
+    assert main(["calibrate", "--bench", str(log), "-o", str(out), "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)["bench"]
+    for name, value in hidden.items():
+        assert doc["estimates"][name]["value"] == pytest.approx(value, rel=0.20), name
+    assert doc["rms_deg"] < 0.3
+    fitted = load_robot(out).description
+    assert fitted.option("servo.backlash_deg").value == pytest.approx(
+        doc["estimates"]["servo.backlash_deg"]["value"], rel=1e-5
+    )
+    bad = tmp_path / "bad.csv"
+    bad.write_text(log.read_text().replace("mass_kg=0.1", "mass_kg=heavy"))
+    assert main(["calibrate", "--bench", str(bad), "-o", str(out)]) == 2
+    assert "bad.csv:1: pendulum" in capsys.readouterr().err
+    bad.write_text(log.read_text().replace("\n0.010,", "\n0.010,x", 1))
+    assert main(["calibrate", "--bench", str(bad), "-o", str(out)]) == 2
+    assert "bad.csv:4: commanded_deg: not a number" in capsys.readouterr().err
