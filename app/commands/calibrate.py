@@ -93,6 +93,8 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
         sd = "" if e["sigma"] is None else f" ± {e['sigma']:.3g}"
         flag = "" if e["identifiable"] else "  (not identifiable from these trials)"
         out.write(f"  {n} = {e['value']}{sd}{flag}\n")
+    for n, e in (bench_doc or {}).get("estimates", {}).items():
+        out.write(f"  {n} = {e['value']:.6g} ± {e['sigma']:.3g}  (bench log)\n")
     out.write(f"wrote {args.output}" + (f" and {args.report}" if args.report else "") + "\n")
     return 0
 

@@ -60,7 +60,8 @@ def overlay_text(r: FitResult, trials_path: Path) -> str:
             o = next(o for o in r.fixed if o.name == name)
             unc = f", uncertainty = {o.uncertainty:.6g}" if o.uncertainty is not None else ""
             what = json.dumps(o.origin or "fixed (--set)")
-            entry = f"{{ value = {json.dumps(value)}{unc}, source = {what} }}"
+            shown = f"{value:.6g}" if isinstance(value, float) else json.dumps(value)
+            entry = f"{{ value = {shown}{unc}, source = {what} }}"
         tables.setdefault(table, []).append(f"{key} = {entry}")
     for table in sorted(tables):
         lines += ["", f"[{table}]", *tables[table]]
