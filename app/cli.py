@@ -28,6 +28,7 @@ COMMANDS = [
     "app.commands.jobs",
     "app.commands.worker",
     "app.commands.bench",
+    "app.commands.calibrate",
 ]
 
 

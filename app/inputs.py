@@ -8,9 +8,9 @@ import argparse
 import math
 import os
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
-from engine.errors import ModelError, StudioError
+from engine.errors import StudioError
 
 if TYPE_CHECKING:
     from engine.motion import Motion
@@ -20,67 +20,40 @@ if TYPE_CHECKING:
 SQLITE_INT_MIN, SQLITE_INT_MAX = -(2**63), 2**63 - 1
 
 
-def add_robot_file_option(p: argparse.ArgumentParser) -> None:
-    """``--robot-file FILE``: a robot description table (TOML) instead of a registered robot."""
-    p.add_argument(
-        "--robot-file",
-        metavar="FILE",
-        help="robot description table (TOML) to use instead of the registered robots",
-    )
+def robot_by_name(name: str, robot_file: str | None = None, sets: list[str] | None = None) -> Robot:
+    """A registered robot by name, or variant ``name`` of ``robot_file`` (never a path by name),
+    with the robot-model ``--set`` values ``sets``."""
+    from app.robot_options import robot_for
+
+    return robot_for(name, robot_file, sets)
 
 
-def robot_by_name(name: str, robot_file: str | None = None) -> Robot:
-    """A registered robot by name, or variant ``name`` of ``robot_file`` (never a path by name)."""
-    from engine.robot import load_robot
-    from engine.robot.registry import shipped_names
-
-    if robot_file:
-        return load_robot(Path(robot_file), _variant_of(Path(robot_file), name))
-    known = shipped_names()
-    if name not in known:
-        raise ModelError(
-            f"unknown robot {name!r}; known robots: {known} (a robot described in a file is "
-            "given with --robot-file FILE)"
-        )
-    return load_robot(name)
-
-
-def load_motion_and_robot(path: str | Path, robot_file: str | None = None) -> tuple[Motion, Robot]:
+def load_motion_and_robot(
+    path: str | Path, robot_file: str | None = None, sets: list[str] | None = None
+) -> tuple[Motion, Robot]:
     """A native motion file's drawn motion and its robot (see :func:`load_document_and_robot`)."""
-    doc, robot = load_document_and_robot(path, robot_file)
+    doc, robot = load_document_and_robot(path, robot_file, sets)
     return doc.drawn, robot
 
 
 def load_document_and_robot(
-    path: str | Path, robot_file: str | None = None
+    path: str | Path, robot_file: str | None = None, sets: list[str] | None = None
 ) -> tuple[MotionDocument, Robot]:
     """A native motion file (drawn motion + board program, if any) and its robot: the
-    registered one it names, or the one described in ``robot_file``."""
+    registered one it names, or the one of ``robot_file`` (overlay or table), with ``sets``."""
+    from app.robot_options import robot_for
     from engine.formats.document import document_from_dict
     from engine.formats.native import read_motion_document
-    from engine.robot import load_robot
     from engine.robot.registry import shipped_names
 
     data = read_motion_document(path)
     name = data.get("robot") if isinstance(data, dict) else None
-    if robot_file:
-        robot = load_robot(Path(robot_file), _variant_of(Path(robot_file), name))
-    elif isinstance(name, str) and name in shipped_names():
-        robot = load_robot(name)
+    if robot_file or (isinstance(name, str) and name in shipped_names()):
+        robot = robot_for(name, robot_file, sets)
     else:
         robot = None  # the reader names the problem with the file
     doc = document_from_dict(data, robot, source=str(path))
-    return doc, robot if robot is not None else robot_by_name(doc.drawn.robot)
-
-
-def _variant_of(table: Path, name: Any) -> str | None:
-    """``name`` if ``table`` declares that variant, else None (its default variant)."""
-    from engine.robot.table import list_variants
-
-    if not table.is_file():
-        raise ModelError(f"{table}: description file not found")
-    variants, _ = list_variants(table)
-    return name if isinstance(name, str) and name in variants else None
+    return doc, robot if robot is not None else robot_by_name(doc.drawn.robot, None, sets)
 
 
 def check_writable(path: str | Path | None, what: str = "output") -> None:

@@ -33,3 +33,7 @@ class FormatError(StudioError):
 
 class MeasureError(StudioError):
     """A simulated motion could not be measured against its reference as asked."""
+
+
+class CalibrationError(StudioError):
+    """Measurements (trials, bench logs) or calibration settings are invalid."""

@@ -59,6 +59,7 @@ class Studio:
         server.initial_camera.look_at = (0.0, 0.0, 0.15)
         self.preview = PreviewService(robot, self.request_redraw)
         self.jobs = JobsView(data_dir)
+        self.jobs.robot = robot  # jobs carry the studio's model (overlay, --set values)
         ctx = PanelContext(server, session, robot, self.request_redraw, self.preview, self.jobs)
         self.sidebar = Sidebar(ctx)
         self.ik, self.playback = self.sidebar[IKPanel], self.sidebar[PlaybackPanel]
@@ -164,7 +165,7 @@ def initial_motion(robot: Robot, motion_path: str | None, demo: bool, autosave: 
 def start_studio(
     host: str = "127.0.0.1",
     port: int = 8080,
-    robot: str = "khr1-21",
+    robot: str | Robot = "khr1-21",
     motion: Motion | None = None,
     data_dir: str | Path | None = None,
     motion_path: str | None = None,
@@ -179,7 +180,9 @@ def start_studio(
     access = access or security.Access.make(host)
     if not security.is_loopback(host):
         log.warning("the studio is bound to %s: anyone with its token can edit", host)
-    r = load_robot(robot)
+    r = robot if isinstance(robot, Robot) else load_robot(robot)
+    if r.model_id != r.name:
+        log.info("simulating model %s: %s", r.model_id, r.model_label)
     autosave_path = autosave_file(data_dir, r.name)
     if motion is None:
         motion = initial_motion(r, motion_path, demo, autosave_path)

@@ -84,6 +84,7 @@ class JobsView:
         on_change: Callable[[int], None] | None = None,
     ) -> None:
         self.store = JobStore.open(data_dir)
+        self.robot: Any = None  # the studio's robot model (its overlay and --set go with jobs)
         self._listeners: list[Callable[[int], None]] = [on_change] if on_change else []
         self._lock = threading.Lock()
         cursor = self.store.last_event_id()
@@ -111,7 +112,7 @@ class JobsView:
 
     def submit(self, motion: Motion, settings: dict[str, Any], name: str = "") -> Job:
         """Check and queue an enhancement of ``motion``; raises the reason it cannot be queued."""
-        motion, full = prepare(motion, settings)
+        motion, full = prepare(motion, settings, self.robot)
         job = self.store.submit(motion, full, name=name)
         with self._lock:
             self._jobs.setdefault(job.id, JobRecord(job))

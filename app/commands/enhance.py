@@ -9,7 +9,8 @@ import sys
 import time
 from pathlib import Path
 
-from app.inputs import add_robot_file_option, check_writable, load_document_and_robot
+from app.inputs import check_writable, load_document_and_robot
+from app.robot_options import add_robot_options, model_sets
 from engine.budgets import check_enhance_budget
 from engine.enhance.result import EnhanceResult, IterLog, Status
 from engine.enhance.settings import METHODS, EnhanceSettings
@@ -68,7 +69,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         action="store_true",
         help="print only the summary, as one JSON object (no progress lines)",
     )
-    add_robot_file_option(p)
+    add_robot_options(p)
     p.set_defaults(func=cmd_enhance)
 
 
@@ -131,7 +132,7 @@ def cmd_enhance(args: argparse.Namespace) -> int:
     settings = settings_from_args(args)
     check_writable(args.output, "-o")
     check_writable(args.log, "--log")
-    doc, robot = load_document_and_robot(args.motion, args.robot_file)
+    doc, robot = load_document_and_robot(args.motion, args.robot_file, model_sets(args))
     motion = doc.drawn
     if Path(args.output).resolve() == Path(args.motion).resolve():
         raise EnhanceError(f"-o {args.output} would overwrite the input motion; choose another")

@@ -5,8 +5,9 @@ from __future__ import annotations
 import argparse
 import sys
 
-from app.inputs import add_robot_file_option, check_writable, load_document_and_robot
+from app.inputs import check_writable, load_document_and_robot
 from app.output import print_json, print_table
+from app.robot_options import add_robot_options, model_sets
 from engine.formats.khr1.exchange import FORMATS, export_motion
 from engine.formats.khr1.quantise import QuantiseReport
 
@@ -30,7 +31,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--slot", type=int, default=0, help="RCB-1 motion slot 0…39 (rcb1-upload)")
     p.add_argument("--split", action="store_true", help="hth-csv: split > 100 poses into files")
     p.add_argument("--json", action="store_true", help="print the report as JSON")
-    add_robot_file_option(p)
+    add_robot_options(p)
     p.set_defaults(func=cmd_export)
 
 
@@ -39,7 +40,7 @@ def cmd_export(args: argparse.Namespace) -> int:
     from engine.enhance.program import check_export
 
     check_writable(args.output, "-o")
-    doc, robot = load_document_and_robot(args.motion, args.robot_file)
+    doc, robot = load_document_and_robot(args.motion, args.robot_file, model_sets(args))
     check = check_export(robot, doc, args.format, args.profile, args.home, measure=args.json)
     files, report = export_motion(
         check.motion,

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import argparse
 
-from app.inputs import add_robot_file_option, check_writable, robot_by_name
+from app.inputs import check_writable, robot_by_name
+from app.robot_options import add_robot_options
 from engine.formats.khr1.exchange import FORMATS, import_motion
 
 
@@ -22,7 +23,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--format", "-f", choices=FORMATS, help="file format (default: detected)")
     p.add_argument("--home", help="home file (TOML) the file was made with; factory if omitted")
     p.add_argument("--profile", help="timing profile: shipped name or TOML file (board default)")
-    add_robot_file_option(p)
+    add_robot_options(p, sets=False)
     p.set_defaults(func=cmd_import)
 
 

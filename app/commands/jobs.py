@@ -11,6 +11,7 @@ from typing import Any
 
 from app.inputs import SQLITE_INT_MAX, check_writable, int_in, robot_by_name, sqlite_int, utf8_text
 from app.output import print_json, print_settings, print_table
+from app.robot_options import add_robot_options, other_sets, robot_from_args
 from engine.errors import EnhanceError, JobError
 from engine.fileio import write_atomic
 from engine.formats import strict_json
@@ -52,6 +53,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         metavar="KEY=VALUE",
         help="one enhancer setting (VALUE is JSON, else a string); repeatable",
     )
+    add_robot_options(s)
     s.add_argument("--name", type=utf8_text, default="", help="job name (default: the motion's)")
     s.add_argument("--priority", type=sqlite_int, default=0, help="higher runs first")
     s.add_argument("--max-attempts", type=int_in(1, 1000), default=3, help="tries before it fails")
@@ -117,7 +119,7 @@ def _settings_from_args(args: argparse.Namespace) -> dict[str, Any]:
         if not isinstance(data, dict):
             raise EnhanceError(f"{args.settings}: settings must be a JSON object")
         values.update(data)
-    for item in args.set:
+    for item in other_sets(args):
         key, sep, raw = item.partition("=")
         if not sep or not key:
             raise EnhanceError(f"--set {item!r}: expected KEY=VALUE")
@@ -148,7 +150,8 @@ def cmd_submit(args: argparse.Namespace) -> int:
     if args.robot is not None:
         robot_by_name(args.robot)  # a registered name: workers load robots by name
     motion = load_checked_motion(args.motion, args.robot)
-    motion, settings = prepare(motion, _settings_from_args(args))
+    robot = robot_from_args(args, motion, only_model_names=True)
+    motion, settings = prepare(motion, _settings_from_args(args), robot)
     with _store(args) as store:
         job = store.submit(
             motion,
@@ -160,7 +163,7 @@ def cmd_submit(args: argparse.Namespace) -> int:
         if args.json:
             print_json(job.summary(), sys.stdout)
         else:
-            print(f"job {job.id} queued ({motion.robot}, {job.settings.get('method')})")
+            print(f"job {job.id} queued ({robot.model_id}, {job.settings.get('method')})")
         if args.wait:
             return _follow(store, job.id, as_json=False, quiet=args.json)
     return 0

@@ -6,7 +6,8 @@ import argparse
 import math
 import sys
 
-from app.inputs import add_robot_file_option, check_writable, load_motion_and_robot, robot_by_name
+from app.inputs import check_writable, load_motion_and_robot, robot_by_name
+from app.robot_options import add_robot_options
 from engine.errors import MotionError
 
 
@@ -30,18 +31,18 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="the 8 interval lengths τ [s] (default 0.6 0.4 0.5 0.4 0.8 0.6 0.4 0.6)",
     )
     step.add_argument("-o", "--output", required=True, help="motion file to write (JSON)")
-    add_robot_file_option(step)
+    add_robot_options(step, sets=False)
     step.set_defaults(func=cmd_step)
 
     show = msub.add_parser("show", help="print a motion file's keyframes")
     show.add_argument("file", help="motion file (JSON)")
     show.add_argument("--json", action="store_true", help="print the motion as JSON")
-    add_robot_file_option(show)
+    add_robot_options(show, sets=False)
     show.set_defaults(func=cmd_show)
 
     validate = msub.add_parser("validate", help="check a motion file; exit 0 if valid, 2 if not")
     validate.add_argument("file", help="motion file (JSON)")
-    add_robot_file_option(validate)
+    add_robot_options(validate, sets=False)
     validate.set_defaults(func=cmd_validate)
 
 

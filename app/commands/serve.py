@@ -8,6 +8,7 @@ import signal
 import sys
 
 from app.inputs import int_in
+from app.robot_options import add_robot_options, robot_from_args
 from engine.budgets import THREADS_MAX
 from engine.errors import ModelError
 
@@ -37,6 +38,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         default=1,
         help="local job workers to start (0: none)",
     )
+    add_robot_options(p)
     p.set_defaults(func=cmd_serve)
 
 
@@ -54,6 +56,7 @@ def cmd_serve(args: argparse.Namespace) -> int:
     # checked before anything starts: a bad --token/--no-token/--allow-origin is exit 2
     access = Access.make(args.host, args.token, args.no_token, args.allow_origin)
 
+    robot = robot_from_args(args, None, default=args.robot)  # bad --set / overlay: exit 2 now
     # jobs hook: local workers start with the studio and are stopped (SIGTERM too) with it
     workers = start_local_workers(args.data_dir, args.workers) if args.workers > 0 else None
     signal.signal(signal.SIGTERM, lambda *_: sys.exit(0))
@@ -61,7 +64,7 @@ def cmd_serve(args: argparse.Namespace) -> int:
         serve_forever(
             host=args.host,
             port=args.port,
-            robot=args.robot,
+            robot=robot,
             data_dir=args.data_dir,
             motion_path=args.motion,
             demo=args.demo,

@@ -5,7 +5,8 @@ from __future__ import annotations
 import argparse
 import sys
 
-from app.inputs import add_robot_file_option, load_document_and_robot
+from app.inputs import load_document_and_robot
+from app.robot_options import add_robot_options, model_sets
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -14,7 +15,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("motion", help="motion file (JSON)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     _add_export_options(p)
-    add_robot_file_option(p)
+    add_robot_options(p)
     p.set_defaults(func=cmd_simulate)
 
 
@@ -24,7 +25,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     from engine.enhance.program import measure_document, playing
     from engine.measure import MeasureSettings
 
-    doc, robot = load_document_and_robot(args.motion, args.robot_file)
+    doc, robot = load_document_and_robot(args.motion, args.robot_file, model_sets(args))
     play = playing(robot, doc, args.as_exported, args.profile, args.home)
     motion = play.motion
     report = measure_document(robot, doc, play)
@@ -33,7 +34,9 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     if play.status.stale:
         which["stale_reasons"] = list(play.status.reasons)
     if args.json:
-        print_json({**report.to_dict(), **which, **exported}, out=sys.stdout)
+        print_json(
+            {**report.to_dict(), **which, **exported, "model_id": robot.model_id}, out=sys.stdout
+        )
         return 0
     out = sys.stdout
     if play.status.stale:
@@ -56,6 +59,8 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         )
     out.write(f"{args.motion}: {motion.name or '(unnamed)'} for {motion.robot}, ")
     out.write(f"{report.duration:.3f} s\n")
+    if robot.model_id != robot.name:
+        out.write(f"model {robot.model_id}: {robot.model_label}\n")
     out.write(
         f"chi = {report.chi:.6g}  (the enhancer's: against the drawn motion, "
         f"0…T + {MeasureSettings().settle_time:g} s)\n"

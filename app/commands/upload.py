@@ -5,7 +5,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from app.inputs import add_robot_file_option, load_document_and_robot, robot_by_name, seconds
+from app.inputs import load_document_and_robot, robot_by_name, seconds
+from app.robot_options import add_robot_options
 from engine.formats.khr1.exchange import N_SLOTS
 
 
@@ -25,7 +26,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--profile", help="timing profile: shipped name or TOML file (rcb1 default)")
     p.add_argument("--no-verify", action="store_true", help="do not read the slot back")
     p.add_argument("--timeout", type=seconds, default=0.25, help="reply timeout per frame [s]")
-    add_robot_file_option(p)
+    add_robot_options(p, sets=False)
     p.set_defaults(func=cmd_upload)
 
 

@@ -21,6 +21,7 @@ from engine.errors import JobError, StudioError
 from engine.jobs.codec import motion_to_json, state_to_json
 from engine.jobs.model import Claim, IterationRecord, Job, JobState
 from engine.jobs.store import JobStore
+from engine.jobs.submission import ROBOT_MODEL_KEY
 from engine.jsonsafe import finite_or_none
 
 if TYPE_CHECKING:
@@ -91,7 +92,10 @@ def _run(
     shutdown: threading.Event,
     backend: Backend | None,
 ) -> JobState | None:
-    settings = EnhanceSettings.from_dict(job.settings)
+    spec = job.settings.get(ROBOT_MODEL_KEY)  # the model it was submitted for, if not the table's
+    settings = EnhanceSettings.from_dict(
+        {k: v for k, v in job.settings.items() if k != ROBOT_MODEL_KEY}
+    )
     motion = job.motion
     state = job.checkpoint if history else None
     legacy = bool(history) and state is None and job.best_motion_json is not None
@@ -132,7 +136,7 @@ def _run(
     from engine.enhance.driver import enhance  # first use: the dynamics (MuJoCo) load here
     from engine.robot import cached_robot  # pinocchio and MuJoCo: only where a job runs
 
-    robot = cached_robot(job.robot)
+    robot = cached_robot(job.robot, spec)
     res = enhance(
         robot,
         motion,
