@@ -130,7 +130,7 @@ def test_overlay_for_another_robot_is_refused_for_the_motion(tmp_path, motion_fi
     )
     assert load_overlay(path).base == "khr1"
     rc, _, err = _run(capsys, "simulate", str(motion_file), "--robot-file", str(path))
-    assert rc == 2 and "the model is robot 'khr1', the motion is for 'khr1-21'" in err
+    assert rc == 2 and "motion is for robot 'khr1-21', not 'khr1'" in err
 
 
 def test_serve_refuses_a_bad_model_value_before_starting(capsys):
