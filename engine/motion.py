@@ -75,7 +75,7 @@ class Motion:
             and np.array_equal(self.tau, other.tau)
         )
 
-    __hash__ = None  # arrays inside: not hashable
+    __hash__ = None  # type: ignore[assignment]  # arrays inside: not hashable
 
     @property
     def n_phases(self) -> int:

@@ -64,7 +64,8 @@ class ChunkResult:
         """The results of consecutive chunks as one (the kept samples; saved states are not)."""
 
         def cat(arrays: Sequence[np.ndarray | None]) -> np.ndarray | None:
-            return None if arrays[0] is None else np.concatenate(arrays)
+            kept = [a for a in arrays if a is not None]
+            return np.concatenate(kept) if len(kept) == len(arrays) else None
 
         def pair(pairs: Sequence[tuple[np.ndarray, np.ndarray]]) -> tuple[np.ndarray, np.ndarray]:
             return np.concatenate([p[0] for p in pairs]), np.concatenate([p[1] for p in pairs])
@@ -85,7 +86,12 @@ class ChunkSink(Protocol):
     """Sees each block's new samples as the lanes make them (e.g. to score them as they come)."""
 
     def __call__(
-        self, sims: np.ndarray, samples: np.ndarray, positions: np.ndarray, quaternions: np.ndarray
+        self,
+        sims: np.ndarray,
+        samples: np.ndarray,
+        positions: np.ndarray,
+        quaternions: np.ndarray,
+        /,
     ) -> None:
         """New samples (n,) of chunk simulations ``sims`` (b,): poses (b, n, J+1, 3|4) [m]."""
 

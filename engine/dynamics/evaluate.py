@@ -21,8 +21,10 @@ from engine.dynamics.plan import ChunkPlan, SimulationPlan
 from engine.dynamics.prefix import Nominal
 from engine.dynamics.rollout import Rollout, poses_from_pq
 from engine.dynamics.simulate import run_plan
+from engine.kinematics.reference import Reference
 from engine.motion import Motion
 from engine.norm.pq import PQReference, chi_of_residuals, residuals_pq
+from engine.norm.weights import Weights
 
 _SUB = 4  # simulations scored at a time (cache-sized temporaries)
 
@@ -79,7 +81,12 @@ def score(
     return chi
 
 
-def evaluate_rollout(rollout: Rollout, reference, weights=None, with_residuals: bool = False):
+def evaluate_rollout(
+    rollout: Rollout,
+    reference: Reference,
+    weights: Weights | np.ndarray | None = None,
+    with_residuals: bool = False,
+) -> tuple[np.ndarray, np.ndarray | None]:
     """χ (B,) and, if asked, residuals (B, N·(J+1)·6) of a rollout against ``reference``."""
     ref = PQReference.of(reference, weights)
     res = np.empty((rollout.n_sims, ref.n_residuals)) if with_residuals else None
@@ -138,8 +145,8 @@ class _ResidualSink:
 def simulate_norm(
     model: DynamicModel,
     motions: Motion | Sequence[Motion],
-    reference,
-    weights=None,
+    reference: Reference,
+    weights: Weights | np.ndarray | None = None,
     with_residuals: bool = False,
     prefix: Nominal | None = None,
 ) -> Evaluation:

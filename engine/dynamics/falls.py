@@ -10,12 +10,16 @@ foot touches the floor.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import mujoco
 import numpy as np
 
 from engine.dynamics.settings import FallCriteria
 from engine.errors import ModelError
+
+if TYPE_CHECKING:  # engine.robot loads pinocchio: only the type is needed here
+    from engine.robot import Robot
 
 _CORNERS = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], float)
 
@@ -45,7 +49,7 @@ class FloorGeometry:
     segment_names: tuple[str, ...]
 
     @classmethod
-    def of(cls, robot) -> FloorGeometry:
+    def of(cls, robot: Robot) -> FloorGeometry:
         """The collision boxes of ``robot`` (a loaded engine.robot.Robot)."""
         m = robot.mj_model
         boxes = []
@@ -118,7 +122,7 @@ class FallCheck:
 def check_samples(
     geometry: FloorGeometry,
     criteria: FallCriteria,
-    trunk_height0: float,
+    trunk_height0: float | np.ndarray,
     positions: np.ndarray,
     quats: np.ndarray,
 ) -> FallCheck:

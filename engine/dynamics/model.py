@@ -12,6 +12,7 @@ import logging
 import os
 import threading
 from functools import cached_property
+from typing import TYPE_CHECKING
 
 import mujoco
 import numpy as np
@@ -22,6 +23,9 @@ from engine.dynamics.settings import SimSettings
 from engine.errors import MotionError, SimulationError
 from engine.kinematics.placement import initial_trunk_pose
 from engine.motion import Motion, interpolate
+
+if TYPE_CHECKING:  # engine.robot loads pinocchio: only the type is needed here
+    from engine.robot import Robot
 
 log = logging.getLogger(__name__)
 
@@ -35,7 +39,7 @@ class DynamicModel:
     already uses all cores, one lane per core).
     """
 
-    def __init__(self, robot, settings: SimSettings | None = None) -> None:
+    def __init__(self, robot: Robot, settings: SimSettings | None = None) -> None:
         self.robot = robot
         self.settings = settings or SimSettings()
         self.mj_model: mujoco.MjModel = robot.mj_model

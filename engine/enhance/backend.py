@@ -21,14 +21,17 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Protocol
+from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 
-from engine.dynamics import Evaluation, Nominal, SimSettings
+from engine.dynamics import Evaluation, Nominal, Rollout, SimSettings
 from engine.kinematics.reference import Reference
 from engine.motion import Motion
 from engine.norm import Weights
+
+if TYPE_CHECKING:  # engine.robot loads pinocchio: only the type is needed here
+    from engine.robot import Robot
 
 
 @dataclass(frozen=True, eq=False)
@@ -62,11 +65,13 @@ class SimBatch:
 class Backend(Protocol):
     """Runs batches of simulations of one robot."""
 
-    def evaluate(self, robot, batch: SimBatch) -> Evaluation:
+    def evaluate(self, robot: Robot, batch: SimBatch) -> Evaluation:
         """χ, falls and residuals of every motion of ``batch``, in order (simulate_norm's)."""
         ...
 
-    def record_nominal(self, robot, motion: Motion, times: np.ndarray, sim: SimSettings):
+    def record_nominal(
+        self, robot: Robot, motion: Motion, times: np.ndarray, sim: SimSettings
+    ) -> tuple[Rollout, Nominal]:
         """Simulate ``motion`` once on ``times`` (N,) [s] keeping its states: (Rollout, Nominal)."""
         ...
 
@@ -75,13 +80,13 @@ def concat_evaluations(parts: Sequence[Evaluation]) -> Evaluation:
     """One Evaluation of the parts' simulations, in order (the inverse of SimBatch.split)."""
     if len(parts) == 1:
         return parts[0]
-    res = [p.residuals for p in parts]
+    res = [p.residuals for p in parts if p.residuals is not None]
     return Evaluation(
         chi=np.concatenate([p.chi for p in parts]),
         fell=np.concatenate([p.fell for p in parts]),
         fall_time=np.concatenate([p.fall_time for p in parts]),
         fall_reason=tuple(r for p in parts for r in p.fall_reason),
-        residuals=None if any(r is None for r in res) else np.concatenate(res),
+        residuals=np.concatenate(res) if len(res) == len(parts) else None,
         final_Ts_world_segment=np.concatenate([p.final_Ts_world_segment for p in parts]),
         steps=np.concatenate([p.steps for p in parts]),
     )

@@ -4,9 +4,11 @@ from __future__ import annotations
 
 import logging
 from collections.abc import Callable
+from typing import TYPE_CHECKING
 
 import numpy as np
 
+from engine.dynamics import SimSettings
 from engine.enhance.backend import Backend
 from engine.enhance.optimise import optimise
 from engine.enhance.problem import SimulationEvaluator
@@ -15,13 +17,18 @@ from engine.enhance.result import EnhanceResult, IterLog
 from engine.enhance.settings import EnhanceSettings
 from engine.enhance.space import build_space
 from engine.errors import EnhanceError, StudioError
+from engine.kinematics.reference import Reference
 from engine.motion import Motion
+from engine.norm import Weights
+
+if TYPE_CHECKING:  # engine.robot loads pinocchio: only the type is needed here
+    from engine.robot import Robot
 
 log = logging.getLogger(__name__)
 
 
 def enhance(
-    robot,
+    robot: Robot,
     motion: Motion,
     settings: EnhanceSettings = EnhanceSettings(),  # noqa: B008 - frozen, immutable default
     *,
@@ -80,9 +87,11 @@ def enhance(
     )
 
 
-def make_reference(robot, motion: Motion, settings: EnhanceSettings):
+def make_reference(
+    robot: Robot, motion: Motion, settings: EnhanceSettings
+) -> tuple[SimSettings, Reference]:
     """(SimSettings, Γ_Kin of the authored motion on 0…T + settle_time) for the enhancer."""
-    from engine.dynamics import DynamicModel, SimSettings
+    from engine.dynamics import DynamicModel
     from engine.kinematics.reference import kinematic_reference
 
     try:
@@ -93,10 +102,8 @@ def make_reference(robot, motion: Motion, settings: EnhanceSettings):
     return sim, kinematic_reference(robot, motion, times)
 
 
-def make_weights(robot, settings: EnhanceSettings):
+def make_weights(robot: Robot, settings: EnhanceSettings) -> Weights:
     """The norm's weights W from settings.weights: {"position", "orientation", "groups"}."""
-    from engine.norm import Weights
-
     spec = dict(settings.weights or {})
     unknown = sorted(set(spec) - {"position", "orientation", "groups"})
     if unknown:
@@ -114,7 +121,7 @@ def make_weights(robot, settings: EnhanceSettings):
     return w
 
 
-def make_transform(robot, settings: EnhanceSettings):
+def make_transform(robot: Robot, settings: EnhanceSettings) -> Callable[[Motion], Motion] | None:
     """Motion → motion simulated: the export quantisation if settings.export_aware, else None."""
     if not settings.export_aware:
         return None

@@ -69,6 +69,7 @@ def fd_gradient(
         jac_t = np.zeros((n, r0.size))  # row i = column i of the Jacobian (contiguous writes)
         for i, (p, s) in enumerate(zip(probes, step, strict=True)):
             if not p.fell:
+                assert p.residuals is not None  # the evaluator returns residuals for all
                 np.subtract(p.residuals, r0, out=jac_t[i])
                 jac_t[i] /= s
         jac = jac_t.T

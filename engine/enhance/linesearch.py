@@ -27,7 +27,7 @@ def line_search(
     """
     tried: dict[float, Point] = {}
 
-    def batch(alphas):
+    def batch(alphas: list[float]) -> None:
         zs = [space.project(point.z + a * direction) for a in alphas]
         for a, p in zip(alphas, run_batch(evaluate, budget, np.array(zs), point), strict=True):
             tried[a] = p
@@ -49,8 +49,8 @@ def line_search(
     a_ref = _parabola(tried, best, point)
     if a_ref is not None and a_ref not in tried:
         batch([a_ref])
-    best = _best(tried, point.chi)
-    return tried[best], best
+    best = _best(tried, point.chi)  # the parabola's point can only lower the best
+    return None if best is None else (tried[best], best)
 
 
 def _best(tried: dict[float, Point], below: float) -> float | None:

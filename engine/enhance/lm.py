@@ -39,6 +39,7 @@ class LevenbergMarquardt:
         if np.all(fd.dropped):
             return Step(None, 0.0, 0.0, Status.ALL_DROPPED)
         J, r = fd.jac, point.residuals
+        assert J is not None  # made whenever the point has residuals
         grad = J.T @ r / max(point.chi, 1e-300)
         blocked = fd.dropped | ~self.space.free_directions(point.z, -grad)
         N = self.space.tangent(blocked)

@@ -3,12 +3,24 @@
 from __future__ import annotations
 
 import dataclasses
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from engine.dynamics import DynamicModel, SimSettings, record_nominal, simulate_norm
+from engine.dynamics import (
+    DynamicModel,
+    Evaluation,
+    Nominal,
+    Rollout,
+    SimSettings,
+    record_nominal,
+    simulate_norm,
+)
 from engine.enhance.backend import SimBatch
 from engine.motion import Motion
+
+if TYPE_CHECKING:  # engine.robot loads pinocchio: only the type is needed here
+    from engine.robot import Robot
 
 
 class LocalBackend:
@@ -22,7 +34,7 @@ class LocalBackend:
         self.threads = threads
         self._models: dict[tuple[int, SimSettings], DynamicModel] = {}
 
-    def model(self, robot, sim: SimSettings) -> DynamicModel:
+    def model(self, robot: Robot, sim: SimSettings) -> DynamicModel:
         """The cached dynamic model of ``robot`` with settings ``sim`` (threads overridden)."""
         if self.threads is not None:
             sim = dataclasses.replace(sim, nthread=self.threads)
@@ -31,7 +43,7 @@ class LocalBackend:
             self._models[key] = DynamicModel(robot, sim)
         return self._models[key]
 
-    def evaluate(self, robot, batch: SimBatch):
+    def evaluate(self, robot: Robot, batch: SimBatch) -> Evaluation:
         """See Backend.evaluate."""
         return simulate_norm(
             self.model(robot, batch.sim),
@@ -42,6 +54,8 @@ class LocalBackend:
             prefix=batch.prefix,
         )
 
-    def record_nominal(self, robot, motion: Motion, times: np.ndarray, sim: SimSettings):
+    def record_nominal(
+        self, robot: Robot, motion: Motion, times: np.ndarray, sim: SimSettings
+    ) -> tuple[Rollout, Nominal]:
         """See Backend.record_nominal."""
         return record_nominal(self.model(robot, sim), motion, times)

@@ -8,12 +8,22 @@ keep what was drawn. Finite-difference probes start from the current iterate's s
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from typing import TYPE_CHECKING
+
 import numpy as np
 
+from engine.dynamics import Nominal, Rollout, SimSettings
 from engine.enhance.backend import Backend, SimBatch
 from engine.enhance.evaluate import Point
 from engine.enhance.space import DecisionSpace
+from engine.kinematics.reference import Reference
 from engine.motion import Motion
+from engine.norm.pq import PQReference, chi_of_residuals, residuals_pq
+from engine.norm.weights import Weights
+
+if TYPE_CHECKING:  # engine.robot loads pinocchio: only the type is needed here
+    from engine.robot import Robot
 
 
 class SimulationEvaluator:
@@ -21,14 +31,14 @@ class SimulationEvaluator:
 
     def __init__(
         self,
-        robot,
+        robot: Robot,
         space: DecisionSpace,
         backend: Backend,
-        reference,
-        weights,
-        sim,
+        reference: Reference,
+        weights: Weights,
+        sim: SimSettings,
         prefix_reuse: bool = True,
-        transform=None,
+        transform: Callable[[Motion], Motion] | None = None,
     ) -> None:
         self.robot, self.space, self.backend = robot, space, backend
         self.reference, self.weights, self.sim = reference, weights, sim
@@ -36,15 +46,19 @@ class SimulationEvaluator:
         self.transform = transform  # motion → motion actually simulated (export quantisation)
         self.simulations = 0
         self.simulated_steps = 0
-        self._nominal: tuple[bytes, object] | None = None
-        self._pq = None  # the reference as positions/quaternions, made on first use
+        self._nominal: tuple[bytes, Nominal] | None = None
+        self._pq: PQReference | None = (
+            None  # the reference as positions/quaternions, made on first use
+        )
 
     def motion(self, z: np.ndarray) -> Motion:
         """The motion simulated for z (n,)."""
         m = self.space.motion(z)
         return self.transform(m) if self.transform is not None else m
 
-    def __call__(self, zs: np.ndarray, base: Point | None = None, probes: bool = False):
+    def __call__(
+        self, zs: np.ndarray, base: Point | None = None, probes: bool = False
+    ) -> list[Point]:
         """Simulate the motions of zs (B, n) as one batch; see Evaluator."""
         if not probes and len(zs) == 1 and self.prefix_reuse:
             return [self._recorded(zs[0])]  # a lone candidate: keep its states right away
@@ -55,17 +69,16 @@ class SimulationEvaluator:
             tuple(self.motion(z) for z in zs), self.reference, self.weights, self.sim, prefix
         )
         ev = self.backend.evaluate(self.robot, batch)
+        residuals = ev.residuals if ev.residuals is not None else [None] * len(zs)
         self.simulations += len(zs)
         self.simulated_steps += int(np.sum(ev.steps))
         return [
             Point(z.copy(), np.inf if f else float(c), bool(f), r)
-            for z, c, f, r in zip(zs, ev.chi, ev.fell, ev.residuals, strict=True)
+            for z, c, f, r in zip(zs, ev.chi, ev.fell, residuals, strict=True)
         ]
 
     def _recorded(self, z: np.ndarray) -> Point:
         """Simulate z alone with its states kept; scored exactly as simulate_norm scores it."""
-        from engine.norm.pq import PQReference, chi_of_residuals, residuals_pq
-
         if self._pq is None:
             self._pq = PQReference.of(self.reference, self.weights)
         rollout, nom = self._record(z)
@@ -74,7 +87,7 @@ class SimulationEvaluator:
         chi = np.inf if fell else float(chi_of_residuals(r)[0])
         return Point(np.array(z, dtype=float), chi, fell, r[0])
 
-    def _record(self, z: np.ndarray):
+    def _record(self, z: np.ndarray) -> tuple[Rollout, Nominal]:
         rollout, nom = self.backend.record_nominal(
             self.robot, self.motion(z), self.reference.times, self.sim
         )
@@ -83,9 +96,9 @@ class SimulationEvaluator:
         self._nominal = (np.asarray(z, dtype=float).tobytes(), nom)
         return rollout, nom
 
-    def nominal(self, z: np.ndarray):
+    def nominal(self, z: np.ndarray) -> Nominal:
         """The Nominal (saved states) of z, simulated once and cached for the latest z."""
         key = np.asarray(z, dtype=float).tobytes()
-        if self._nominal is None or self._nominal[0] != key:
-            self._record(z)
-        return self._nominal[1]
+        if self._nominal is not None and self._nominal[0] == key:
+            return self._nominal[1]
+        return self._record(z)[1]

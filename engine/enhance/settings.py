@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass, fields
+from typing import Any
 
 from engine.errors import EnhanceError
 
@@ -137,7 +138,7 @@ class EnhanceSettings:
         unknown = sorted(set(data) - known)
         if unknown:
             raise EnhanceError(f"unknown enhance setting(s) {unknown}; settings: {sorted(known)}")
-        kw = {k: tuple(v) if isinstance(v, list) else v for k, v in data.items()}
+        kw: dict[str, Any] = {k: tuple(v) if isinstance(v, list) else v for k, v in data.items()}
         return cls(**kw)
 
     def replace(self, **changes) -> EnhanceSettings:

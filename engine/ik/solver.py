@@ -233,7 +233,7 @@ class PoseSolver:
         return np.array([self._probot.get_joint(n) for n in self._names])
 
     def _support_held(self, prob: _Problem) -> bool:
-        if prob.support is None:
+        if prob.support is None or prob.T_support is None:
             return True
         dp, dr = self._errors({prob.support: prob.T_support})[prob.support]
         return dp <= self.tolerance[0] and dr <= self.tolerance[1]
@@ -248,7 +248,7 @@ class PoseSolver:
         for name in self._names:
             if name not in prob.free:
                 solver.mask_dof(name)
-        if prob.support is not None:
+        if prob.support is not None and prob.T_support is not None:
             task = solver.add_frame_task(prob.support, prob.T_support)
             task.configure(f"support:{prob.support}", "hard", 1.0, 1.0)
         prio = "hard" if hard_targets else "soft"
@@ -295,7 +295,7 @@ class PoseSolver:
     def _result(self, prob: _Problem, notes: list[str]) -> IKResult:
         errors = self._errors(prob.T_targets)
         short = self._short(prob)
-        if prob.support is not None:
+        if prob.support is not None and prob.T_support is not None:
             errors[prob.support] = e = self._errors({prob.support: prob.T_support})[prob.support]
             if e[0] > self.tolerance[0] or e[1] > self.tolerance[1]:
                 short[prob.support] = e

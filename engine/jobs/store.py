@@ -110,6 +110,7 @@ class JobStore:
                     time.time(),
                 ),
             )
+            assert cur.lastrowid is not None  # set by the INSERT
             job_id = int(cur.lastrowid)
             self._event(c, job_id, "submitted", robot=motion.robot, name=name or motion.name)
         return self.get(job_id)

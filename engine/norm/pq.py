@@ -13,8 +13,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from engine.kinematics.reference import Reference
 from engine.kinematics.rotations import quaternion_wxyz
 from engine.norm.chi import trapezoid_weights, weight_matrix
+from engine.norm.weights import Weights
 
 
 @dataclass(frozen=True, eq=False)
@@ -34,7 +36,7 @@ class PQReference:
     scale: np.ndarray
 
     @classmethod
-    def of(cls, reference, weights=None) -> PQReference:
+    def of(cls, reference: Reference, weights: Weights | np.ndarray | None = None) -> PQReference:
         """From a reference with ``times`` (N,) [s] and ``Ts_world_segment`` (N, J+1, 4, 4)."""
         Ts = np.asarray(reference.Ts_world_segment, dtype=float)
         times = np.asarray(reference.times, dtype=float)
@@ -57,7 +59,7 @@ def residuals_pq(
     ref: PQReference,
     positions: np.ndarray,
     quaternions: np.ndarray,
-    samples=slice(None),
+    samples: slice | np.ndarray = slice(None),
     out: np.ndarray | None = None,
 ) -> np.ndarray:
     """Residuals (..., n, J+1, 6) of poses (..., n, J+1, 3) [m] and (..., n, J+1, 4) (w x y z).

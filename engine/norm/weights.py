@@ -61,7 +61,7 @@ class Weights:
             return NotImplemented
         return self.segments == other.segments and np.array_equal(self.w, other.w)
 
-    __hash__ = None  # an array inside: not hashable
+    __hash__ = None  # type: ignore[assignment]  # an array inside: not hashable
 
     @classmethod
     def uniform(

@@ -34,8 +34,8 @@ class ServoSpec:
     description: str
     params: dict[str, Param]
 
-    def value(self, key: str) -> float:
-        """The numeric value of parameter ``key`` in its table unit."""
+    def value(self, key: str) -> Any:
+        """The value of parameter ``key`` in its table unit (a number, or a pair for a range)."""
         return self.params[key].value
 
     @property

@@ -11,7 +11,9 @@ def box_mesh_stl(size: tuple[float, ...], pos: tuple[float, ...]) -> bytes:
     """A binary STL of a box of extents ``size`` (3,) [m] centred at ``pos`` (3,) [m]."""
     box = trimesh.creation.box(extents=size)
     box.apply_translation(pos)
-    return box.export(file_type="stl")
+    data = box.export(file_type="stl")
+    assert isinstance(data, bytes)  # STL exports as bytes
+    return data
 
 
 def mesh_files(desc: RobotDescription) -> dict[str, bytes]:

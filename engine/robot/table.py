@@ -49,7 +49,7 @@ def load_description(path: str | Path, variant: str | None = None) -> RobotDescr
         )
     robot = ctx.get(table, "robot", dict, "robot")
     variants = [str(v) for v in ctx.get(robot, "variants", list, "robot.variants")]
-    variant = variant or ctx.get(robot, "default_variant", str, "robot.default_variant")
+    variant = variant or str(ctx.get(robot, "default_variant", str, "robot.default_variant"))
     if variant not in variants:
         ctx.fail("robot.variants", f"unknown variant {variant!r}; variants: {variants}")
     servo = _parse_servo(ctx, table)
@@ -297,7 +297,7 @@ def _check_tree(ctx: _Ctx, order: list[str], joints: list[JointSpec], segments: 
 
 
 def _tup33(m: np.ndarray) -> tuple[tuple[float, float, float], ...]:
-    return tuple(tuple(float(x) for x in row) for row in m)
+    return tuple((float(r[0]), float(r[1]), float(r[2])) for r in m)
 
 
 def _fuse(
@@ -320,7 +320,7 @@ def _fuse(
         replace(b, offset=_shift(b.offset, joint.pos)) for b in child.boxes
     )
     segments[parent.name] = SegmentSpec(
-        parent.name, m, tuple(float(x) for x in com), _tup33(inertia), boxes
+        parent.name, m, (float(com[0]), float(com[1]), float(com[2])), _tup33(inertia), boxes
     )
     joints = [
         replace(j, parent=parent.name, pos=_shift(j.pos, joint.pos))

@@ -20,7 +20,7 @@ import math
 import tomllib
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, cast
 
 import numpy as np
 
@@ -28,6 +28,7 @@ from engine.errors import FormatError
 
 if TYPE_CHECKING:
     from engine.formats.khr1.aliases import RobotLike
+    from engine.robot import RobotDescription
 
 
 N_CHANNELS = 24  # two RCB-1 boards (khr1.md §1.1)
@@ -128,7 +129,7 @@ class ChannelMap:
         trims = [0] * N_CHANNELS
         new_home = list(self.home_servo_deg)
         for c in np.flatnonzero(self.used):
-            v, where = home[c], f"{source}: channel {c + 1} ({self.joint_of_channel(c + 1)})"
+            v, where = float(home[c]), f"{source}: channel {c + 1} ({self.joint_of_channel(c + 1)})"
             if not math.isfinite(v) or v != round(v):
                 raise FormatError(f"{where}: home {v:g} is not a whole degree")
             t = int(v - factory[c])
@@ -147,7 +148,7 @@ class ChannelMap:
 
 def channel_map(robot: RobotLike, home: str | Path | None = None) -> ChannelMap:
     """The channel map of ``robot`` (a Robot or RobotDescription), with an optional home file."""
-    desc = getattr(robot, "description", robot)
+    desc = cast("RobotDescription", getattr(robot, "description", robot))
     joints = desc.joints
     home_servo = [math.nan] * N_CHANNELS
     for j in joints:

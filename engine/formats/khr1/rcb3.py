@@ -112,7 +112,7 @@ def parse_rcb3(text: str, cmap, prof, source: str) -> tuple[BoardPoses, str]:
         prm = ini.integers(item, "Prm", 1 + N_CHANNELS, 0, 65535)
         codes.append(_speed(prm[0], prof, source, item.line_of("Prm"), i))
         values.append(_channels(prm[1:], cmap, prof, source, item.line_of("Prm"), i))
-    name = ge.get("Name", "")
+    name = ge.get("Name") or ""
     return BoardPoses("rcb3", np.array(values), tuple(codes)), "" if name == UNTITLED else name
 
 

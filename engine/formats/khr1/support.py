@@ -2,18 +2,19 @@
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, cast
 
 import numpy as np
 
 if TYPE_CHECKING:
     from engine.formats.khr1.aliases import RobotLike
+    from engine.robot import Robot
 
 
 LIFT_M = 0.002  # a sole more than 2 mm above the other one is lifted
 
 
-def guess_support(robot: RobotLike, theta: np.ndarray) -> tuple[str, ...]:
+def guess_support(robot_like: RobotLike, theta: np.ndarray) -> tuple[str, ...]:
     """Support segment (K,) per phase, from which sole is lifted at the keyframes.
 
     Phase k's support is the foot opposite the one lifted at keyframe k, else at keyframe k−1;
@@ -21,9 +22,10 @@ def guess_support(robot: RobotLike, theta: np.ndarray) -> tuple[str, ...]:
     the last one before). Heights are taken in the trunk frame.
 
     Args:
-        robot: a Robot (forward kinematics and sole frames).
+        robot_like: a Robot (forward kinematics and sole frames; callers check it is one).
         theta: keyframes (K+1, J) [rad] in ``robot.joints`` order.
     """
+    robot = cast("Robot", robot_like)
     soles = list(robot.sole_frames.values())
     n_phases = theta.shape[0] - 1
     if len(soles) < 2:

@@ -20,10 +20,13 @@ import functools
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any, TypeVar
 
 import numpy as np
 
 from engine.errors import FormatError
+
+T = TypeVar("T")
 
 PROFILES_DIR = Path(__file__).resolve().parent / "profiles"
 KINDS = ("rate", "rate_table", "fixed", "frames")
@@ -186,10 +189,10 @@ def _scales(d: dict, path: Path) -> tuple[float, ...]:
     return tuple(out)
 
 
-def _get(d: dict, key: str, kind: type, path: Path):
+def _get(d: dict, key: str, kind: type[T], path: Path) -> T:
     if key not in d:
         raise FormatError(f"{path}: missing key {key!r}")
-    v = d[key]
+    v: Any = d[key]
     if kind is float and isinstance(v, int) and not isinstance(v, bool):
         v = float(v)
     if not isinstance(v, kind) or isinstance(v, bool):
