@@ -4,9 +4,10 @@ from __future__ import annotations
 
 import logging
 from collections.abc import Callable
+from typing import TYPE_CHECKING
 
 from engine.budgets import check_enhance_budget
-from engine.dynamics import DynamicModel
+from engine.dynamics import DynamicModel, SimSettings
 from engine.enhance.backend import Backend
 from engine.enhance.optimise import optimise
 from engine.enhance.problem import SimulationEvaluator
@@ -16,15 +17,19 @@ from engine.enhance.settings import EnhanceSettings
 from engine.enhance.space import build_space
 from engine.enhance.state import OptimiserState
 from engine.errors import EnhanceError, MeasureError, StudioError
-from engine.kinematics.reference import kinematic_reference
+from engine.kinematics.reference import Reference, kinematic_reference
 from engine.measure import grid_times, measure_sim_settings, norm_weights
 from engine.motion import Motion
+from engine.norm import Weights
+
+if TYPE_CHECKING:  # engine.robot loads pinocchio: only the type is needed here
+    from engine.robot import Robot
 
 log = logging.getLogger(__name__)
 
 
 def enhance(
-    robot,
+    robot: Robot,
     motion: Motion,
     settings: EnhanceSettings = EnhanceSettings(),  # noqa: B008 - frozen, immutable default
     *,
@@ -104,7 +109,9 @@ def enhance(
     )
 
 
-def make_reference(robot, motion: Motion, settings: EnhanceSettings):
+def make_reference(
+    robot: Robot, motion: Motion, settings: EnhanceSettings
+) -> tuple[SimSettings, Reference]:
     """(SimSettings, Γ_Kin of the authored motion on 0…T + settle_time): the measure's grid."""
     try:
         sim = measure_sim_settings(settings, settings.threads)
@@ -114,7 +121,7 @@ def make_reference(robot, motion: Motion, settings: EnhanceSettings):
     return sim, kinematic_reference(robot, motion, times)
 
 
-def make_weights(robot, settings: EnhanceSettings):
+def make_weights(robot: Robot, settings: EnhanceSettings) -> Weights:
     """The norm's weights W from settings.weights: {"position", "orientation", "groups"}."""
     try:
         return norm_weights(robot, settings)
@@ -122,7 +129,7 @@ def make_weights(robot, settings: EnhanceSettings):
         raise EnhanceError(str(e)) from e
 
 
-def make_transform(robot, settings: EnhanceSettings):
+def make_transform(robot: Robot, settings: EnhanceSettings) -> Callable[[Motion], Motion] | None:
     """Motion → motion simulated: the export quantisation if settings.export_aware, else None."""
     if not settings.export_aware:
         return None

@@ -6,6 +6,7 @@ import dataclasses
 import math
 import numbers
 from dataclasses import dataclass, fields
+from typing import Any
 
 from engine.budgets import check_enhance_settings, is_finite
 from engine.errors import EnhanceError
@@ -151,7 +152,7 @@ class EnhanceSettings:
         unknown = sorted(set(data) - known)
         if unknown:
             raise EnhanceError(f"unknown enhance setting(s) {unknown}; settings: {sorted(known)}")
-        kw = {k: tuple(v) if isinstance(v, list) else v for k, v in data.items()}
+        kw: dict[str, Any] = {k: tuple(v) if isinstance(v, list) else v for k, v in data.items()}
         return cls(**kw)
 
     def replace(self, **changes) -> EnhanceSettings:

@@ -37,8 +37,8 @@ class ServoSpec:
     params: dict[str, Param]
     stretch_ref: float = 60.0  # the table's ICS stretch, at which ``kp`` is given
 
-    def value(self, key: str) -> float:
-        """The numeric value of parameter ``key`` in its table unit."""
+    def value(self, key: str) -> Any:
+        """The value of parameter ``key`` in its table unit (a number, or a pair for a range)."""
         return self.params[key].value
 
     @property
