@@ -126,7 +126,15 @@ def _in_range(name: str, value: Any, low: float, high: float, unit: str = "") ->
     ok = isinstance(value, numbers.Real) and not isinstance(value, bool)
     if not ok or not is_finite(value) or not low <= value <= high:
         u = f" {unit}" if unit else ""
-        raise EnhanceError(f"{name} must be in [{low:g}, {high:g}]{u}, got {value!r}")
+        raise EnhanceError(f"{name} must be in [{low:g}, {high:g}]{u}, got {shown(value)}")
+
+
+def shown(value: Any) -> str:
+    """``repr(value)`` for a message, short even for an integer of thousands of digits."""
+    if isinstance(value, int) and value.bit_length() > 200:
+        return f"an integer of {value.bit_length()} bits"
+    text = repr(value)
+    return text if len(text) <= 80 else text[:77] + "..."
 
 
 def is_finite(value: Any) -> bool:
@@ -146,6 +154,7 @@ def check_enhance_settings(settings: Any) -> None:
         _in_range("time_limit", settings.time_limit, 0.0, TIME_LIMIT_MAX_S, "s")
     _in_range("line_search_points", settings.line_search_points, 1, LINE_SEARCH_POINTS_MAX)
     _in_range("subdivide", settings.subdivide, 1, SUBDIVIDE_MAX)
+    _in_range("seed", settings.seed, -(2**63), 2**63 - 1)  # stored as a 64-bit integer
     if settings.threads is not None:
         _in_range("threads", settings.threads, 1, THREADS_MAX)
 

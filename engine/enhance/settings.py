@@ -7,7 +7,7 @@ import math
 import numbers
 from dataclasses import dataclass, fields
 
-from engine.budgets import check_enhance_settings, is_finite
+from engine.budgets import check_enhance_settings, is_finite, shown
 from engine.errors import EnhanceError
 
 METHODS = ("lm", "nlcg")
@@ -156,12 +156,12 @@ class EnhanceSettings:
 
 def _positive(name: str, v) -> None:
     if not isinstance(v, int | float) or not is_finite(v) or v <= 0:
-        raise EnhanceError(f"{name} must be a finite number > 0, got {v!r}")
+        raise EnhanceError(f"{name} must be a finite number > 0, got {shown(v)}")
 
 
 def _non_negative(name: str, v) -> None:
     if not isinstance(v, int | float) or not is_finite(v) or v < 0:
-        raise EnhanceError(f"{name} must be a finite number >= 0, got {v!r}")
+        raise EnhanceError(f"{name} must be a finite number >= 0, got {shown(v)}")
 
 
 _INTS = ("max_iter", "line_search_points", "seed", "subdivide")

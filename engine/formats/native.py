@@ -19,14 +19,13 @@ from __future__ import annotations
 
 import json
 import logging
-import math
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from engine import fileio
-from engine.budgets import check_keyframe_count, limits_of
+from engine.budgets import check_keyframe_count, is_finite, limits_of
 from engine.errors import FormatError, ModelError, MotionError
 from engine.formats import strict_json
 from engine.motion import LINEAR, Motion, validate_motion
@@ -270,6 +269,9 @@ def _number(value: Any, where: str) -> float:
     """A finite JSON number as float, or a FormatError naming ``where`` and the value."""
     if isinstance(value, bool) or not isinstance(value, int | float):
         raise FormatError(f"{where}: expected a number, got {value!r}")
-    if not math.isfinite(value):
-        raise FormatError(f"{where}: {value!r} is not finite")
+    if not is_finite(value):  # an int too large for a float is not finite either
+        shown = (
+            repr(value) if isinstance(value, float) else f"an integer of {value.bit_length()} bits"
+        )
+        raise FormatError(f"{where}: {shown} is not finite")
     return float(value)

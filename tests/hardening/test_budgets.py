@@ -126,3 +126,9 @@ def test_a_normal_motion_passes_every_budget(robot):
 def test_an_int_too_large_for_a_float_is_refused_not_overflowing(name):
     with pytest.raises(EnhanceError, match=name):
         prepare(small_motion(), {name: 10**400})
+
+
+def test_an_integer_of_thousands_of_digits_is_named_not_printed():
+    for name in ("settle_time", "seed", "max_iter"):
+        with pytest.raises(EnhanceError, match=rf"{name} must be .* got an integer of 16610 bits"):
+            EnhanceSettings(**{name: 10**5000}).validate()

@@ -214,3 +214,10 @@ def test_unknown_robot_names_list_the_known_ones():
         from app.inputs import robot_by_name
 
         robot_by_name("khr2")
+
+
+def test_huge_integers_in_a_document_from_python_are_refused():
+    doc = small_document()
+    doc["keyframes"][1]["angles"]["head_yaw"] = 10**5000  # never written as a string
+    with pytest.raises(FormatError, match="an integer of 16610 bits is not finite"):
+        motion_from_dict(doc)
