@@ -249,6 +249,36 @@ def test_fuzz_every_command_in_process(files, capsys, data):
         assert err.strip(), argv  # and said why
 
 
+# Commands that run until stopped (serve, worker, jobs watch), touch hardware (upload) or run the
+# benchmarks: their options are fuzzed through the parser (its value types refuse bad ones).
+PARSE_ONLY = {
+    "serve": [],
+    "worker": [],
+    "jobs watch": ["{id}"],
+    "upload": ["{motion}"],
+    "bench": [],
+}
+
+
+@fuzz_settings(examples=40, deadline_s=10)
+@given(data=st.data())
+def test_fuzz_long_running_commands_options(files, capsys, data):
+    from app.cli import build_parser
+
+    command = data.draw(st.sampled_from(sorted(PARSE_ONLY)))
+    argv = command.split() + [str(files / "good.json") for _ in PARSE_ONLY[command]]
+    options = _options(command) or ["--no-such-option"]
+    for option in data.draw(st.lists(st.sampled_from(options), max_size=4)):
+        argv.append(option)
+        if option not in ("--json", "--demo", "--no-verify", "--exit-when-idle"):
+            argv.append(data.draw(_value(files)))
+    try:
+        build_parser().parse_args(argv)
+    except SystemExit as e:
+        assert e.code in (0, 2), argv
+    assert "Traceback" not in capsys.readouterr().err
+
+
 # --- a few real processes ---------------------------------------------------------------------
 
 
