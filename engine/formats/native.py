@@ -85,7 +85,6 @@ def motion_from_dict(data: Any, robot: Robot | None = None, source: str = "<moti
         FormatError: malformed document, future version, unknown robot.
         MotionError: valid document, invalid motion for the robot (angle limits, τ, support, …).
     """
-    strict_json.check_text(data, source)  # lone surrogates, from any caller
     header = _parse_header(data, source)
     robot = _robot_for(header["robot"], robot, source)
     names = tuple(robot.joints.names)
@@ -99,6 +98,7 @@ def motion_from_dict(data: Any, robot: Robot | None = None, source: str = "<moti
         )
     if isinstance(data["keyframes"], list):  # counted before any is parsed (engine/budgets.py)
         check_keyframe_count(len(data["keyframes"]), limits_of(robot), source)
+    strict_json.check_text(data, source)  # lone surrogates, from any caller
     theta, tau, support = _parse_keyframes(data["keyframes"], names, source)
     motion = Motion(
         robot=header["robot"],
