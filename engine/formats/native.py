@@ -18,13 +18,12 @@ from __future__ import annotations
 
 import json
 import logging
-import math
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from engine.budgets import check_keyframe_count, limits_of
+from engine.budgets import check_keyframe_count, is_finite, limits_of
 from engine.errors import FormatError, ModelError, MotionError
 from engine.fileio import write_atomic
 from engine.formats import strict_json
@@ -86,7 +85,6 @@ def motion_from_dict(data: Any, robot: Robot | None = None, source: str = "<moti
         FormatError: malformed document, future version, unknown robot.
         MotionError: valid document, invalid motion for the robot (angle limits, τ, support, …).
     """
-    strict_json.check_text(data, source)  # lone surrogates, from any caller
     header = _parse_header(data, source)
     robot = _robot_for(header["robot"], robot, source)
     names = tuple(robot.joints.names)
@@ -100,6 +98,7 @@ def motion_from_dict(data: Any, robot: Robot | None = None, source: str = "<moti
         )
     if isinstance(data["keyframes"], list):  # counted before any is parsed (engine/budgets.py)
         check_keyframe_count(len(data["keyframes"]), limits_of(robot), source)
+    strict_json.check_text(data, source)  # lone surrogates, from any caller
     theta, tau, support = _parse_keyframes(data["keyframes"], names, source)
     motion = Motion(
         robot=header["robot"],
@@ -261,6 +260,9 @@ def _number(value: Any, where: str) -> float:
     """A finite JSON number as float, or a FormatError naming ``where`` and the value."""
     if isinstance(value, bool) or not isinstance(value, int | float):
         raise FormatError(f"{where}: expected a number, got {value!r}")
-    if not math.isfinite(value):
-        raise FormatError(f"{where}: {value!r} is not finite")
+    if not is_finite(value):  # an int too large for a float is not finite either
+        shown = (
+            repr(value) if isinstance(value, float) else f"an integer of {value.bit_length()} bits"
+        )
+        raise FormatError(f"{where}: {shown} is not finite")
     return float(value)
