@@ -7,7 +7,8 @@ khr1-21): the drawn motion's χ simulated unquantised (the baseline), the drawn 
 leading foot's final position and yaw error against the drawn landing (goal: 3 mm, 1°), the fall,
 the played duration and the wall time. Environment: BENCH_PROGRAM_QUICK=1 runs one case (3 cm,
 left, khr1-21) with BENCH_PROGRAM_MAX_ITER iterations (default 2 quick, else the default
-settings' 30); BENCH_PROGRAM_LENGTHS (cm), BENCH_PROGRAM_FEET, BENCH_PROGRAM_ROBOTS select cases.
+settings' 30); BENCH_PROGRAM_LENGTHS (cm), BENCH_PROGRAM_FEET, BENCH_PROGRAM_ROBOTS select cases;
+BENCH_PROGRAM_TIME_LIMIT [s] bounds each enhancement.
 """
 
 from __future__ import annotations
@@ -36,6 +37,11 @@ def _cases() -> tuple[list[tuple[float, str, str]], int | None]:
     return cases, int(text) if text else None
 
 
+def _time_limit() -> float | None:
+    text = os.environ.get("BENCH_PROGRAM_TIME_LIMIT", "")
+    return float(text) if text else None
+
+
 def run_case(length: float, foot: str, robot_name: str, max_iter: int | None) -> dict:
     """One step: baseline, drawn as exported, the default program as exported."""
     from engine.enhance.program import build_program, check_export
@@ -53,8 +59,9 @@ def run_case(length: float, foot: str, robot_name: str, max_iter: int | None) ->
     base = measure_motion(model, drawn, drawn, spec)
     drawn_export = check_export(robot, doc, "hth-csv", measure=True)
     settings = EnhanceSettings() if max_iter is None else EnhanceSettings(max_iter=max_iter)
+    settings = settings.replace(time_limit=_time_limit())
     t0 = time.perf_counter()
-    out, res = build_program(robot, doc, settings)
+    out, res = build_program(robot, doc, settings, iter_callback=_progress)
     wall = time.perf_counter() - t0
     exp = check_export(robot, out, "hth-csv")
     played = measure_motion(model, drawn, res.played, spec)
@@ -86,6 +93,11 @@ def run_case(length: float, foot: str, robot_name: str, max_iter: int | None) ->
     )
     log.info("bench_program: %s", row)
     return row
+
+
+def _progress(entry) -> None:
+    log.info("iteration %d: chi %.6g, %d simulations, %.0f s", entry.iteration, entry.chi,
+             entry.simulations, entry.wall_time)  # fmt: skip
 
 
 def table(rows: list[dict]) -> str:
