@@ -124,7 +124,7 @@ def check_motion_budget(motion: Motion, robot: Any) -> None:
 def _in_range(name: str, value: Any, low: float, high: float, unit: str = "") -> None:
     """Refuse a non-number or a number outside [low, high], naming the setting and the range."""
     ok = isinstance(value, numbers.Real) and not isinstance(value, bool)
-    if not ok or not is_finite(value) or not low <= value <= high:
+    if not ok or not is_finite(value) or not low <= float(value) <= high:
         u = f" {unit}" if unit else ""
         raise EnhanceError(f"{name} must be in [{low:g}, {high:g}]{u}, got {shown(value)}")
 

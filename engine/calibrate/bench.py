@@ -134,7 +134,8 @@ def fit_bench(
     spans = []
     for n in fit:
         p, o = base.option(n), OPTIONS[n]
-        spans.append(p.uncertainty or (o.lo + (1e-6 if o.lo_open else 0.0), o.hi))
+        lo_b, hi_b = o.bounds
+        spans.append(p.uncertainty or (lo_b + (1e-6 if o.lo_open else 0.0), hi_b))
     lo, hi = np.array(spans, float).T
     x0 = np.clip([float(base.option(n).value) for n in fit], lo + 0.01 * (hi - lo),
                  hi - 0.01 * (hi - lo))  # fmt: skip

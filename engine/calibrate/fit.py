@@ -126,6 +126,8 @@ def fit_trials(
         )
         if best is None or cost < best[0]:
             best = (cost, choice, x, jac)
+    if best is None:
+        raise CalibrationError("calibrate: no candidate model was fitted")
     cost, choice, x, jac = best
     values: dict[str, object] = {**choice, **dict(zip(cont, (float(v) for v in x), strict=True))}
     sigma = _sigma(jac, cost, cont, len(trials) * 6)
@@ -180,7 +182,8 @@ def _span(robot, name: str) -> tuple[float, float]:
     if p.uncertainty:
         return (float(p.uncertainty[0]), float(p.uncertainty[1]))
     o = OPTIONS[key]
-    return (float(o.lo) + (1e-6 if o.lo_open else 0.0), float(o.hi))
+    lo, hi = o.bounds
+    return (lo + (1e-6 if o.lo_open else 0.0), hi)
 
 
 def _product(robot, choices: list[str]) -> list[dict[str, object]]:

@@ -34,6 +34,11 @@ class OptionDef:
     help: str = ""
 
     @property
+    def bounds(self) -> tuple[float, float]:
+        """(lo, hi) of a numeric option, ±inf where it has no bound."""
+        return (-math.inf if self.lo is None else self.lo, math.inf if self.hi is None else self.hi)
+
+    @property
     def name(self) -> str:
         """The dotted name, e.g. ``servo.kp``."""
         return f"{self.group}.{self.key}"
@@ -49,8 +54,9 @@ class OptionDef:
         v = float(value)
         if not math.isfinite(v):
             raise ModelError(f"{where}: not a finite number: {value!r}")
-        low_bad = v <= self.lo if self.lo_open else v < self.lo
-        if low_bad or v > self.hi:
+        lo, hi = self.bounds
+        low_bad = v <= lo if self.lo_open else v < lo
+        if low_bad or v > hi:
             bracket = "(" if self.lo_open else "["
             unit = f" {self.unit}" if self.unit not in ("", "1") else ""
             raise ModelError(

@@ -25,7 +25,7 @@ import re
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, NoReturn
 
 from engine.errors import ModelError
 from engine.robot.options import GROUPS, OPTIONS, Override
@@ -127,7 +127,7 @@ class _Where:
                 return n
         return 0
 
-    def fail(self, table: list[str], key: str, msg: str) -> None:
+    def fail(self, table: list[str], key: str, msg: str) -> NoReturn:
         """Raise ModelError as ``file:line: field: msg``."""
         field = ".".join(table + [key])
         raise ModelError(f"{self.path}:{self.line(table, key)}: {field}: {msg}")

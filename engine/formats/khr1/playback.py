@@ -107,6 +107,7 @@ def plan(
             cost = abs(end - designed[k + 1]) + POSE_COST_S * (n - n0)
             if best is None or cost < best[0] - 1e-12:
                 best = (cost, n, options, picks, end)
+        assert best is not None  # the range above holds n0 at least
         _, n, options, picks, clock = best
         if spare is not None:
             spare -= n - n0
