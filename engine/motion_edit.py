@@ -17,12 +17,15 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 
 from engine.errors import ModelError, MotionError
 from engine.motion import Motion, interpolate
+
+if TYPE_CHECKING:  # engine.robot loads pinocchio: only the type is needed here
+    from engine.robot import Robot
 
 M_SAGITTAL = np.diag([1.0, -1.0, 1.0])
 MirrorDirection = Literal["left_to_right", "right_to_left", "swap"]
@@ -66,7 +69,7 @@ class MirrorMap:
         return cls(joints, partner, sign, tuple(side))
 
     @classmethod
-    def from_robot(cls, robot) -> MirrorMap:
+    def from_robot(cls, robot: Robot) -> MirrorMap:
         """The map of an engine Robot (its description's joint axes)."""
         js = robot.description.joints
         return cls.from_axes([j.name for j in js], np.array([j.axis for j in js], dtype=float))

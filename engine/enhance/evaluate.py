@@ -80,7 +80,11 @@ class Budget:
 
 
 def run_batch(
-    evaluate: Evaluator, budget: Budget, zs, base: Point | None = None, probes: bool = False
+    evaluate: Evaluator,
+    budget: Budget,
+    zs: np.ndarray,
+    base: Point | None = None,
+    probes: bool = False,
 ) -> list[Point]:
     """Check the budget, then evaluate zs (B, n)."""
     budget.check()

@@ -85,7 +85,9 @@ def optimise(
     return Outcome(initial, best, status, tuple(trace), check)
 
 
-def derivative_error(evaluate: Evaluator, space: DecisionSpace, point: Point, budget) -> float:
+def derivative_error(
+    evaluate: Evaluator, space: DecisionSpace, point: Point, budget: Budget
+) -> float:
     """‖g_forward − g_central‖ / ‖g_central‖ at ``point`` (the check_derivatives setting)."""
     fd = fd_gradient(evaluate, space, point, budget)
     central = central_gradient(evaluate, space, point, budget)

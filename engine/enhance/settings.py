@@ -141,7 +141,7 @@ class EnhanceSettings:
         kw: dict[str, Any] = {k: tuple(v) if isinstance(v, list) else v for k, v in data.items()}
         return cls(**kw)
 
-    def replace(self, **changes) -> EnhanceSettings:
+    def replace(self, **changes: Any) -> EnhanceSettings:
         """A copy with some settings changed."""
         return dataclasses.replace(self, **changes)
 

@@ -13,6 +13,7 @@ the board's timing profile, whose duration depends on the pose's largest channel
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -214,7 +215,11 @@ def board_poses(
 
 
 def motion_of_poses(
-    poses: BoardPoses, cmap: ChannelMap, prof: TimingProfile, support, name: str = ""
+    poses: BoardPoses,
+    cmap: ChannelMap,
+    prof: TimingProfile,
+    support: Sequence[str],
+    name: str = "",
 ) -> Motion:
     """The motion (order 1) a board plays from ``poses``; ``support`` (K,) segment names."""
     servo = servo_of_values(poses.values, cmap, prof)

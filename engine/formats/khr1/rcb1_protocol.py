@@ -10,9 +10,10 @@ split into frames by its command bytes.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -63,7 +64,7 @@ def frame(*values: int) -> bytes:
     return body + bytes([checksum(body)])
 
 
-def set_motion_pos(board: int, slot: int, pos: int, speed: int, channels) -> bytes:
+def set_motion_pos(board: int, slot: int, pos: int, speed: int, channels: Sequence[float]) -> bytes:
     """0xF9: store pose ``pos`` of motion ``slot`` on ``board``: speed and 12 values [deg]."""
     ch = [int(v) for v in channels]
     if len(ch) != CHANNELS_PER_BOARD:
@@ -90,7 +91,7 @@ def get_count(board: int, slot: int) -> bytes:
     return frame(GET_COUNT, board, slot)
 
 
-def check_fields(**f) -> None:
+def check_fields(**f: Any) -> None:
     """Raise FormatError naming the first field outside the board's range."""
     limits = {"board": MAX_BOARD_ID, "slot": N_SLOTS - 1, "pos": MAX_POSES - 1}
     limits |= {"speed": MAX_SPEED, "count": MAX_POSES}
@@ -102,7 +103,7 @@ def check_fields(**f) -> None:
             raise FormatError(f"RCB-1 channel value {v} (slot {i + 1}) is not 0…180 or 0xDD…0xE2")
 
 
-def upload_frames(poses: BoardPoses, slot: int, boards=BOARDS) -> list[bytes]:
+def upload_frames(poses: BoardPoses, slot: int, boards: Sequence[int] = BOARDS) -> list[bytes]:
     """The frames that write ``poses`` (≤ 100) into motion ``slot`` of both boards."""
     n = poses.values.shape[0]
     if n > MAX_POSES:

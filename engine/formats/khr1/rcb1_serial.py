@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import logging
 import time
+from typing import Any
 
 import numpy as np
 
@@ -69,7 +70,7 @@ def _reply_ok(frame: bytes, reply: bytes, n: int) -> bool:
     return reply[1] == p.ACK if n == 2 else reply[-1] == p.checksum(reply[:-1])
 
 
-def upload(port: str, poses: BoardPoses, slot: int, verify: bool = True, **link) -> int:
+def upload(port: str, poses: BoardPoses, slot: int, verify: bool = True, **link: Any) -> int:
     """Write ``poses`` into motion ``slot`` of the boards on ``port``; returns the frame count.
 
     With ``verify`` the slot is read back and compared; a difference raises FormatError.
@@ -87,7 +88,7 @@ def upload(port: str, poses: BoardPoses, slot: int, verify: bool = True, **link)
     return len(frames)
 
 
-def read_slot(port: str, slot: int, **link) -> BoardPoses:
+def read_slot(port: str, slot: int, **link: Any) -> BoardPoses:
     """The poses stored in motion ``slot`` of the boards on ``port``."""
     with Rcb1Link(port, **link) as rcb:
         return _read(rcb, slot)

@@ -18,7 +18,7 @@ import numpy as np
 
 from engine.errors import FormatError
 from engine.fileio import write_atomic_files
-from engine.formats.khr1.channels import N_CHANNELS, SERVO_MAX_DEG, SERVO_MIN_DEG
+from engine.formats.khr1.channels import N_CHANNELS, SERVO_MAX_DEG, SERVO_MIN_DEG, ChannelMap
 from engine.formats.khr1.fileio import decode_text, read_guarded
 from engine.formats.khr1.ini import IniFile, parse_ini
 from engine.formats.khr1.quantise import (
@@ -31,6 +31,7 @@ from engine.formats.khr1.quantise import (
     servo_of_values,
 )
 from engine.formats.khr1.support import guess_support
+from engine.formats.khr1.timing import TimingProfile
 from engine.motion import Motion
 
 if TYPE_CHECKING:
@@ -82,7 +83,9 @@ def write_rcb3(
     return write_atomic_files({Path(path): data}, FormatError), report
 
 
-def parse_rcb3(text: str, cmap, prof, source: str) -> tuple[BoardPoses, str]:
+def parse_rcb3(
+    text: str, cmap: ChannelMap, prof: TimingProfile, source: str
+) -> tuple[BoardPoses, str]:
     """Board poses (RCB-3 units) along the link chain from Start, and the motion name."""
     ini = parse_ini(text, source)
     ge = ini.section("GraphicalEdit")
