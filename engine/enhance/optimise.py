@@ -134,7 +134,9 @@ def _resumed_point(state: OptimiserState, space: DecisionSpace, settings: Enhanc
     return Point(state.z.copy(), state.chi, False, state.residuals)
 
 
-def derivative_error(evaluate: Evaluator, space: DecisionSpace, point: Point, budget) -> float:
+def derivative_error(
+    evaluate: Evaluator, space: DecisionSpace, point: Point, budget: Budget
+) -> float:
     """‖g_forward − g_central‖ / ‖g_central‖ at ``point`` (the check_derivatives setting)."""
     fd = fd_gradient(evaluate, space, point, budget)
     central = central_gradient(evaluate, space, point, budget)
