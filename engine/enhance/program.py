@@ -172,7 +172,7 @@ def playing(
             k: p.settings[k] for k in ("sample_dt", "settle_time", "weights") if k in p.settings
         }
         spec = dataclasses.replace(spec, **known)
-    if status.fresh:
+    if status.fresh and p is not None:
         motion, source = p.motion, "program"
         fmt = as_exported or (p.board_format if p.export_aware else None)
         prof = profile if as_exported else (profile or _profile_ref(p))
@@ -245,12 +245,14 @@ def check_export(
             "warning: the board program is stale (" + "; ".join(status.reasons) + "): "
             "exporting the drawn motion; run `gaitstudio enhance` again"
         )
-    fresh = status.fresh
-    motion = doc.program.motion if fresh else doc.drawn
+    fresh = status.fresh and doc.program is not None
+    motion = doc.program.motion if fresh and doc.program is not None else doc.drawn
     played, report = quantise_motion(motion, robot, board_format, profile, home)
     late = report.not_close()
     if late:
-        err = {k: 1000 * float(report.playback.time_error[k - 1]) for k in late}
+        playback = report.playback
+        assert playback is not None  # not_close() is only non-empty with a playback
+        err = {k: 1000 * float(playback.time_error[k - 1]) for k in late}
         listed = ", ".join(f"{k} ({e:+.0f} ms)" for k, e in err.items())
         warnings.append(
             f"warning: the board cannot play keyframe(s) {listed} within one timing quantum of "
