@@ -42,7 +42,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument(
         "--data-dir",
         type=utf8_text,
-        default=os.environ.get("GAITSTUDIO_DATA"),
+        default=None,  # engine.paths.data_dir resolves $GAITSTUDIO_DATA, then the user's
         help="data directory (job store, autosaves); default $GAITSTUDIO_DATA, else the user's",
     )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
