@@ -79,7 +79,7 @@ def robot_for(name: str | None, robot_file: str | None = None, sets: list[str] |
     if robot_file:
         path = Path(robot_file)
         if not path.is_file():
-            raise ModelError(f"{path}: robot file not found")
+            raise ModelError(f"{path}: robot description file not found")
         if is_overlay(path):
             return load_robot(path, overrides=overrides)
         return load_robot(path, variant=_variant_of(path, name), overrides=overrides)

@@ -111,7 +111,9 @@ def test_simulate_command_prints_json_with_the_agreed_keys(tmp_path, capsys, rob
     report = measure_motion(model, load_motion(path))  # the file's motion, as saved
     assert main(["simulate", str(path), "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
-    assert out.keys() == {"chi", "fell", "fall_time", "fall_reason", "duration", "feet"}
+    measure_keys = {"chi", "fell", "fall_time", "fall_reason", "duration", "feet"}
+    assert out.keys() == measure_keys | {"simulated", "stale", "model_id"}  # + what it played
+    assert out["simulated"] == "drawn" and out["stale"] is False
     assert out["chi"] == report.chi and out["fell"] is False
     for side in ("left", "right"):
         for what in ("start", "reference", "simulated"):

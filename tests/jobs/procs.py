@@ -54,7 +54,16 @@ def start_worker(
     environment variables, e.g. a fault injection point)."""
     env = {**os.environ, **FAST_ENV, **(env or {})}
     log = (data_dir / f"{log_name}-{time.monotonic_ns()}.log").open("wb")
-    cmd = [sys.executable, "-m", "app", "--data-dir", str(data_dir), "worker", *args]
+    cmd = [
+        sys.executable,
+        "-m",
+        "app",
+        "-v",
+        "--data-dir",
+        str(data_dir),
+        "worker",
+        *args,
+    ]  # INFO: its log lines
     return _spawn(cmd, env, log)
 
 
