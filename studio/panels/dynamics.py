@@ -23,6 +23,18 @@ STRIP_CELLS = 40
 _NO_LINE = np.zeros((1, 2, 3), dtype=np.float32)
 
 
+def model_line(robot) -> str:
+    """The model the studio simulates, for its Dynamics panel: ``model: khr1-21 (table)`` or
+    ``model: khr1-21 + overlay NAME (sha 1a2b3c4d5e6f) + servo.kp=10.0``."""
+    if robot.overlay is None and not robot.sets:
+        return f"model: {robot.name} (table)"
+    parts = [robot.name]
+    if robot.overlay is not None:
+        parts.append(f"overlay {robot.overlay.path.stem} (sha {robot.overlay.sha256[:12]})")
+    parts += [f"{o.name}={o.value}" for o in robot.sets]
+    return "model: " + " + ".join(parts)
+
+
 class DynamicsPanel(Panel):
     """The *Dynamics* folder, the ghost robot and its overlays; the document is simulated on the
     studio's preview service (its ``document`` channel)."""
@@ -32,6 +44,7 @@ class DynamicsPanel(Panel):
         self.preview = ctx.preview.channel(DOCUMENT)
         gui, scene = ctx.server.gui, ctx.server.scene
         with gui.add_folder("Dynamics"):
+            self.model = gui.add_markdown(model_line(ctx.robot))  # read-only: what is simulated
             self.simulate = gui.add_button("Simulate", hint="simulate the motion in MuJoCo")
             self.auto = gui.add_checkbox("Auto re-simulate", False)
             self.show_ghost = gui.add_checkbox("Show ghost", True)

@@ -118,6 +118,27 @@ def test_the_document_is_simulated_on_the_shared_service_and_the_ghost_follows(r
     assert len([t for t in _preview_threads() if t.ident not in before]) == 1
 
 
+def test_the_dynamics_panel_shows_which_model_is_simulated(running, tmp_path):
+    """Read-only line: the table's model, or base + overlay (name, sha) + --set values."""
+    from engine.robot import load_robot
+    from engine.robot.options import Override
+    from studio.app import start_studio
+    from studio.panels.dynamics import DynamicsPanel
+
+    st, _ = running
+    assert st.sidebar[DynamicsPanel].model.content == "model: khr1-21 (table)"
+    overlay = tmp_path / "my-khr1.toml"
+    overlay.write_text('base = "khr1-21"\n\n[servo]\nbacklash_deg = 0.5\n')
+    robot = load_robot(overlay, overrides=(Override("floor.friction", 0.5, "--set"),))
+    other = start_studio(port=0, robot=robot, demo=True, data_dir=tmp_path / "d")
+    try:
+        line = other.sidebar[DynamicsPanel].model.content
+    finally:
+        other.stop()
+    sha = robot.overlay.sha256[:12]
+    assert line == f"model: khr1-21 + overlay my-khr1 (sha {sha}) + floor.friction=0.5"
+
+
 def test_a_studio_stops_its_preview_thread(tmp_path):
     from studio.app import start_studio
 
