@@ -29,6 +29,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--report", type=Path, help="HTML report to write")
     p.add_argument("--json", action="store_true", help="print the fit as JSON")
     p.add_argument("--max-evals", type=int, default=40, help="least-squares evaluation budget")
+    p.add_argument(
+        "--profile-points",
+        type=int,
+        default=5,
+        help="cost evaluations across each fitted option's span for its honest ± (0: none)",
+    )
     add_robot_options(p)  # --set: values held fixed during the fit
     p.set_defaults(func=cmd_calibrate)
 
@@ -46,6 +52,8 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
         raise CalibrationError("give the measurements: --trials FILE.csv and/or --bench FILE.csv")
     if getattr(args, "robot_file", None):
         raise CalibrationError("--robot-file: calibrate fits over --robot; hold values with --set")
+    if args.profile_points < 0 or args.profile_points == 1:
+        raise CalibrationError(f"--profile-points must be 0 or >= 2, got {args.profile_points}")
     if args.max_evals < 1:
         raise CalibrationError(f"--max-evals must be >= 1, got {args.max_evals}")
     fixed = overrides_from_sets(model_sets(args))
@@ -79,7 +87,14 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
             for n, v in bench.values.items()
         )
     trials = read_trials(args.trials)
-    result = fit_trials(trials, names, args.robot, fixed, max_nfev=args.max_evals)
+    result = fit_trials(
+        trials,
+        names,
+        args.robot,
+        fixed,
+        max_nfev=args.max_evals,
+        profile_points=args.profile_points,
+    )
     write_atomic(args.output, overlay_text(result, args.trials), CalibrationError)
     if args.report:
         write_atomic(args.report, report_html(result), CalibrationError)

@@ -8,8 +8,13 @@ trials' motions in one batched call on the model with the candidate values set o
 the physical range where the table gives none) by SciPy's bounded trust-region least squares
 with finite differences, started from the best point of a coarse grid over the spans (for up
 to three options); a choice option (``foot.contact``) is fitted by trying each choice.
-The estimate's ± is the linearised standard deviation from the Jacobian, scaled by the fit's
-residual variance; an option whose ± exceeds its span is reported as not identifiable.
+The estimate's ± is the larger of the linearised standard deviation (Jacobian, scaled by the
+fit's residual variance) and the half-width of the profile interval: the cost evaluated at
+``profile_points`` values across each option's span (the others at their estimates), the 1σ
+interval being where χ² stays within the residual variance of its minimum (widened to the
+neighbouring grid points, where the boundary lies). The linearised ± alone understates a value
+the trials hardly pin down (the simulated outcome is not smooth in the values). An option is
+reported as not identifiable when its interval covers more than half of its span.
 """
 
 from __future__ import annotations
@@ -55,6 +60,7 @@ class FitResult:
     fell_predicted: np.ndarray
     fell_measured: np.ndarray
     fixed: tuple[Override, ...] = field(default=())
+    interval: dict[str, tuple[float, float]] = field(default_factory=dict)
 
 
 def fit_trials(
@@ -66,8 +72,10 @@ def fit_trials(
     sigma_deg: float = 0.5,
     max_nfev: int = 40,
     threads: int = 0,
+    profile_points: int = 5,
 ) -> FitResult:
-    """Fit the options ``fit`` (dotted names) to ``trials`` on robot ``robot`` + ``fixed``."""
+    """Fit the options ``fit`` (dotted names) to ``trials`` on robot ``robot`` + ``fixed``;
+    ``profile_points`` (0: none) cost evaluations per fitted option bound its ± (module doc)."""
     base = load_robot(robot, overrides=fixed)
     names = list(fit)
     if not names:
@@ -131,18 +139,57 @@ def fit_trials(
     cost, choice, x, jac = best
     values: dict[str, object] = {**choice, **dict(zip(cont, (float(v) for v in x), strict=True))}
     sigma = _sigma(jac, cost, cont, len(trials) * 6)
+    s2 = max(2.0 * cost / max(len(trials) * 6 - len(cont), 1), 1.0)
+    interval: dict[str, tuple[float, float]] = {}
+    for i, n in enumerate(cont if profile_points > 0 else []):
+        grid = np.linspace(spans[n][0], spans[n][1], profile_points)
+        chi2 = []
+        for g in grid:
+            xi = np.array(x, dtype=float)
+            xi[i] = g
+            r = residuals({**choice, **dict(zip(cont, (float(v) for v in xi), strict=True))})
+            chi2.append(float(np.sum(r**2)))
+        interval[n] = profile_interval(grid, np.array(chi2), float(x[i]), 2.0 * cost, s2)
+        sigma[n] = max(sigma[n], 0.5 * (interval[n][1] - interval[n][0]))
+        log.info("calibrate %s: profile χ² %s → 1σ interval %s", n, np.round(chi2, 2), interval[n])
     pred, fell = outcome(values)
     ok = ~fell_measured
     err = pred[index] - measured
     rms_mm = _rms(err[ok][:, [0, 1, 3, 4]])
     rms_deg = _rms(err[ok][:, [2, 5]])
-    ident = {n: bool(math.isfinite(sigma[n]) and sigma[n] < spans[n][1] - spans[n][0])
+    ident = {n: bool(math.isfinite(sigma[n]) and sigma[n] < spans[n][1] - spans[n][0]
+                     and (n not in interval or interval[n][1] - interval[n][0]
+                          <= 0.5 * (spans[n][1] - spans[n][0])))
              for n in cont}  # fmt: skip
     ident |= {n: True for n in choices}
     sigma |= {n: math.nan for n in choices}
     return FitResult(robot, values, sigma, ident, spans, rms_mm, rms_deg, cost, evaluations,
                      tuple(trials), pred[index], measured, fell[index], fell_measured,
-                     tuple(fixed))  # fmt: skip
+                     tuple(fixed), interval)  # fmt: skip
+
+
+def profile_interval(
+    grid: np.ndarray, chi2: np.ndarray, x: float, chi2_min: float, s2: float
+) -> tuple[float, float]:
+    """The 1σ interval of an option from χ² (K,) at the values ``grid`` (K,, ascending) and its
+    minimum ``chi2_min`` at the estimate ``x``: from the lowest to the highest value whose χ² is
+    within ``s2`` of the minimum, each end moved out to where χ² crosses that level (linearly
+    between it and its outside neighbour; the span's end if it has none)."""
+    v = np.append(grid, x)
+    c = np.append(chi2, chi2_min)
+    order = np.argsort(v, kind="stable")
+    v, c = v[order], c[order]
+    level = chi2_min + s2
+    inside = np.flatnonzero(c <= level)
+    ends = []
+    for i, j in ((int(inside.min()), -1), (int(inside.max()), 1)):
+        k = i + j
+        if k < 0 or k >= v.size:
+            ends.append(float(v[i]))
+            continue
+        w = (level - c[i]) / max(c[k] - c[i], 1e-12)
+        ends.append(float(v[i] + np.clip(w, 0.0, 1.0) * (v[k] - v[i])))
+    return (ends[0], ends[1])
 
 
 def _coarse_start(fun, x0: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:

@@ -78,6 +78,7 @@ def summary(r: FitResult) -> dict:
                 "sigma": _num(r.sigma.get(n)),
                 "identifiable": r.identifiable[n],
                 "span": list(r.spans[n]) if n in r.spans else None,
+                "interval": list(r.interval[n]) if n in r.interval else None,
             }  # fmt: skip
             for n, v in r.values.items()
         },
@@ -106,6 +107,7 @@ def report_html(r: FitResult) -> str:
     est = "".join(
         f"<tr><td>{esc(n)}</td><td>{esc(_fmt(v))}</td><td>{esc(_fmt(r.sigma.get(n)))}</td>"
         f"<td>{esc(str(list(r.spans.get(n, ())) or ''))}</td>"
+        f"<td>{esc(_fmt_interval(r.interval.get(n)))}</td>"
         f"<td>{'yes' if r.identifiable[n] else 'no'}</td></tr>"
         for n, v in r.values.items()
     )
@@ -122,10 +124,14 @@ def report_html(r: FitResult) -> str:
 <p>{len(r.trials)} trials; fit RMS {r.rms_mm:.2f} mm (x, y), {r.rms_deg:.2f}° (yaw);
 worst residual {worst}; {r.evaluations} model evaluations.</p>
 <h2>Estimates</h2><table><tr><th>option</th><th>value</th><th>±</th><th>span</th>
-<th>identifiable</th></tr>{est}</table>
+<th>1σ profile interval</th><th>identifiable</th></tr>{est}</table>
 <h2>Predicted vs measured (mm, °)</h2><table><tr><th>motion</th><th>trial</th>{head}</tr>{rows}
 </table></body></html>
 """
+
+
+def _fmt_interval(iv) -> str:
+    return "–" if iv is None else f"[{iv[0]:.4g}, {iv[1]:.4g}]"
 
 
 def _num(v):

@@ -1,12 +1,15 @@
-"""Benchmark: `calibrate` sim to sim (issue #13). A hidden model makes the trials; fit; check.
+"""Benchmark: `calibrate` sim to sim (issue #13). A hidden model makes the measurements; fit.
 
-Hidden: floor friction 0.5, 1° of gear play, kp × 0.7, box soles (see HIDDEN). Trials:
-three drawn steps (3 cm left, 3 cm right, 4 cm left), two trials each with ±1 mm / ±0.5° noise.
-Full: fit foot.contact, floor.friction, servo.kp and servo.backlash_deg. Quick
-(``GAITSTUDIO_BENCH_QUICK=1``): fit servo.kp and servo.backlash_deg, the others held at the
-hidden values. Reports each estimate against the hidden value (within 20 %, or its ±) and the
-held-out 2.5 cm right step's predicted landing against the hidden model's (2 mm, 1°).
-Writes bench_calibrate.md and .json to results/.
+Hidden: floor friction 0.5, 1° of gear play, kp × 0.7, box soles (see HIDDEN). Measurements:
+a servo bench log of the hidden servo (a 0.1 kg, 0.1 m pendulum, steps of 10–40°, ±0.2°
+read-back noise) and trials of three drawn steps (3 cm left, 3 cm right, 4 cm left), two trials
+each with ±1 mm / ±0.5° noise. As ``gaitstudio calibrate --bench LOG --trials CSV`` does, the
+bench log fits the servo options (servo.kp, servo.backlash_deg: the trials hardly pin kp down,
+see docs/calibration.md) and the trials the rest with those held: full mode foot.contact and
+floor.friction, quick (``GAITSTUDIO_BENCH_QUICK=1``) floor.friction with the soles held.
+Reports each estimate against the hidden value (within 20 %, or within its reported ±: the
+profile interval's, engine/calibrate/fit.py) and the held-out 2.5 cm right step's predicted
+landing against the hidden model's (2 mm, 1°). Writes bench_calibrate.md and .json to results/.
 """
 
 from __future__ import annotations
@@ -19,6 +22,7 @@ from tempfile import TemporaryDirectory
 
 import numpy as np
 
+from engine.calibrate.bench import BenchLog, fit_bench, replay
 from engine.calibrate.fit import fit_trials
 from engine.calibrate.trials import predict, read_trials, write_trials
 from engine.dynamics import DynamicModel
@@ -35,13 +39,24 @@ from engine.robot.overrides import overrides_from_sets
 HIDDEN = {"floor.friction": 0.5, "servo.backlash_deg": 1.0, "servo.kp": 10.5,
           "foot.contact": "box"}  # fmt: skip
 STEPS = [(0.03, "left"), (0.03, "right"), (0.04, "left"), (0.025, "right")]
+BENCH_FIT = ["servo.kp", "servo.backlash_deg"]
+
+
+def bench_log(hidden, d: Path) -> BenchLog:
+    """The hidden servo's bench log: commanded steps [deg] and the replayed angle ±0.2° noise."""
+    t = np.arange(0.0, 4.0, 0.01)
+    cmd = np.select([t < 1, t < 2, t < 3], [0.0, 40.0, -30.0], 10.0)
+    angle = replay(hidden.description, BenchLog(d, 0.1, 0.1, t, cmd, np.zeros_like(t)))
+    angle = angle + 0.2 * np.random.default_rng(5).standard_normal(t.size)
+    return BenchLog(d / "bench.csv", 0.1, 0.1, t, cmd, angle)
 
 
 def main(results_dir: Path) -> None:
     """Run the sim-to-sim calibration; write the table."""
     quick = os.environ.get("GAITSTUDIO_BENCH_QUICK", "") not in ("", "0")
-    fit = ["servo.kp", "servo.backlash_deg"] if quick else list(HIDDEN)
-    held = [Override(k, v, "bench: held") for k, v in HIDDEN.items() if k not in fit]
+    fit = ["floor.friction"] if quick else ["floor.friction", "foot.contact"]
+    held = [Override(k, v, "bench: held") for k, v in HIDDEN.items()
+            if k not in fit and k not in BENCH_FIT]  # fmt: skip
     base = load_robot("khr1-21")
     hidden = load_robot(
         "khr1-21", overrides=overrides_from_sets([f"{k}={v}" for k, v in HIDDEN.items()])
@@ -58,6 +73,8 @@ def main(results_dir: Path) -> None:
                  fell[k]) for k in range(3) for t in ("a", "b")]  # fmt: skip
         (d / "trials.csv").write_text(write_trials(d / "trials.csv", rows))
         t0 = time.perf_counter()
+        servo = fit_bench([bench_log(hidden, d)], BENCH_FIT, fixed=held)
+        held += [Override(k, v, "bench fit", servo.sigma[k]) for k, v in servo.values.items()]
         r = fit_trials(read_trials(d / "trials.csv"), fit, fixed=held)
         wall = time.perf_counter() - t0
     fitted = load_robot("khr1-21", overrides=tuple(held) + tuple(
@@ -73,22 +90,32 @@ def main(results_dir: Path) -> None:
             else abs(v - want) <= max(0.2 * abs(want), r.sigma[k])
         )
         est[k] = {"hidden": want, "estimate": v, "sigma": r.sigma.get(k), "ok": bool(ok),
-                  "identifiable": r.identifiable[k]}  # fmt: skip
+                  "identifiable": r.identifiable[k], "from": "trials",
+                  "interval": r.interval.get(k)}  # fmt: skip
+    for k, v in servo.values.items():
+        ok = abs(v - HIDDEN[k]) <= max(0.2 * abs(HIDDEN[k]), servo.sigma[k])
+        est[k] = {"hidden": HIDDEN[k], "estimate": v, "sigma": servo.sigma[k], "ok": bool(ok),
+                  "identifiable": True, "from": "bench log", "interval": None}  # fmt: skip
     doc = {
         "quick": quick, "estimates": est, "rms_mm": r.rms_mm, "rms_deg": r.rms_deg,
-        "evaluations": r.evaluations, "wall_s": wall,
+        "evaluations": r.evaluations, "bench_evaluations": servo.evaluations, "wall_s": wall,
         "held_out_error_mm": float(np.abs(err[[0, 1, 3, 4]]).max()),
         "held_out_error_deg": float(np.abs(err[[2, 5]]).max()),
     }  # fmt: skip
     lines = [
         "# calibrate, sim to sim" + (" (quick)" if quick else ""),
         "",
-        "| option | hidden | estimate | ± | within 20 % or ± |",
-        "| --- | --- | --- | --- | --- |",
+        "| option | from | hidden | estimate | ± | identifiable | within 20 % or ± |",
+        "| --- | --- | --- | --- | --- | --- | --- |",
     ]
     for k, e in est.items():
-        lines.append(f"| {k} | {e['hidden']} | {e['estimate']} | {e['sigma']} | {e['ok']} |")
-    lines += ["", f"fit RMS {r.rms_mm:.2f} mm, {r.rms_deg:.2f}°; {r.evaluations} evaluations, "
+        v, sd = e["estimate"], e["sigma"]
+        shown = f"{v:.4g}" if isinstance(v, float) else v
+        sd = f"{sd:.3g}" if isinstance(sd, float) else "–"
+        lines.append(f"| {k} | {e['from']} | {e['hidden']} | {shown} | {sd} | "
+                     f"{e['identifiable']} | {e['ok']} |")  # fmt: skip
+    lines += ["", f"fit RMS {r.rms_mm:.2f} mm, {r.rms_deg:.2f}°; {r.evaluations} model evaluations "
+              f"({servo.evaluations} rig replays), "
               f"{wall:.0f} s; held-out 2.5 cm right step: worst {doc['held_out_error_mm']:.2f} mm, "
               f"{doc['held_out_error_deg']:.2f}° (goal 2 mm, 1°)"]  # fmt: skip
     text = "\n".join(lines) + "\n"

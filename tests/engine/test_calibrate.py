@@ -52,6 +52,9 @@ def test_calibrate_recovers_the_hidden_values_and_predicts_a_held_out_step(measu
     doc = json.loads(capsys.readouterr().out)
     kp = doc["estimates"]["servo.kp"]
     assert kp["value"] == pytest.approx(10.5, rel=0.20) and kp["identifiable"]
+    lo, hi = kp["interval"]  # the profile's 1σ interval holds the estimate, and the truth
+    assert lo <= kp["value"] <= hi and kp["sigma"] >= 0.5 * (hi - lo) - 1e-9
+    assert lo - kp["sigma"] <= 10.5 <= hi + kp["sigma"]
     assert doc["rms_mm"] < 2.0 and doc["rms_deg"] < 1.0
     fitted = load_robot(overlay)  # the overlay loads as a model
     assert fitted.description.option("servo.kp").value == pytest.approx(kp["value"], rel=1e-5)
@@ -60,6 +63,20 @@ def test_calibrate_recovers_the_hidden_values_and_predicts_a_held_out_step(measu
     err = held[0] - truth[3]
     assert np.abs(err[[0, 1, 3, 4]]).max() < 2.0 and np.abs(err[[2, 5]]).max() < 1.0
     assert "Calibration of khr1-21" in report.read_text()
+
+
+def test_the_profile_interval_is_wide_where_the_cost_is_flat():
+    from engine.calibrate.fit import profile_interval
+
+    grid = np.linspace(8.0, 25.0, 5)
+    flat = np.array([10.2, 10.0, 10.1, 10.3, 10.4])  # χ² hardly moves: kp is not pinned down
+    assert profile_interval(grid, flat, 12.0, 10.0, 1.0) == (8.0, 25.0)
+    sharp = (grid - 12.0) ** 2 * 4.0 + 10.0  # χ² rises 1 at ±0.5 about 12
+    lo, hi = profile_interval(grid, sharp, 12.0, 10.0, 1.0)
+    assert 8.0 < lo < 12.0 < hi < 16.25  # linear between the estimate and its outside neighbours
+    assert profile_interval(grid, sharp, 12.0, 10.0, 1.0) == pytest.approx(
+        (12.0 - 4.0 / 64.0, 12.25 + 4.25 * 0.75 / 80.75)  # χ² 74 at 8, 10.25 at 12.25, 91
+    )
 
 
 def test_bad_trials_are_refused_naming_file_line_and_field(measured, tmp_path):
