@@ -68,18 +68,23 @@ def robot_from_args(
 
 
 def robot_for(name: str | None, robot_file: str | None = None, sets: list[str] | None = None):
-    """Robot ``name`` (a registered one, or the variant of ``robot_file``: a calibration overlay
-    or a description table) with the ``--set`` values ``sets`` applied."""
+    """Robot ``name`` (a registered one, or the variant of ``robot_file``: a calibration overlay,
+    a shipped overlay's name, or a description table) with the ``--set`` values ``sets`` applied."""
     from engine.robot import load_robot
     from engine.robot.overlay import is_overlay
     from engine.robot.overrides import overrides_from_sets
-    from engine.robot.registry import shipped_names
+    from engine.robot.registry import shipped_names, shipped_overlays
 
     overrides = overrides_from_sets(list(sets or []))
     if robot_file:
         path = Path(robot_file)
+        named = shipped_overlays()
+        if not path.is_file() and str(robot_file) in named:
+            path = named[str(robot_file)]  # a shipped overlay by name, e.g. paper-dymola
         if not path.is_file():
-            raise ModelError(f"{path}: robot file not found")
+            raise ModelError(
+                f"{path}: robot file not found (shipped overlays by name: {sorted(named)})"
+            )
         if is_overlay(path):
             return load_robot(path, overrides=overrides)
         return load_robot(path, variant=_variant_of(path, name), overrides=overrides)

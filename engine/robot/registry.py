@@ -61,3 +61,8 @@ def find_model(name_or_path: str | Path, variant: str | None = None) -> ModelEnt
     if text not in entries:
         raise ModelError(f"unknown robot {text!r}; known robots: {sorted(entries)}")
     return entries[text]
+
+
+def shipped_overlays(models_dir: Path = MODELS_DIR) -> dict[str, Path]:
+    """The calibration overlays shipped in ``models/*/overlays/``, by name (file stem)."""
+    return {p.stem: p for p in sorted(models_dir.glob("*/overlays/*.toml"))}

@@ -152,3 +152,12 @@ def test_enhance_runs_on_the_model_set_on_its_command_line(motion_file, tmp_path
         assert rc == 0 and out.is_file()
         outs.append(text.split("chi: ")[1].split(" ->")[0])
     assert outs[0] != outs[1]  # the initial χ of the same motion on another model
+
+
+def test_a_shipped_overlay_loads_by_name(capsys):
+    """`--robot-file paper-dymola` is models/khr1/overlays/paper-dymola.toml (item 4's model)."""
+    rc, out, _ = _run(capsys, "models", "show", "khr1-21", "--robot-file", "paper-dymola")
+    assert rc == 0
+    assert "paper-dymola.toml" in out and "floor.impratio" in out and "point" in out
+    rc, _, err = _run(capsys, "models", "show", "khr1-21", "--robot-file", "no-such-overlay")
+    assert rc == 2 and "robot file not found" in err and "paper-dymola" in err

@@ -9,7 +9,9 @@ see docs/calibration.md) and the trials the rest with those held: full mode foot
 floor.friction, quick (``GAITSTUDIO_BENCH_QUICK=1``) floor.friction with the soles held.
 Reports each estimate against the hidden value (within 20 %, or within its reported ±: the
 profile interval's, engine/calibrate/fit.py) and the held-out 2.5 cm right step's predicted
-landing against the hidden model's (2 mm, 1°). Writes bench_calibrate.md and .json to results/.
+landing against the hidden model's (2 mm, 1°). ``GAITSTUDIO_BENCH_TRIALS_ONLY=1``: no bench
+log, the trials fit the servo options too (quick: servo.kp and servo.backlash_deg, the rest
+held). Writes bench_calibrate[_trials_only].md and .json to results/.
 """
 
 from __future__ import annotations
@@ -22,7 +24,7 @@ from tempfile import TemporaryDirectory
 
 import numpy as np
 
-from engine.calibrate.bench import BenchLog, fit_bench, replay
+from engine.calibrate.bench import BenchFit, BenchLog, fit_bench, replay
 from engine.calibrate.fit import fit_trials
 from engine.calibrate.trials import predict, read_trials, write_trials
 from engine.dynamics import DynamicModel
@@ -54,9 +56,12 @@ def bench_log(hidden, d: Path) -> BenchLog:
 def main(results_dir: Path) -> None:
     """Run the sim-to-sim calibration; write the table."""
     quick = os.environ.get("GAITSTUDIO_BENCH_QUICK", "") not in ("", "0")
+    trials_only = os.environ.get("GAITSTUDIO_BENCH_TRIALS_ONLY", "") not in ("", "0")
     fit = ["floor.friction"] if quick else ["floor.friction", "foot.contact"]
+    fit = (BENCH_FIT if quick else fit + BENCH_FIT) if trials_only else fit
+    bench_fit = [] if trials_only else BENCH_FIT
     held = [Override(k, v, "bench: held") for k, v in HIDDEN.items()
-            if k not in fit and k not in BENCH_FIT]  # fmt: skip
+            if k not in fit and k not in bench_fit]  # fmt: skip
     base = load_robot("khr1-21")
     hidden = load_robot(
         "khr1-21", overrides=overrides_from_sets([f"{k}={v}" for k, v in HIDDEN.items()])
@@ -73,7 +78,11 @@ def main(results_dir: Path) -> None:
                  fell[k]) for k in range(3) for t in ("a", "b")]  # fmt: skip
         (d / "trials.csv").write_text(write_trials(d / "trials.csv", rows))
         t0 = time.perf_counter()
-        servo = fit_bench([bench_log(hidden, d)], BENCH_FIT, fixed=held)
+        servo = (
+            fit_bench([bench_log(hidden, d)], bench_fit, fixed=held)
+            if bench_fit
+            else BenchFit({}, {}, 0.0, 0)
+        )
         held += [Override(k, v, "bench fit", servo.sigma[k]) for k, v in servo.values.items()]
         r = fit_trials(read_trials(d / "trials.csv"), fit, fixed=held)
         wall = time.perf_counter() - t0
@@ -97,13 +106,16 @@ def main(results_dir: Path) -> None:
         est[k] = {"hidden": HIDDEN[k], "estimate": v, "sigma": servo.sigma[k], "ok": bool(ok),
                   "identifiable": True, "from": "bench log", "interval": None}  # fmt: skip
     doc = {
-        "quick": quick, "estimates": est, "rms_mm": r.rms_mm, "rms_deg": r.rms_deg,
+        "quick": quick, "trials_only": trials_only, "estimates": est,
+        "rms_mm": r.rms_mm, "rms_deg": r.rms_deg,
         "evaluations": r.evaluations, "bench_evaluations": servo.evaluations, "wall_s": wall,
         "held_out_error_mm": float(np.abs(err[[0, 1, 3, 4]]).max()),
         "held_out_error_deg": float(np.abs(err[[2, 5]]).max()),
     }  # fmt: skip
     lines = [
-        "# calibrate, sim to sim" + (" (quick)" if quick else ""),
+        "# calibrate, sim to sim"
+        + (" (quick)" if quick else "")
+        + (", trials only" if trials_only else ", bench log + trials"),
         "",
         "| option | from | hidden | estimate | ± | identifiable | within 20 % or ± |",
         "| --- | --- | --- | --- | --- | --- | --- |",
@@ -120,8 +132,7 @@ def main(results_dir: Path) -> None:
               f"{doc['held_out_error_deg']:.2f}° (goal 2 mm, 1°)"]  # fmt: skip
     text = "\n".join(lines) + "\n"
     results_dir.mkdir(parents=True, exist_ok=True)
-    write_atomic(
-        results_dir / "bench_calibrate.json", json.dumps(doc, indent=2) + "\n", StudioError
-    )
-    write_atomic(results_dir / "bench_calibrate.md", text, StudioError)
+    stem = "bench_calibrate_trials_only" if trials_only else "bench_calibrate"
+    write_atomic(results_dir / f"{stem}.json", json.dumps(doc, indent=2) + "\n", StudioError)
+    write_atomic(results_dir / f"{stem}.md", text, StudioError)
     print(text, flush=True)

@@ -12,8 +12,10 @@ batched call): the contact models, gear play, dead band, floor friction and serv
 Stage 2 (full mode only) calibrates from the best screened candidate with ``fit_trials`` (the
 engine of ``gaitstudio calibrate --trials``) over the continuous options of FIT, within the
 table's uncertainty spans. The verdict: reproduced when every step turns right by 6–12° and none
-falls. Quick (``GAITSTUDIO_BENCH_QUICK=1``): the QUICK candidates, no stage 2.
-Writes bench_paper_scenario.md / .json and paper_trials.csv to results/.
+falls; "turns right" when none falls, every step turns right and the mean turn is 7–11°.
+Quick (``GAITSTUDIO_BENCH_QUICK=1``): the QUICK candidates, no stage 2.
+Writes bench_paper_scenario.md / .json, paper_trials.csv and (full) paper-dymola.values.txt
+to results/.
 """
 
 from __future__ import annotations
@@ -52,6 +54,12 @@ CANDIDATES: tuple[tuple[str, ...], ...] = (
     ("foot.contact=point", "foot.condim=4"),
     ("foot.contact=point", "foot.condim=4", "floor.torsional_friction=0.01"),
     ("foot.contact=point", "foot.condim=4", "floor.impratio=10"),
+    ("foot.contact=point", "foot.condim=4", "floor.impratio=5"),
+    ("foot.contact=point", "foot.condim=4", "floor.impratio=10", "floor.friction=0.5"),
+    ("foot.contact=point", "foot.condim=4", "floor.impratio=10", "floor.friction=1.2"),
+    ("foot.contact=point", "foot.condim=4", "floor.impratio=10", "servo.kp=10"),
+    ("foot.contact=point", "foot.condim=4", "floor.impratio=10", "servo.kp=22"),
+    ("foot.contact=point", "foot.condim=4", "floor.impratio=10", "servo.deadband_deg=0.25"),
     ("foot.contact=corners",),
     ("foot.contact=corners", "servo.backlash_deg=1.0"),
     ("foot.contact=corners", "servo.backlash_deg=2.0"),
@@ -66,16 +74,21 @@ QUICK = (
     (),
     ("foot.contact=point",),
     ("foot.contact=point", "servo.backlash_deg=0.5"),
-    ("foot.contact=corners", "servo.backlash_deg=1.0"),
+    ("foot.contact=point", "foot.condim=4", "floor.impratio=10"),
     ("servo.backlash_deg=2.0",),
 )
-FIT = ("servo.backlash_deg", "floor.friction")
+FIT = ("floor.impratio", "floor.friction")  # the gear play makes one-point soles fall
 SIGMA_MM, SIGMA_DEG = 10.0, 0.5
 
 
 def reproduced(yaw_deg: np.ndarray, fell: np.ndarray) -> bool:
     """Whether every step turned right by 6–12° (both soles) and none fell."""
     return bool(not fell.any() and np.all((yaw_deg <= -6.0) & (yaw_deg >= -12.0)))
+
+
+def turns_right(yaw_deg: np.ndarray, fell: np.ndarray) -> bool:
+    """The weaker reading: no fall, every step turns right (both soles), mean turn 7–11°."""
+    return bool(not fell.any() and np.all(yaw_deg < 0.0) and 7.0 <= -yaw_deg.mean() <= 11.0)
 
 
 def main(results_dir: Path) -> None:
@@ -123,7 +136,22 @@ def main(results_dir: Path) -> None:
         doc["fit"] = {"held": best["sets"], "values": r.values, "sigma": r.sigma,
                       "rms_deg": r.rms_deg, "right_yaw_deg": out[:, 5].tolist(),
                       "left_yaw_deg": out[:, 2].tolist(), "fell": fell.tolist(),
-                      "reproduced": reproduced(out[:, [2, 5]], fell)}  # fmt: skip
+                      "reproduced": reproduced(out[:, [2, 5]], fell),
+                      "turns_right": turns_right(out[:, [2, 5]], fell)}  # fmt: skip
+        overlay = (
+            "\n".join(
+                [
+                    'base = "khr1-21"',
+                    'description = "paper-dymola (bench_paper_scenario)"',
+                    f'source = "bench_paper_scenario: {", ".join(best["sets"])}; fit {FIT}"',
+                    "",
+                    *(f"# {o.name} = {o.value!r} (held)" for o in held),
+                    *(f"# {k} = {v:.4g} ± {r.sigma[k]:.2g} (fit)" for k, v in r.values.items()),
+                ]
+            )
+            + "\n"
+        )  # the values as comments: models/khr1/overlays/paper-dymola.toml is made so
+        write_atomic(results_dir / "paper-dymola.values.txt", overlay, StudioError)
     doc["reproduced"] = any(s["reproduced"] for s in screened) or bool(
         doc["fit"] and doc["fit"]["reproduced"]
     )
@@ -161,5 +189,10 @@ def _markdown(doc: dict) -> str:
                   + "; right sole yaw " + " / ".join(f"{v:+.1f}" for v in f["right_yaw_deg"])
                   + f"°; falls {sum(f['fell'])}"]  # fmt: skip
     verdict = "REPRODUCED" if doc["reproduced"] else "NOT reproduced"
-    lines += ["", f"Outcome: {verdict} within the physical ranges."]
+    lines += ["", f"Outcome: {verdict} within the physical ranges (every step 6–12° right)."]
+    if doc["fit"] and doc["fit"]["turns_right"]:
+        lines += [
+            "The calibrated model turns every step right, by the paper's 7–11° on average "
+            "(not per step, nor in the paper's order): models/khr1/overlays/paper-dymola."
+        ]
     return "\n".join(lines) + "\n"

@@ -134,3 +134,15 @@ def test_calibrate_from_a_servo_bench_log_recovers_the_hidden_servo(tmp_path, ca
     bad.write_text(log.read_text().replace("\n0.010,", "\n0.010,x", 1))
     assert main(["calibrate", "--bench", str(bad), "-o", str(out)]) == 2
     assert "bad.csv:4: commanded_deg: not a number" in capsys.readouterr().err
+
+
+def test_the_paper_dymola_overlay_turns_the_drawn_right_step_right():
+    """Issue #13 item 4: under the shipped overlay the 3 cm right-foot step turns right by about
+    the paper's 7–11° (measured −9.8°), where the table's model hardly turns (−0.2°)."""
+    from engine.robot.registry import shipped_overlays
+
+    robot = load_robot(shipped_overlays()["paper-dymola"])
+    assert robot.description.foot["contact"].value == "point"
+    out, fell = predict(DynamicModel(robot), [forward_step(robot, 0.03, "right")])
+    assert not fell[0]
+    assert -12.0 <= out[0, 5] <= -6.0 and -12.0 <= out[0, 2] <= -6.0  # both soles: right turn
