@@ -19,8 +19,9 @@ from typing import Any
 
 from engine.jobs import IterationRecord, JobEvent, JobStore, subscribe
 from engine.jobs.model import Job
-from engine.jobs.submission import prepare
+from engine.jobs.submission import prepare_program
 from engine.motion import Motion
+from engine.program import MotionDocument
 
 log = logging.getLogger(__name__)
 
@@ -110,10 +111,20 @@ class JobsView:
             self._selected = job_id
         self._changed(job_id)
 
-    def submit(self, motion: Motion, settings: dict[str, Any], name: str = "") -> Job:
-        """Check and queue an enhancement of ``motion``; raises the reason it cannot be queued."""
-        motion, full = prepare(motion, settings, self.robot)
-        job = self.store.submit(motion, full, name=name)
+    def submit(
+        self,
+        motion: Motion | MotionDocument,
+        settings: dict[str, Any],
+        name: str = "",
+        **board: Any,
+    ) -> Job:
+        """Check and queue the making of a board program of ``motion`` (a document: its drawn
+        motion, warm-started from its program if it has one) with the defaults of
+        ``gaitstudio enhance`` under ``settings`` (``board``: board_format, profile, parts,
+        export_aware, as its flags); raises the reason it cannot be queued. The finished job's
+        document (drawn motion + program): ``view.store.get(job_id).document(robot)``."""
+        doc, full = prepare_program(motion, settings, self.robot, **board)
+        job = self.store.submit(doc, full, name=name or doc.drawn.name)
         with self._lock:
             self._jobs.setdefault(job.id, JobRecord(job))
         return job

@@ -13,9 +13,7 @@ from app.inputs import SQLITE_INT_MAX, check_writable, int_in, robot_by_name, sq
 from app.output import print_json, print_settings, print_table
 from app.robot_options import add_robot_options, other_sets, robot_from_args
 from engine.errors import EnhanceError, JobError
-from engine.fileio import write_atomic
 from engine.formats import strict_json
-from engine.formats.native import motion_to_dict
 from engine.jobs import EventFeed, Job, JobState, JobStore
 from engine.jobs.events import TERMINAL_KINDS
 
@@ -39,8 +37,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     jsub = p.add_subparsers(dest="jobs_command", metavar="ACTION")
     jsub.required = True
 
-    s = jsub.add_parser("submit", parents=[common], help="queue an enhancement of a motion file")
-    s.add_argument("motion", type=Path, help="motion file (gaitstudio's native format)")
+    s = jsub.add_parser(
+        "submit",
+        parents=[common],
+        help="queue the making of a board program of a motion file (as `enhance` makes it)",
+    )
+    s.add_argument("motion", type=Path, help="motion file (native format, version 1 or 2)")
     s.add_argument("--robot", help="robot variant the motion must be for (default: its own)")
     s.add_argument("--method", choices=["lm", "nlcg"], help="enhancer method")
     s.add_argument("--max-iter", type=int, help="iteration budget")
@@ -52,6 +54,25 @@ def register(sub: argparse._SubParsersAction) -> None:
         default=[],
         metavar="KEY=VALUE",
         help="one enhancer setting (VALUE is JSON, else a string); repeatable",
+    )
+    s.add_argument(
+        "--subdivide",
+        type=int_in(1, 1000),
+        default=None,
+        help="program parts per drawn phase (default: as `enhance`, as many as help and fit)",
+    )
+    s.add_argument(
+        "--format",
+        dest="board_format",
+        default=None,
+        choices=("hth-csv", "rcb1-upload", "rcb3"),
+        help="the board format the program is for (default hth-csv)",
+    )
+    s.add_argument("--profile", help="board timing profile: shipped name or TOML file")
+    s.add_argument(
+        "--no-export-aware",
+        action="store_true",
+        help="simulate the program's keyframes as they are, not as the board plays them",
     )
     add_robot_options(s)
     s.add_argument("--name", type=utf8_text, default="", help="job name (default: the motion's)")
@@ -82,7 +103,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     c.add_argument("--json", action="store_true")
     c.set_defaults(func=cmd_cancel)
 
-    r = jsub.add_parser("result", parents=[common], help="write a job's enhanced motion to a file")
+    r = jsub.add_parser(
+        "result", parents=[common], help="write the drawn motion with the job's board program"
+    )
     r.add_argument("id", type=sqlite_int)
     r.add_argument("-o", "--output", type=Path, required=True, help="motion file to write")
     r.add_argument("--best", action="store_true", help="accept the best so far if unfinished")
@@ -143,18 +166,21 @@ def utf8_or_refuse(text: str, where: str) -> str:
 
 def cmd_submit(args: argparse.Namespace) -> int:
     """Check the motion, robot and settings; queue the job only if all are valid."""
-    from engine.jobs.submission import load_checked_motion, prepare
+    from engine.jobs.submission import load_checked_document, prepare_program
 
     if not args.motion.is_file():
         raise JobError(f"{args.motion}: motion file not found")
     if args.robot is not None:
         robot_by_name(args.robot)  # a registered name: workers load robots by name
-    motion = load_checked_motion(args.motion, args.robot)
+    doc = load_checked_document(args.motion, args.robot)
+    motion = doc.drawn
     robot = robot_from_args(args, motion, only_model_names=True)
-    motion, settings = prepare(motion, _settings_from_args(args), robot)
+    board = {"board_format": args.board_format, "profile": args.profile}
+    board |= {"parts": args.subdivide, "export_aware": False if args.no_export_aware else None}
+    doc, settings = prepare_program(doc, _settings_from_args(args), robot, **board)
     with _store(args) as store:
         job = store.submit(
-            motion,
+            doc,
             settings,
             name=args.name or motion.name or args.motion.stem,
             priority=args.priority,
@@ -163,7 +189,11 @@ def cmd_submit(args: argparse.Namespace) -> int:
         if args.json:
             print_json(job.summary(), sys.stdout)
         else:
-            print(f"job {job.id} queued ({robot.model_id}, {job.settings.get('method')})")
+            warm = ", from its program" if doc.program is not None else ""
+            print(
+                f"job {job.id} queued ({robot.model_id}, {job.settings.get('method')}, "
+                f"{_program_line(job)}{warm})"
+            )
         if args.wait:
             return _follow(store, job.id, as_json=False, quiet=args.json)
     return 0
@@ -212,11 +242,13 @@ def cmd_show(args: argparse.Namespace) -> int:
         job = store.get(args.id)
         history = store.history(args.id)
     if args.json:
-        print_json({**job.summary(), "history": [h.to_dict() for h in history]}, sys.stdout)
+        data = {**job.summary(), "program": job.program_summary()}
+        print_json({**data, "history": [h.to_dict() for h in history]}, sys.stdout)
         return 0
     print(f"job {job.id} {job.name!r}: {job.state}, attempt {job.attempts}/{job.max_attempts}")
     print(f"  robot {job.robot}")
     print_settings(job.settings)
+    print(f"  program: {_program_line(job)}, χ {_g(job.program_summary()['chi'])}")
     if job.error:
         print(f"  reason: {job.error}")
     if job.result:
@@ -242,6 +274,13 @@ def cmd_show(args: argparse.Namespace) -> int:
         heads = ["iter", "try", "χ", "|∇χ|", "step", "sims", "time [s]", "fell"]
         print_table(heads, rows, sys.stdout)
     return 0
+
+
+def _program_line(job: Job) -> str:
+    p = job.program_summary()
+    how = "as the board plays it" if p["export_aware"] else "keyframes as they are"
+    prof = f" ({p['profile']} profile)" if p["profile"] else ""
+    return f"{p['parts']} part(s) per phase for {p['board_format']}{prof}, {how}"
 
 
 def _g(x: float | None, digits: int = 6) -> str:
@@ -306,7 +345,10 @@ def cmd_cancel(args: argparse.Namespace) -> int:
 
 
 def cmd_result(args: argparse.Namespace) -> int:
-    """Write the job's enhanced motion (or, with --best, the best so far) to a file."""
+    """Write the job's drawn motion with its board program (or, with --best, the best so far)
+    attached, as a version 2 document."""
+    from engine.formats.document import save_document
+
     check_writable(args.output, "-o")
     with _store(args) as store:
         job = store.get(args.id)
@@ -315,12 +357,15 @@ def cmd_result(args: argparse.Namespace) -> int:
         raise JobError(
             f"job {job.id} is {job.state}, not succeeded{why}; --best takes the best so far"
         )
-    motion = job.best_motion  # read back through the native format: valid for its robot
-    if motion is None:
-        raise JobError(f"job {job.id} has no motion yet (state {job.state})")
-    text = json.dumps(motion_to_dict(motion), indent=2, ensure_ascii=False, allow_nan=False)
-    write_atomic(args.output, text + "\n", JobError)  # a killed earlier write's temp is removed
-    print(f"job {job.id}: wrote {args.output}")
+    robot = job.robot_model()
+    doc = job.document(robot)  # JobError before any motion; the drawn motion as submitted
+    save_document(doc, args.output, robot)  # atomic: a killed earlier write's temp is removed
+    p = doc.program
+    assert p is not None  # Job.document attaches one
+    print(
+        f"job {job.id}: wrote {args.output} (drawn motion with a program of {p.parts} part(s) "
+        f"per phase for {p.board_format}, χ {_g(p.chi)})"
+    )
     return 0
 
 

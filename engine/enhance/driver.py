@@ -50,11 +50,10 @@ def enhance(
     the search runs on the refined motion (p·K phases; a start with K phases is refined too).
     ``resume`` (the ``state`` of an IterLog of an earlier run of the same motion and settings)
     continues that run exactly: same iterates, same χ, iterations numbered on from the state's;
-    the result's trace holds only the iterations run now.
+    the result's trace holds only the iterations run now. A run that began at a ``start`` is
+    resumed with that same ``start`` (the state's iterate is relative to it).
     """
     settings.validate()
-    if resume is not None and start is not None:
-        raise EnhanceError("enhance: give either start or resume, not both")
     if tuple(motion.joints) != tuple(robot.joints.names):
         raise EnhanceError(
             f"motion joints {list(motion.joints)} differ from robot {robot.name}'s joints"

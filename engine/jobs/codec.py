@@ -16,12 +16,37 @@ from engine.enhance.state import OptimiserState
 from engine.errors import JobError, StudioError
 from engine.formats.native import motion_from_dict, motion_to_dict
 from engine.motion import Motion
+from engine.program import MotionDocument
 from engine.robot import cached_robot
 
 
 def motion_to_json(motion: Motion) -> str:
     """Motion → JSON text of its native-format document (degrees, seconds)."""
     return json.dumps(motion_to_dict(motion), allow_nan=False, ensure_ascii=False)
+
+
+def document_to_json(doc: MotionDocument) -> str:
+    """MotionDocument → JSON text of its native version 2 document (the drawn motion, then its
+    program if any); a drawn-only document is exactly :func:`motion_to_json`'s text."""
+    from engine.formats.document import document_to_dict
+
+    return json.dumps(document_to_dict(doc), allow_nan=False, ensure_ascii=False)
+
+
+def document_from_json(text: str, what: str = "stored motion") -> MotionDocument:
+    """JSON text written by :func:`document_to_json` (or :func:`motion_to_json`) → the drawn
+    motion and its program; JobError saying why not."""
+    from engine.formats.document import document_from_dict
+
+    try:
+        data = json.loads(text)
+        robot = cached_robot(data["robot"]) if isinstance(data, dict) else None
+        return document_from_dict(data, robot, source=what)
+    except (KeyError, TypeError, ValueError, RecursionError) as e:
+        raise JobError(f"job store: {what} is unreadable: {type(e).__name__}: {e}") from e
+    except StudioError as e:
+        reason = str(e).removeprefix(f"{what}: ")
+        raise JobError(f"job store: {what} is unreadable: {reason}") from e
 
 
 def motion_from_json(text: str, what: str = "stored motion") -> Motion:

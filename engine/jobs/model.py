@@ -13,12 +13,14 @@ from engine.enhance.result import IterLog
 from engine.enhance.state import OptimiserState
 from engine.errors import JobError
 from engine.jobs.codec import (
+    document_from_json,
     json_object,
     motion_from_json,
     state_from_json,
 )
 from engine.jsonsafe import finite_or_none
 from engine.motion import Motion
+from engine.program import BoardProgram, MotionDocument
 
 
 class JobState(StrEnum):
@@ -151,6 +153,37 @@ class Job:
         return motion_from_json(self.motion_json, f"job {self.id}'s motion")
 
     @property
+    def program(self) -> BoardProgram | None:
+        """The board program submitted with the motion (the warm start), or None."""
+        return document_from_json(self.motion_json, f"job {self.id}'s motion").program
+
+    def robot_model(self) -> Any:
+        """The robot model the job runs on (the table's, or the spec it was submitted with)."""
+        from engine.jobs.submission import ROBOT_MODEL_KEY
+        from engine.robot import cached_robot
+
+        return cached_robot(self.robot, self.settings.get(ROBOT_MODEL_KEY))
+
+    def document(self, robot: Any = None) -> MotionDocument:
+        """The job's outcome as a document: its drawn motion untouched with the best motion so
+        far (the result once succeeded) attached as the board program, with its provenance
+        (``robot``: the model it is for, default :meth:`robot_model`); JobError before any."""
+        from engine.enhance import EnhanceSettings
+        from engine.enhance.program import attach_result
+        from engine.jobs.submission import ROBOT_MODEL_KEY
+
+        best = self.best_motion
+        if best is None:
+            raise JobError(f"job {self.id} has no motion yet (state {self.state})")
+        values = {k: v for k, v in self.settings.items() if k != ROBOT_MODEL_KEY}
+        settings = EnhanceSettings.from_dict(values)
+        chi = self.best_chi
+        if self.state == JobState.SUCCEEDED and self.result is not None:
+            chi = self.result.get("chi_final", chi)
+        robot = self.robot_model() if robot is None else robot
+        return attach_result(robot, self.motion, best, settings, chi)
+
+    @property
     def best_motion(self) -> Motion | None:
         """The best motion found so far (the result once succeeded), or None before any."""
         if not self.best_motion_json:
@@ -212,6 +245,22 @@ class Job:
         defect = f"unreadable job row {job_id}: " + "; ".join(problems)
         error = defect if not job.error else f"{defect} (before: {job.error})"
         return dataclasses.replace(job, state=JobState.FAILED, error=error, defect=defect)
+
+    def program_summary(self) -> dict[str, Any]:
+        """The board program the job makes: parts per drawn phase, board format, profile (None:
+        the board's default), export_aware, and χ against the drawn motion (the result's, else
+        the best so far; None before any)."""
+        s = self.settings
+        chi = self.best_chi
+        if self.result and self.result.get("chi_final") is not None:
+            chi = float(self.result["chi_final"])
+        return {
+            "parts": s.get("subdivide", 1),
+            "board_format": s.get("export_format") or "hth-csv",
+            "profile": s.get("export_profile"),
+            "export_aware": bool(s.get("export_aware")),
+            "chi": finite_or_none(chi),
+        }
 
     def summary(self) -> dict[str, Any]:
         """JSON-ready dict without motions (for listings)."""

@@ -2,7 +2,8 @@
 
 Every iteration is stored with the optimiser's state after it (``jobs.checkpoint``, one
 transaction with the history row and the best motion). A resumed attempt (the previous worker
-died) continues from that state with ``enhance(..., resume=state)``: the same iterates, the same
+died) continues from that state with ``enhance(..., start=program, resume=state)`` (the start: a
+board program submitted with the motion, else the drawn motion): the same iterates, the same
 χ, iterations numbered on, so the history is one continuous series and the job ends exactly where
 an uninterrupted run ends. (A job begun by a gaitstudio without checkpoints resumes the old way,
 from its best motion with the iteration budget that is left.)
@@ -97,6 +98,7 @@ def _run(
         {k: v for k, v in job.settings.items() if k != ROBOT_MODEL_KEY}
     )
     motion = job.motion
+    program = job.program  # submitted with a board program: the search starts from it
     state = job.checkpoint if history else None
     legacy = bool(history) and state is None and job.best_motion_json is not None
     offset = history[-1].iteration if legacy else 0  # numbering of a resumed legacy attempt
@@ -144,10 +146,22 @@ def _run(
         iter_callback=on_iteration,
         should_stop=should_stop,
         backend=backend,
-        start=job.best_motion if legacy else None,  # still scored against the drawn motion
+        start=_start(job, motion, program, settings, legacy),  # resumed: the same start
         resume=state,
     )
     return _conclude(store, claim, history, res, offset, beat, shutdown)
+
+
+def _start(job: Job, motion, program, settings: EnhanceSettings, legacy: bool):
+    """Where the job's run starts: a legacy resume's best motion, else the submitted program
+    (as ``gaitstudio enhance`` warm-starts; a checkpoint's iterate is relative to it), else the
+    drawn motion (None). Whatever the start, χ is scored against the drawn motion."""
+    from engine.enhance.program import warm_start
+    from engine.program import MotionDocument
+
+    if legacy:
+        return job.best_motion
+    return warm_start(MotionDocument(motion, program), settings.subdivide)
 
 
 def _conclude(

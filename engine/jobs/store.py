@@ -22,13 +22,14 @@ from typing import Any
 
 from engine.enhance.result import EnhanceResult
 from engine.errors import JobError
-from engine.jobs.codec import event_data, motion_to_json, result_to_dict
+from engine.jobs.codec import document_to_json, event_data, motion_to_json, result_to_dict
 from engine.jobs.faults import fault_point, write_number
 from engine.jobs.model import ITERATION_COLUMNS, Claim, IterationRecord, Job, JobEvent, JobState
 from engine.jobs.schema import MIGRATIONS, close_store_db, open_store_db
 from engine.jobs.submission import validated_settings
 from engine.motion import Motion
 from engine.paths import job_store_path
+from engine.program import MotionDocument
 
 log = logging.getLogger(__name__)
 
@@ -93,7 +94,7 @@ class JobStore:
 
     def submit(
         self,
-        motion: Motion,
+        motion: Motion | MotionDocument,
         settings: dict[str, Any],
         *,
         name: str = "",
@@ -101,10 +102,15 @@ class JobStore:
         max_attempts: int = DEFAULT_MAX_ATTEMPTS,
     ) -> Job:
         """Queue an enhancement of ``motion`` with ``settings`` (EnhanceSettings.to_dict(), or
-        some of its keys: defaults fill the rest); EnhanceError names an impossible setting."""
+        some of its keys: defaults fill the rest); EnhanceError names an impossible setting.
+
+        A MotionDocument with a program: the drawn motion is enhanced, starting from the program.
+        """
         if max_attempts < 1:
             raise JobError(f"max_attempts must be at least 1, got {max_attempts}")
         settings = validated_settings(settings)
+        doc = motion if isinstance(motion, MotionDocument) else MotionDocument(motion)
+        motion = doc.drawn
         with self._tx() as c:
             cur = c.execute(
                 "INSERT INTO jobs (name, robot, state, priority, motion, settings, max_attempts,"
@@ -113,7 +119,7 @@ class JobStore:
                     name or motion.name,
                     motion.robot,
                     priority,
-                    motion_to_json(motion),
+                    document_to_json(doc),
                     json.dumps(settings, allow_nan=False),
                     max_attempts,
                     time.time(),

@@ -150,7 +150,9 @@ def test_stopping_and_restarting_serve_keeps_every_job_and_history(tmp_path, rob
 
 
 def test_submit_wait_watch_show_and_result_through_the_command_line(tmp_path, robot):
-    from engine.formats.native import load_motion, save_motion
+    from engine.enhance.refine import subdivide
+    from engine.formats.document import load_document
+    from engine.formats.native import save_motion
 
     motion_file = tmp_path / "arms.json"
     save_motion(arm_motion(robot), motion_file)
@@ -174,6 +176,9 @@ def test_submit_wait_watch_show_and_result_through_the_command_line(tmp_path, ro
     assert result.returncode == 0, result.stderr
     with JobStore.open(tmp_path) as store:
         best = store.get(1).best_motion
-    written = load_motion(tmp_path / "out.json")
-    assert np.allclose(written.theta, best.theta, rtol=0, atol=1e-11)
-    assert not np.array_equal(best.theta, arm_motion(robot).theta)  # it was enhanced
+    written = load_document(tmp_path / "out.json")  # the drawn motion + the job's program
+    assert np.allclose(written.drawn.theta, arm_motion(robot).theta, rtol=0, atol=1e-11)
+    assert np.allclose(written.program.motion.theta, best.theta, rtol=0, atol=1e-11)
+    assert written.program.parts == 4 and written.program.export_aware  # enhance's defaults
+    refined = subdivide(arm_motion(robot), 4)
+    assert not np.allclose(best.theta, refined.theta, rtol=0, atol=1e-9)  # it was enhanced
