@@ -137,13 +137,16 @@ def program_job_settings(
         export_aware = values.get("export_aware", True)
     if not isinstance(export_aware, bool):
         raise EnhanceError(f"export_aware: expected true or false, got {export_aware!r}")
-    board_format = board_format or values.get("export_format") or DEFAULT_FORMAT
+    board: str = board_format or values.get("export_format") or DEFAULT_FORMAT
     profile = profile or values.get("export_profile")
+    from engine.formats.khr1.quantise import FORMAT_BOARD
     from engine.program import resolve_profile
 
-    resolve_profile(board_format, profile)  # an unknown board or profile is refused now
+    if board not in FORMAT_BOARD:
+        raise EnhanceError(f"export_format {board!r}: formats are {sorted(FORMAT_BOARD)}")
+    resolve_profile(board, profile)  # an unknown board or profile is refused now
     try:
-        out = program_settings(settings, n_phases, board_format, profile, parts, export_aware)
+        out = program_settings(settings, n_phases, board, profile, parts, export_aware)
     except (TypeError, ValueError) as e:
         raise EnhanceError(f"enhancer settings: {e}") from e
     if ROBOT_MODEL_KEY in values:

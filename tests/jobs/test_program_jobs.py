@@ -125,11 +125,15 @@ def test_submit_uses_enhances_program_defaults_with_flags_over_settings(
         assert settings["fd_step_theta"] >= np.radians(1.0) - 1e-12  # whole degrees
 
 
-def test_submit_refuses_an_unknown_profile_before_queueing(tmp_path, capsys, robot):
+@pytest.mark.parametrize(
+    "argv", [["--profile", "nope"], ["--set", "export_format=nope"], ["--set", "export_aware=1"]]
+)
+def test_submit_refuses_an_unknown_board_or_profile_before_queueing(tmp_path, capsys, robot, argv):
     src = tmp_path / "arms.json"
     save_motion(arm_motion(robot), src)
-    rc = main(["--data-dir", str(tmp_path), "jobs", "submit", str(src), "--profile", "nope"])
-    assert rc == 2 and "nope" in capsys.readouterr().err
+    rc = main(["--data-dir", str(tmp_path), "jobs", "submit", str(src), *argv])
+    err = capsys.readouterr().err
+    assert rc == 2 and ("nope" in err or "export_aware" in err), err
     with JobStore.open(tmp_path) as s:
         assert s.list() == []
 
