@@ -100,8 +100,10 @@ def job_report_html(store: JobStore, job_id: int) -> str:
     )  # fmt: skip
     measured = [("drawn", "as drawn", measure_motion(model, job.motion, settings=settings))]
     best = job.best_motion
-    if best is not None:
-        after = measure_motion(model, job.motion, best, settings)
+    if best is not None:  # the program as it plays (as the board plays it if export-aware)
+        from engine.enhance.program import measure_document
+
+        after = measure_document(robot, job.document(robot))
         measured.append(("enhanced", "enhanced (against the drawn motion)", after))
     before = feet_plots(robot, measured[0][2], "before (as authored)")
     after_plots = feet_plots(robot, measured[1][2], "after (enhanced)") if best is not None else ""

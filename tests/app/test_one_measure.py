@@ -74,7 +74,7 @@ def test_simulate_enhance_job_studio_and_report_show_one_measure(tmp_path):
     data = tmp_path / "data"
     data.mkdir()
     sets = [a for k, v in SETTINGS.items() for a in ("--set", f"{k}={json.dumps(v)}")]
-    submitted = gaitstudio(data, "jobs", "submit", str(path), *sets, "--json")
+    submitted = gaitstudio(data, "jobs", "submit", str(path), *sets, "--no-export-aware", "--json")
     assert submitted.returncode == 0, submitted.stderr
     job_id = int(json.loads(submitted.stdout)["id"])
     worker = start_worker(data, "--exit-when-idle")

@@ -87,6 +87,17 @@ def test_a_v2_job_comes_back_as_drawn_motion_plus_a_fresh_program_like_enhance(
     assert (sim["simulated"], sim["stale"]) == ("program", False)
     assert abs(sim["chi"] - chi) <= 1e-9
 
+    # the HTML report's "enhanced" row is the program as the board plays it: the job's χ
+    assert (
+        main(["--data-dir", str(tmp_path), "jobs", "report", "1", "-o", str(tmp_path / "r.html")])
+        == 0
+    )
+    capsys.readouterr()
+    from tests.app.test_one_measure import _report_row
+
+    row = _report_row((tmp_path / "r.html").read_text(encoding="utf-8"), "enhanced")
+    assert abs(float(row["chi"]) - chi) <= 1e-9
+
     # `gaitstudio enhance` with the same settings writes the same program, the same χ
     (tmp_path / "s.json").write_text(json.dumps(MASKS))
     enh = tmp_path / "enh.json"
