@@ -189,3 +189,21 @@ def test_a_warm_started_job_resumes_exactly_from_its_checkpoint(store, robot):
     best = done.best_motion  # stored in degrees to 1e-10
     assert np.allclose(best.theta, direct.motion.theta, rtol=0, atol=1e-11)
     assert history[0].chi == direct.chi_initial
+
+
+def test_the_studios_submit_queues_a_program_job_warm_started_from_the_document(tmp_path, robot):
+    from studio.jobs_view import JobsView
+
+    view = JobsView(tmp_path)
+    try:
+        doc = _warm_document(robot)
+        job = view.submit(doc, {**MASKS, "max_iter": 1})  # the studio form's subdivide absent
+        assert job.program is not None and job.program.parts == 2  # the warm start, kept
+        assert np.allclose(job.program.motion.theta, doc.program.motion.theta, atol=1e-11)
+        s = job.settings
+        assert (s["subdivide"], s["export_aware"], s["export_format"]) == (4, True, "hth-csv")
+        two = view.submit(doc.drawn, {**MASKS, "subdivide": 1}, parts=2, export_aware=False)
+        assert two.program is None and two.settings["subdivide"] == 2
+        assert two.settings["export_aware"] is False
+    finally:
+        view.close()
