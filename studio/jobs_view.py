@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from engine.jobs import IterationRecord, JobEvent, JobStore, subscribe
-from engine.jobs.model import Job
+from engine.jobs.records import Job
 from engine.jobs.submission import prepare
 from engine.motion import Motion
 

@@ -12,8 +12,8 @@ from pathlib import Path
 from app.inputs import check_writable, load_document_and_robot
 from app.robot_options import add_robot_options, model_sets
 from engine.budgets import check_enhance_budget
+from engine.enhance.enhance_settings import METHODS, EnhanceSettings
 from engine.enhance.result import EnhanceResult, IterLog, Status
-from engine.enhance.settings import METHODS, EnhanceSettings
 from engine.errors import EnhanceError
 from engine.formats import strict_json
 from engine.measure import Measurement
@@ -124,7 +124,7 @@ class Progress:
 
 def cmd_enhance(args: argparse.Namespace) -> int:
     """Run the enhancer; Ctrl-C stops after the current batch and saves the best motion."""
-    from engine.enhance.local import LocalBackend
+    from engine.enhance.local_backend import LocalBackend
     from engine.enhance.program import build_program
     from engine.formats.document import save_document
     from engine.measure import measure_motion, measure_sim_settings

@@ -31,7 +31,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--allow-origin", action="append", default=[], metavar="ORIGIN",
         help="also accept websockets from this origin (scheme://host:port; repeatable)",
     )  # fmt: skip
-    # jobs hook: local enhancer workers live as long as the studio (engine/jobs/local.py)
+    # jobs hook: local enhancer workers live as long as the studio (engine/jobs/local_workers.py)
     p.add_argument(
         "--workers",
         type=int_in(0, THREADS_MAX),
@@ -44,7 +44,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def cmd_serve(args: argparse.Namespace) -> int:
     """Serve the studio until interrupted."""
-    from engine.jobs.local import start_local_workers
+    from engine.jobs.local_workers import start_local_workers
     from engine.robot.registry import shipped_names
 
     if args.robot not in shipped_names():

@@ -42,7 +42,7 @@ def evaluate_chunk(robot_name: str | dict, template: Any, motions: tuple) -> Any
     the object store once per batch and shared by every chunk's task. ``robot_name``: a variant
     name, or a ``Robot.robot_spec()`` dict for a model with an overlay or --set values.
     """
-    from engine.enhance.local import LocalBackend
+    from engine.enhance.local_backend import LocalBackend
     from engine.robot import load_robot, load_robot_spec
 
     key = robot_name if isinstance(robot_name, str) else str(robot_name.get("model_id"))
@@ -66,7 +66,7 @@ class RayBackend:
     def __init__(self, ray_module: Any, chunk_size: int = DEFAULT_CHUNK) -> None:
         if chunk_size < 1:
             raise SimulationError(f"chunk_size must be at least 1, got {chunk_size}")
-        from engine.enhance.local import LocalBackend
+        from engine.enhance.local_backend import LocalBackend
 
         self._ray = ray_module
         self.chunk_size = int(chunk_size)

@@ -1,10 +1,10 @@
 """The dynamic model Ψ_Dyn: motions simulated in batched MuJoCo rollouts, falls, χ, prefixes."""
 
-from engine.dynamics.evaluate import Evaluation, evaluate_rollout, simulate_norm
-from engine.dynamics.model import DynamicModel
+from engine.dynamics.dynamic_model import DynamicModel
 from engine.dynamics.prefix import Nominal
 from engine.dynamics.rollout import Rollout, poses_from_pq
-from engine.dynamics.settings import FallCriteria, SimSettings
+from engine.dynamics.scoring import Evaluation, evaluate_rollout, simulate_norm
+from engine.dynamics.sim_settings import FallCriteria, SimSettings
 from engine.dynamics.simulate import record_nominal, simulate
 
 __all__ = [

@@ -1,7 +1,7 @@
 """What the lanes return for one chunk, completed from the nominal and turned into results.
 
-``ChunkResult`` is filled by ``engine.dynamics.runner.run_chunk``; ``complete`` then puts in the
-samples a late-starting or copied simulation takes from the nominal (prefix reuse), and
+``ChunkResult`` is filled by ``engine.dynamics.chunk_runner.run_chunk``; ``complete`` then puts
+in the samples a late-starting or copied simulation takes from the nominal (prefix reuse), and
 ``to_rollout`` / ``fall_fields`` make the public results of ``engine.dynamics.simulate``.
 """
 

@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING
 import mujoco
 import numpy as np
 
-from engine.dynamics.settings import FallCriteria
+from engine.dynamics.sim_settings import FallCriteria
 from engine.errors import ModelError
 
 if TYPE_CHECKING:  # engine.robot loads pinocchio: only the type is needed here

@@ -23,7 +23,7 @@ import mujoco
 import mujoco.batch
 import numpy as np
 
-from engine.dynamics.model import DynamicModel
+from engine.dynamics.dynamic_model import DynamicModel
 from engine.errors import SimulationError
 
 

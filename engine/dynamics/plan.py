@@ -7,7 +7,7 @@ A batch flows one way (``engine.dynamics.simulate.run_plan``):
 2. ``SimulationPlan.chunks`` prepares it chunk by chunk (``settings.chunk`` simulations, so
    memory stays bounded) into ``ChunkPlan``s: start rows, start steps, servo targets, trunk
    heights — every question to the model about the motions is asked here, once;
-3. ``engine.dynamics.runner.run_chunk`` steps a chunk plan's simulations on the lanes;
+3. ``engine.dynamics.chunk_runner.run_chunk`` steps a chunk plan's simulations on the lanes;
 4. ``engine.dynamics.collect`` completes the raw result (samples taken from the nominal) and
    turns it into a ``Rollout`` or scores.
 """
@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from engine.budgets import check_simulation_budget
-from engine.dynamics.model import DynamicModel
+from engine.dynamics.dynamic_model import DynamicModel
 from engine.dynamics.prefix import Nominal, plan_start, save_steps
 from engine.errors import SimulationError
 from engine.motion import Motion

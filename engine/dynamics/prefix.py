@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from engine.dynamics.model import DynamicModel
+from engine.dynamics.dynamic_model import DynamicModel
 from engine.motion import Motion
 
 

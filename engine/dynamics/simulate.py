@@ -3,7 +3,7 @@
 Entry points (all batched: one call simulates one motion or many variants on all cores):
 
 - ``simulate(model, motions, times)`` → ``Rollout`` (poses on the grid, falls, sole contacts);
-- ``simulate_norm(model, motions, reference)`` (``engine.dynamics.evaluate``) → ``Evaluation``
+- ``simulate_norm(model, motions, reference)`` (``engine.dynamics.scoring``) → ``Evaluation``
   (χ, falls, optional residuals) without keeping the poses of more than one chunk;
 - ``record_nominal(model, motion, times)`` → (``Rollout``, ``Nominal``) whose saved states let
   ``prefix=nominal`` start variants late (``engine.dynamics.prefix``), identically.
@@ -20,12 +20,12 @@ from typing import TypeVar
 
 import numpy as np
 
+from engine.dynamics.chunk_runner import run_chunk
 from engine.dynamics.collect import ChunkResult, ChunkSink, complete, to_rollout
-from engine.dynamics.model import DynamicModel
+from engine.dynamics.dynamic_model import DynamicModel
 from engine.dynamics.plan import ChunkPlan, SimulationPlan
 from engine.dynamics.prefix import Nominal
 from engine.dynamics.rollout import Rollout
-from engine.dynamics.runner import run_chunk
 from engine.motion import Motion
 
 log = logging.getLogger(__name__)

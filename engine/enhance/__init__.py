@@ -7,8 +7,8 @@ gradients and prefix reuse, inside the set D of motions in which the robot does 
 
 from typing import TYPE_CHECKING, Any
 
+from engine.enhance.enhance_settings import EnhanceSettings
 from engine.enhance.result import EnhanceResult, IterLog, Status
-from engine.enhance.settings import EnhanceSettings
 
 if TYPE_CHECKING:
     from engine.enhance.driver import enhance

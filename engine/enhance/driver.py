@@ -9,11 +9,11 @@ from typing import TYPE_CHECKING
 from engine.budgets import check_enhance_budget
 from engine.dynamics import DynamicModel, SimSettings
 from engine.enhance.backend import Backend
+from engine.enhance.enhance_settings import EnhanceSettings
 from engine.enhance.optimise import optimise
 from engine.enhance.problem import SimulationEvaluator
 from engine.enhance.refine import subdivide
 from engine.enhance.result import EnhanceResult, IterLog
-from engine.enhance.settings import EnhanceSettings
 from engine.enhance.space import build_space
 from engine.enhance.state import OptimiserState
 from engine.errors import EnhanceError, MeasureError, StudioError
@@ -69,7 +69,7 @@ def enhance(
         raise EnhanceError("the start motion is not a variant of the authored motion")
     space = build_space(start, robot.joints.lower, robot.joints.upper, settings)
     if backend is None:
-        from engine.enhance.local import LocalBackend
+        from engine.enhance.local_backend import LocalBackend
 
         backend = LocalBackend()
     sim, reference = make_reference(robot, motion, settings)

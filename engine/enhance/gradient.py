@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from engine.enhance.evaluate import Budget, Evaluator, Point, run_batch
+from engine.enhance.evaluator import Budget, Evaluator, Point, run_batch
 from engine.enhance.space import DecisionSpace
 
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from engine.enhance.evaluate import Budget, Evaluator, Point, run_batch
+from engine.enhance.evaluator import Budget, Evaluator, Point, run_batch
 from engine.enhance.space import DecisionSpace
 
 ROUNDS = 4

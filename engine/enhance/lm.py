@@ -13,11 +13,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from engine.enhance.evaluate import Budget, Evaluator, Point, run_batch
+from engine.enhance.enhance_settings import EnhanceSettings
+from engine.enhance.evaluator import Budget, Evaluator, Point, run_batch
 from engine.enhance.gradient import fd_gradient
 from engine.enhance.nlcg import Step
 from engine.enhance.result import Status
-from engine.enhance.settings import EnhanceSettings
 from engine.enhance.space import DecisionSpace
 from engine.enhance.state import LMState
 

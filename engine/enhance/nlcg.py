@@ -16,11 +16,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from engine.enhance.evaluate import Budget, Evaluator, Point
+from engine.enhance.enhance_settings import EnhanceSettings
+from engine.enhance.evaluator import Budget, Evaluator, Point
 from engine.enhance.gradient import fd_gradient
 from engine.enhance.linesearch import line_search
 from engine.enhance.result import Status
-from engine.enhance.settings import EnhanceSettings
 from engine.enhance.space import DecisionSpace
 from engine.enhance.state import CGState
 

@@ -8,12 +8,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from engine.enhance.evaluate import Budget, Evaluator, Point, Stop, run_batch
+from engine.enhance.enhance_settings import EnhanceSettings
+from engine.enhance.evaluator import Budget, Evaluator, Point, Stop, run_batch
 from engine.enhance.gradient import central_gradient, fd_gradient
 from engine.enhance.lm import LevenbergMarquardt
 from engine.enhance.nlcg import ConjugateGradient
 from engine.enhance.result import IterLog, Status
-from engine.enhance.settings import EnhanceSettings
 from engine.enhance.space import DecisionSpace
 from engine.enhance.state import OptimiserState
 from engine.errors import EnhanceError

@@ -15,7 +15,7 @@ import numpy as np
 
 from engine.dynamics import Nominal, Rollout, SimSettings
 from engine.enhance.backend import Backend, SimBatch
-from engine.enhance.evaluate import Point
+from engine.enhance.evaluator import Point
 from engine.enhance.space import DecisionSpace
 from engine.kinematics.reference import Reference
 from engine.motion import Motion

@@ -18,8 +18,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from engine.enhance.enhance_settings import EnhanceSettings
 from engine.enhance.result import EnhanceResult, IterLog
-from engine.enhance.settings import EnhanceSettings
 from engine.measure import Measurement, MeasureSettings, measure_model, measure_motion
 from engine.motion import Motion, interpolate
 from engine.program import MotionDocument, ProgramStatus, make_program, program_status

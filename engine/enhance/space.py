@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from engine.enhance.settings import EnhanceSettings
+from engine.enhance.enhance_settings import EnhanceSettings
 from engine.errors import EnhanceError
 from engine.motion import Motion
 

@@ -21,7 +21,7 @@ import time
 from collections.abc import Callable, Iterator
 from pathlib import Path
 
-from engine.jobs.model import JobEvent, JobState
+from engine.jobs.records import JobEvent, JobState
 from engine.jobs.store import JobStore
 from engine.paths import job_store_path
 

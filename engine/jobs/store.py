@@ -24,7 +24,7 @@ from engine.enhance.result import EnhanceResult
 from engine.errors import JobError
 from engine.jobs.codec import event_data, motion_to_json, result_to_dict
 from engine.jobs.faults import fault_point, write_number
-from engine.jobs.model import ITERATION_COLUMNS, Claim, IterationRecord, Job, JobEvent, JobState
+from engine.jobs.records import ITERATION_COLUMNS, Claim, IterationRecord, Job, JobEvent, JobState
 from engine.jobs.schema import MIGRATIONS, close_store_db, open_store_db
 from engine.jobs.submission import validated_settings
 from engine.motion import Motion

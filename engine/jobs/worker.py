@@ -11,7 +11,7 @@ from pathlib import Path
 from typing import Any
 
 from engine.errors import JobError
-from engine.jobs.runner import run_claimed
+from engine.jobs.job_runner import run_claimed
 from engine.jobs.store import JobStore
 
 log = logging.getLogger(__name__)

@@ -5,7 +5,7 @@ the HTML report all show.
 ``measure_motion(model, drawn, played)`` simulates ``played`` (default: ``drawn``) once through
 the batched engine on the enhancer's grid of the *drawn* motion (0…T_drawn + settle_time) and
 scores it against Γ_Kin of the drawn motion exactly as the enhancer scores a candidate
-(``engine.dynamics.evaluate.score``), so ``chi`` is the enhancer's χ of that motion, bit for bit.
+(``engine.dynamics.scoring.score``), so ``chi`` is the enhancer's χ of that motion, bit for bit.
 The split lets a board program (or an enhanced or exported motion) be judged against the motion
 that was drawn.
 """
@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from engine.dynamics import DynamicModel, poses_from_pq, simulate
-from engine.dynamics.evaluate import score
+from engine.dynamics.scoring import score
 from engine.kinematics import sole_poses, yaw_of
 from engine.measure.grid import MeasureSettings, MeasureSpec, drawn_reference, norm_weights
 from engine.motion import Motion

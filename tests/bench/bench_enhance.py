@@ -113,7 +113,7 @@ def _step_problem(robot, parts: int = 1):
 def _one_gradient(robot, problem, backend, reuse: bool) -> tuple[int, float]:
     """Simulated steps and wall time [s] of one FD gradient at the problem's start point."""
     from engine.enhance.driver import make_weights
-    from engine.enhance.evaluate import Budget
+    from engine.enhance.evaluator import Budget
     from engine.enhance.gradient import fd_gradient
     from engine.enhance.problem import SimulationEvaluator
 
@@ -130,7 +130,7 @@ def _gradient_ratios(robot) -> dict:
     import mujoco
     from mujoco import rollout
 
-    from engine.enhance.local import LocalBackend
+    from engine.enhance.local_backend import LocalBackend
 
     problem = _step_problem(robot)
     m, _, space, sim, ref = problem
@@ -169,7 +169,7 @@ def _gradient_ratios(robot) -> dict:
 
 def _prefix_steps(robot, parts: int) -> dict:
     """Simulated steps of one gradient with / without prefix reuse, 3 cm step in ``parts``."""
-    from engine.enhance.local import LocalBackend
+    from engine.enhance.local_backend import LocalBackend
 
     problem = _step_problem(robot, parts)
     steps = {reuse: _one_gradient(robot, problem, LocalBackend(), reuse)[0] for reuse in (0, 1)}

@@ -44,8 +44,8 @@ def _time_limit() -> float | None:
 
 def run_case(length: float, foot: str, robot_name: str, max_iter: int | None) -> dict:
     """One step: baseline, drawn as exported, the default program as exported."""
+    from engine.enhance.enhance_settings import EnhanceSettings
     from engine.enhance.program import build_program, check_export
-    from engine.enhance.settings import EnhanceSettings
     from engine.gaits import forward_step
     from engine.measure import MeasureSettings, measure_model, measure_motion
     from engine.program import MotionDocument

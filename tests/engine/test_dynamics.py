@@ -11,7 +11,7 @@ import pytest
 
 from engine.dynamics import DynamicModel, SimSettings, poses_from_pq, simulate
 from engine.dynamics.falls import check_samples, lowest_points
-from engine.dynamics.settings import FallCriteria
+from engine.dynamics.sim_settings import FallCriteria
 from engine.errors import MotionError, SimulationError
 from engine.kinematics import kinematic_reference
 from engine.motion import Motion

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from engine.dynamics import DynamicModel, SimSettings, simulate, simulate_norm
-from engine.dynamics.evaluate import evaluate_rollout
+from engine.dynamics.scoring import evaluate_rollout
 from engine.kinematics import kinematic_reference
 from engine.motion import Motion
 from engine.norm import Weights, chi, residuals

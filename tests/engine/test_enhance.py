@@ -12,9 +12,9 @@ import pytest
 from engine.enhance import EnhanceSettings, Status, enhance
 from engine.enhance.backend import SimBatch, concat_evaluations
 from engine.enhance.driver import make_reference
-from engine.enhance.evaluate import Budget
+from engine.enhance.evaluator import Budget
 from engine.enhance.gradient import central_gradient, fd_gradient
-from engine.enhance.local import LocalBackend
+from engine.enhance.local_backend import LocalBackend
 from engine.enhance.problem import SimulationEvaluator
 from engine.enhance.space import build_space
 from engine.errors import EnhanceError

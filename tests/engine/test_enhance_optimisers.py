@@ -5,11 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from engine.enhance.evaluate import Budget, Point
+from engine.enhance.enhance_settings import EnhanceSettings
+from engine.enhance.evaluator import Budget, Point
 from engine.enhance.gradient import central_gradient, fd_gradient
 from engine.enhance.optimise import optimise
 from engine.enhance.result import Status
-from engine.enhance.settings import EnhanceSettings
 from engine.enhance.space import build_space
 from engine.errors import EnhanceError
 from engine.motion import Motion

@@ -10,7 +10,7 @@ import pytest
 from engine.enhance import EnhanceSettings, enhance
 from engine.enhance.backend import SimBatch
 from engine.enhance.driver import make_reference
-from engine.enhance.local import LocalBackend
+from engine.enhance.local_backend import LocalBackend
 from engine.enhance.refine import subdivide
 from engine.errors import EnhanceError
 from engine.kinematics.reference import kinematic_reference

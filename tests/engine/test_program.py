@@ -9,9 +9,9 @@ import json
 import numpy as np
 import pytest
 
+from engine.enhance.enhance_settings import EnhanceSettings
 from engine.enhance.program import auto_parts, program_settings, resample, warm_start
 from engine.enhance.refine import subdivide
-from engine.enhance.settings import EnhanceSettings
 from engine.errors import FormatError, MotionError
 from engine.formats.document import (
     document_from_dict,

@@ -63,7 +63,7 @@ def test_a_ray_task_rebuilds_the_overridden_model_from_its_spec(robot):
 
     from engine.distributed.ray_backend import evaluate_chunk
     from engine.enhance import EnhanceSettings, enhance
-    from engine.enhance.local import LocalBackend
+    from engine.enhance.local_backend import LocalBackend
     from engine.robot import load_robot
     from engine.robot.overrides import overrides_from_sets
 

@@ -95,7 +95,7 @@ def _one_iteration(robot, backend):
 
 def test_gradient_on_a_ray_cluster_equals_the_local_one_bit_for_bit(ray_head, robot):
     from engine.distributed.ray_backend import RayBackend
-    from engine.enhance.local import LocalBackend
+    from engine.enhance.local_backend import LocalBackend
 
     local, local_evals = _one_iteration(robot, LocalBackend(threads=1))
     backend = RayBackend.connect(ray_head, chunk_size=8)

@@ -148,7 +148,7 @@ def test_history_point_is_one_typed_adapter():
 
 def test_panels_read_typed_history():
     from engine.jobs import JobState
-    from engine.jobs.model import Job
+    from engine.jobs.records import Job
 
     points = [history_point(_row(iteration=i, chi=c)) for i, c in enumerate((1.0, 0.5))]
     points.append(history_point(_row(iteration=2, chi=None)))

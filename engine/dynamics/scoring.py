@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from engine.dynamics.collect import ChunkResult, fall_fields
-from engine.dynamics.model import DynamicModel
+from engine.dynamics.dynamic_model import DynamicModel
 from engine.dynamics.plan import ChunkPlan, SimulationPlan
 from engine.dynamics.prefix import Nominal
 from engine.dynamics.rollout import Rollout, poses_from_pq

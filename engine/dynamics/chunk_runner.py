@@ -16,9 +16,9 @@ import logging
 import numpy as np
 
 from engine.dynamics.collect import ChunkResult, ChunkSink
+from engine.dynamics.dynamic_model import DynamicModel
 from engine.dynamics.falls import check_samples
 from engine.dynamics.lanes import Block, Lane, LaneTask, drive, split
-from engine.dynamics.model import DynamicModel
 from engine.dynamics.plan import ChunkPlan
 
 log = logging.getLogger(__name__)

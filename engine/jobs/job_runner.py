@@ -19,7 +19,7 @@ from typing import TYPE_CHECKING
 from engine.enhance import EnhanceResult, EnhanceSettings, IterLog, Status
 from engine.errors import JobError, StudioError
 from engine.jobs.codec import motion_to_json, state_to_json
-from engine.jobs.model import Claim, IterationRecord, Job, JobState
+from engine.jobs.records import Claim, IterationRecord, Job, JobState
 from engine.jobs.store import JobStore
 from engine.jobs.submission import ROBOT_MODEL_KEY
 from engine.jsonsafe import finite_or_none

@@ -20,7 +20,7 @@ from mujoco.batch import Batch
 
 from engine.budgets import check_simulation_budget
 from engine.dynamics.falls import FloorGeometry
-from engine.dynamics.settings import SimSettings
+from engine.dynamics.sim_settings import SimSettings
 from engine.errors import MotionError, SimulationError
 from engine.kinematics.placement import initial_trunk_pose
 from engine.motion import Motion, interpolate
