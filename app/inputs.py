@@ -10,7 +10,11 @@ import os
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from app.robot_options import robot_for
 from engine.errors import StudioError
+from engine.formats.document import document_from_dict
+from engine.formats.native import read_motion_document
+from engine.robot.registry import shipped_names
 
 if TYPE_CHECKING:
     from engine.motion import Motion
@@ -23,7 +27,6 @@ SQLITE_INT_MIN, SQLITE_INT_MAX = -(2**63), 2**63 - 1
 def robot_by_name(name: str, robot_file: str | None = None, sets: list[str] | None = None) -> Robot:
     """A registered robot by name, or variant ``name`` of ``robot_file`` (never a path by name),
     with the robot-model ``--set`` values ``sets``."""
-    from app.robot_options import robot_for
 
     return robot_for(name, robot_file, sets)
 
@@ -41,10 +44,6 @@ def load_document_and_robot(
 ) -> tuple[MotionDocument, Robot]:
     """A native motion file (drawn motion + board program, if any) and its robot: the
     registered one it names, or the one of ``robot_file`` (overlay or table), with ``sets``."""
-    from app.robot_options import robot_for
-    from engine.formats.document import document_from_dict
-    from engine.formats.native import read_motion_document
-    from engine.robot.registry import shipped_names
 
     data = read_motion_document(path)
     name = data.get("robot") if isinstance(data, dict) else None

@@ -13,7 +13,12 @@ from pathlib import Path
 from typing import Any
 
 from engine.errors import ModelError
+from engine.robot import load_robot
 from engine.robot.options import is_model_option
+from engine.robot.overlay import is_overlay
+from engine.robot.overrides import overrides_from_sets
+from engine.robot.registry import shipped_names
+from engine.robot.table import list_variants
 
 SET_HELP = (
     "a robot-model value over the table, e.g. servo.kp=10, servo.left_knee.backlash_deg=1, "
@@ -70,10 +75,6 @@ def robot_from_args(
 def robot_for(name: str | None, robot_file: str | None = None, sets: list[str] | None = None):
     """Robot ``name`` (a registered one, or the variant of ``robot_file``: a calibration overlay
     or a description table) with the ``--set`` values ``sets`` applied."""
-    from engine.robot import load_robot
-    from engine.robot.overlay import is_overlay
-    from engine.robot.overrides import overrides_from_sets
-    from engine.robot.registry import shipped_names
 
     overrides = overrides_from_sets(list(sets or []))
     if robot_file:
@@ -95,7 +96,6 @@ def robot_for(name: str | None, robot_file: str | None = None, sets: list[str] |
 
 def _variant_of(table: Path, name: Any) -> str | None:
     """``name`` if ``table`` declares that variant, else None (its default variant)."""
-    from engine.robot.table import list_variants
 
     variants, _ = list_variants(table)
     return name if isinstance(name, str) and name in variants else None

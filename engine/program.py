@@ -20,6 +20,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from engine.errors import MotionError
+from engine.formats.khr1.quantise import FORMAT_BOARD
+from engine.formats.khr1.timing import TimingProfile, load_profile
 from engine.motion import Motion
 
 if TYPE_CHECKING:
@@ -121,8 +123,6 @@ def profile_hash(profile: TimingProfile) -> str:
 
 def resolve_profile(board_format: str, profile=None) -> TimingProfile:
     """The timing profile (object, shipped name or TOML path; None: the board's default)."""
-    from engine.formats.khr1.quantise import FORMAT_BOARD
-    from engine.formats.khr1.timing import TimingProfile, load_profile
 
     if isinstance(profile, TimingProfile):
         return profile
@@ -158,7 +158,6 @@ def check_fits(program: BoardProgram, drawn: Motion) -> None:
             f"program: phase {k + 1} has support {m.support[k]!r}, its drawn phase "
             f"{k // program.parts + 1} has {drawn.support[k // program.parts]!r}"
         )
-    from engine.formats.khr1.quantise import FORMAT_BOARD
 
     if program.board_format not in FORMAT_BOARD:
         raise MotionError(
@@ -183,7 +182,6 @@ def program_status(
         reasons.append("the drawn motion was edited after the program was made")
     if robot.model_hash != p.model_hash:
         reasons.append(f"the robot model {robot.name} differs from the one it was made for")
-    from engine.formats.khr1.quantise import FORMAT_BOARD
 
     if board_format is not None and FORMAT_BOARD.get(board_format) != FORMAT_BOARD.get(
         p.board_format

@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 import viser
 
+from engine.gaits.step import forward_step
 from engine.kinematics import key_support, kinematic_reference
 from engine.motion import Motion, phase_of
 from engine.paths import data_dir as resolve_data_dir
@@ -156,8 +157,6 @@ def initial_motion(robot: Robot, motion_path: str | None, demo: bool, autosave: 
     if motion_path:
         return documents.read(Path(motion_path), robot)
     if demo:
-        from engine.gaits.step import forward_step
-
         return forward_step(robot, 0.03, "left")
     return documents.load_autosave(autosave, robot) or documents.new_motion(robot)
 

@@ -6,6 +6,7 @@ import logging
 
 import numpy as np
 
+from engine.ik import PoseSolver
 from engine.robot import Robot
 
 log = logging.getLogger(__name__)
@@ -13,7 +14,6 @@ log = logging.getLogger(__name__)
 
 def make_solver(robot: Robot):
     """A PoseSolver (placo) for ``robot``; not thread-safe, the Session's lock guards it."""
-    from engine.ik import PoseSolver
 
     return PoseSolver(robot)
 

@@ -30,6 +30,7 @@ from dataclasses import dataclass, field
 from http.cookies import CookieError, SimpleCookie
 from urllib.parse import parse_qs, urlsplit
 
+import viser
 import websockets.asyncio.server
 from websockets.datastructures import Headers
 from websockets.http11 import Response
@@ -201,7 +202,6 @@ _HOOK_LOCK = threading.Lock()
 def start_viser(access: Access, port: int, **viser_kwargs):
     """A running ``viser.ViserServer`` on ``access.host:port`` whose websocket and page are behind
     a :class:`Guard` (returned as ``server.gaitstudio_guard``); AccessError if the hook failed."""
-    import viser
 
     guard = Guard(access)
     real_serve = websockets.asyncio.server.serve

@@ -22,7 +22,7 @@ from engine.errors import MotionError
 from engine.kinematics import KeyframePoser, key_support
 from engine.motion import Motion
 from engine.robot import Robot
-from studio import documents, validation
+from studio import documents, posing, validation
 from studio.history import History
 
 log = logging.getLogger(__name__)
@@ -219,7 +219,6 @@ class Session:
         The phase's support foot is held; an unreachable target stops at the nearest pose found and
         sets ``ik_notice``. Returns the solver's IKResult.
         """
-        from studio import posing
 
         if segment not in POSE_TARGETS:
             raise MotionError(f"{str(segment)[:40]!r} is not posed by IK; targets: {POSE_TARGETS}")

@@ -8,7 +8,14 @@ import sys
 from pathlib import Path
 
 from app.robot_options import add_robot_options, model_sets
+from engine.calibrate.bench import fit_bench, read_bench
+from engine.calibrate.fit import fit_trials
+from engine.calibrate.output import bench_overlay_text, overlay_text, report_html, summary
+from engine.calibrate.trials import read_trials
 from engine.errors import CalibrationError
+from engine.fileio import write_atomic
+from engine.robot.options import Override
+from engine.robot.overrides import overrides_from_sets
 
 DEFAULT_FIT = "floor.friction,servo.kp,servo.backlash_deg"
 BENCH_DEFAULT = "servo.kp,servo.frictionloss,servo.backlash_deg"
@@ -35,12 +42,6 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def cmd_calibrate(args: argparse.Namespace) -> int:
     """Read the measurements, fit, write the overlay (and report); print the estimates."""
-    from engine.calibrate.fit import fit_trials
-    from engine.calibrate.output import overlay_text, report_html, summary
-    from engine.calibrate.trials import read_trials
-    from engine.fileio import write_atomic
-    from engine.robot.options import Override
-    from engine.robot.overrides import overrides_from_sets
 
     if args.trials is None and args.bench is None:
         raise CalibrationError("give the measurements: --trials FILE.csv and/or --bench FILE.csv")
@@ -53,8 +54,6 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
     names = [n.strip() for n in (args.fit or default).split(",") if n.strip()]
     bench_doc = None
     if args.bench is not None:
-        from engine.calibrate.bench import fit_bench, read_bench
-
         pool = names if args.fit or args.trials is None else BENCH_DEFAULT.split(",")
         bench = fit_bench([read_bench(args.bench)], [n for n in pool if n.count(".") == 1
                           and n.startswith("servo.")], args.robot, fixed)  # fmt: skip
@@ -67,8 +66,6 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
         }
         names = [n for n in names if n not in bench.values]
         if args.trials is None or not names:
-            from engine.calibrate.output import bench_overlay_text
-
             text = bench_overlay_text(
                 args.robot, bench.values, bench.sigma, fixed, args.bench, bench.rms_deg
             )

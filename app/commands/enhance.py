@@ -10,13 +10,18 @@ import time
 from pathlib import Path
 
 from app.inputs import check_writable, load_document_and_robot
+from app.output import print_json
 from app.robot_options import add_robot_options, model_sets
 from engine.budgets import check_enhance_budget
 from engine.enhance.enhance_settings import METHODS, EnhanceSettings
+from engine.enhance.local_backend import LocalBackend
+from engine.enhance.program import build_program
 from engine.enhance.result import EnhanceResult, IterLog, Status
 from engine.errors import EnhanceError
 from engine.formats import strict_json
-from engine.measure import Measurement
+from engine.formats.document import save_document
+from engine.jsonsafe import finite_or_none
+from engine.measure import Measurement, measure_motion, measure_sim_settings
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -124,10 +129,6 @@ class Progress:
 
 def cmd_enhance(args: argparse.Namespace) -> int:
     """Run the enhancer; Ctrl-C stops after the current batch and saves the best motion."""
-    from engine.enhance.local_backend import LocalBackend
-    from engine.enhance.program import build_program
-    from engine.formats.document import save_document
-    from engine.measure import measure_motion, measure_sim_settings
 
     settings = settings_from_args(args)
     check_writable(args.output, "-o")
@@ -177,8 +178,6 @@ def cmd_enhance(args: argparse.Namespace) -> int:
     before = measure_motion(model, motion, settings=settings)
     after = measure_motion(model, motion, result.played or result.motion, settings)
     if as_json:
-        from app.output import print_json
-
         data = summary_dict(result, before, after, args.output)
         print_json({**data, "program": program_summary(out_doc.program)}, out=sys.stdout)
     else:
@@ -199,7 +198,6 @@ def summary_dict(result: EnhanceResult, before: Measurement, after: Measurement,
     ``before``/``after`` are ``simulate --json``'s object plus "errors" (per foot: position_m,
     yaw_deg, dx, dy, dz [m, deg]), both against the drawn (input) motion.
     """
-    from engine.jsonsafe import finite_or_none
 
     return {
         "status": result.status.value,

@@ -8,6 +8,7 @@ import sys
 from app.inputs import check_writable, load_document_and_robot
 from app.output import print_json, print_table
 from app.robot_options import add_robot_options, model_sets
+from engine.enhance.program import check_export
 from engine.formats.khr1.exchange import FORMATS, export_motion
 from engine.formats.khr1.quantise import QuantiseReport
 
@@ -37,7 +38,6 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def cmd_export(args: argparse.Namespace) -> int:
     """Export one document (its fresh program, else its drawn motion); print the timing."""
-    from engine.enhance.program import check_export
 
     check_writable(args.output, "-o")
     doc, robot = load_document_and_robot(args.motion, args.robot_file, model_sets(args))

@@ -7,6 +7,7 @@ import argparse
 from app.inputs import check_writable, robot_by_name
 from app.robot_options import add_robot_options
 from engine.formats.khr1.exchange import FORMATS, import_motion
+from engine.formats.native import save_motion
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -29,7 +30,6 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def cmd_import(args: argparse.Namespace) -> int:
     """Import one board file and save it as a native motion (atomically)."""
-    from engine.formats.native import save_motion
 
     check_writable(args.output, "-o")
     robot = robot_by_name(args.robot, args.robot_file)

@@ -18,6 +18,10 @@ from engine.formats import strict_json
 from engine.formats.native import motion_to_dict
 from engine.jobs import EventFeed, Job, JobState, JobStore
 from engine.jobs.events import TERMINAL_KINDS
+from engine.jobs.schema import init_store
+from engine.jobs.submission import load_checked_motion, prepare
+from engine.paths import job_store_path
+from engine.reporting import write_job_report
 
 
 def data_dir_parent() -> argparse.ArgumentParser:
@@ -143,7 +147,6 @@ def utf8_or_refuse(text: str, where: str) -> str:
 
 def cmd_submit(args: argparse.Namespace) -> int:
     """Check the motion, robot and settings; queue the job only if all are valid."""
-    from engine.jobs.submission import load_checked_motion, prepare
 
     if not args.motion.is_file():
         raise JobError(f"{args.motion}: motion file not found")
@@ -326,8 +329,6 @@ def cmd_result(args: argparse.Namespace) -> int:
 
 def cmd_init(args: argparse.Namespace) -> int:
     """Create the job store, keep a usable one, or move an unusable one aside and start anew."""
-    from engine.jobs.schema import init_store
-    from engine.paths import job_store_path
 
     print(init_store(job_store_path(args.data_dir)))
     return 0
@@ -335,7 +336,6 @@ def cmd_init(args: argparse.Namespace) -> int:
 
 def cmd_report(args: argparse.Namespace) -> int:
     """Write the job's report (χ per iteration, feet before/after, settings) as HTML."""
-    from engine.reporting import write_job_report
 
     check_writable(args.output, "-o")
     with _store(args) as store:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import math
 
+import mujoco
 import numpy as np
 
 from app.output import print_json, print_table
@@ -158,7 +159,6 @@ def cmd_generate(args: argparse.Namespace) -> int:
 
 
 def _home_data(robot):
-    import mujoco
 
     data = mujoco.MjData(robot.mj_model)
     mujoco.mj_resetDataKeyframe(robot.mj_model, data, robot.mj_model.key("home").id)
@@ -168,7 +168,6 @@ def _home_data(robot):
 
 def _standing_height(robot, data) -> float:
     """Highest point of any collision box above the floor in the home pose [m]."""
-    import mujoco
 
     m = robot.mj_model
     top = -math.inf

@@ -7,8 +7,11 @@ import math
 import sys
 
 from app.inputs import check_writable, load_motion_and_robot, robot_by_name
+from app.output import print_json, print_table
 from app.robot_options import add_robot_options
 from engine.errors import MotionError
+from engine.formats.native import motion_to_dict, save_motion
+from engine.gaits.step import DEFAULT_DURATIONS, DEFAULT_LIFT, forward_step
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -48,8 +51,6 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def cmd_step(args: argparse.Namespace) -> int:
     """Generate the forward step and write it."""
-    from engine.formats.native import save_motion
-    from engine.gaits.step import DEFAULT_DURATIONS, DEFAULT_LIFT, forward_step
 
     if not math.isfinite(args.length) or args.length < 0:
         raise MotionError(f"--length must be a distance ≥ 0 m, got {args.length}")
@@ -72,8 +73,6 @@ def cmd_step(args: argparse.Namespace) -> int:
 
 def cmd_show(args: argparse.Namespace) -> int:
     """Print the keyframes: times, τ, support, and the angles in degrees (joints × keyframes)."""
-    from app.output import print_json, print_table
-    from engine.formats.native import motion_to_dict
 
     motion, _ = load_motion_and_robot(args.file, args.robot_file)
     if args.json:

@@ -11,6 +11,10 @@ from app.inputs import int_in
 from app.robot_options import add_robot_options, robot_from_args
 from engine.budgets import THREADS_MAX
 from engine.errors import ModelError
+from engine.jobs.local_workers import start_local_workers
+from engine.robot.registry import shipped_names
+from studio.app import serve_forever
+from studio.security import Access
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -44,14 +48,10 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def cmd_serve(args: argparse.Namespace) -> int:
     """Serve the studio until interrupted."""
-    from engine.jobs.local_workers import start_local_workers
-    from engine.robot.registry import shipped_names
 
     if args.robot not in shipped_names():
         raise ModelError(f"unknown robot {args.robot!r}; known robots: {shipped_names()}")
     logging.getLogger("studio.app").setLevel(logging.INFO)  # its URL line shows without -v
-    from studio.app import serve_forever
-    from studio.security import Access
 
     # checked before anything starts: a bad --token/--no-token/--allow-origin is exit 2
     access = Access.make(args.host, args.token, args.no_token, args.allow_origin)

@@ -6,7 +6,11 @@ import argparse
 import sys
 
 from app.inputs import load_document_and_robot
+from app.output import print_json, print_table
 from app.robot_options import add_robot_options, model_sets
+from engine.enhance.program import measure_document, playing
+from engine.formats.khr1.quantise import FORMAT_BOARD
+from engine.measure import MeasureSettings
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -21,9 +25,6 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def cmd_simulate(args: argparse.Namespace) -> int:
     """Simulate the motion once and print its measure (χ against the drawn motion, fall, feet)."""
-    from app.output import print_json, print_table
-    from engine.enhance.program import measure_document, playing
-    from engine.measure import MeasureSettings
 
     doc, robot = load_document_and_robot(args.motion, args.robot_file, model_sets(args))
     play = playing(robot, doc, args.as_exported, args.profile, args.home)
@@ -94,7 +95,6 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 
 def _add_export_options(p: argparse.ArgumentParser) -> None:
     """``--as-exported FORMAT`` with the board's ``--profile`` and the robot's ``--home``."""
-    from engine.formats.khr1.quantise import FORMAT_BOARD
 
     p.add_argument(
         "--as-exported",

@@ -7,7 +7,12 @@ from pathlib import Path
 
 from app.inputs import load_document_and_robot, robot_by_name, seconds
 from app.robot_options import add_robot_options
-from engine.formats.khr1.exchange import N_SLOTS
+from engine.formats.khr1.exchange import (
+    N_SLOTS,
+    board_poses_for_upload,
+    document_upload_poses,
+    upload_poses,
+)
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -32,7 +37,6 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def cmd_upload(args: argparse.Namespace) -> int:
     """Upload and report."""
-    from engine.formats.khr1.exchange import upload_poses
 
     poses = _board_poses(args)
     n = upload_poses(args.port, poses, args.slot, not args.no_verify, args.timeout)
@@ -43,7 +47,6 @@ def cmd_upload(args: argparse.Namespace) -> int:
 
 def _board_poses(args: argparse.Namespace):
     """The board poses to send, from a native motion, an HTH CSV or an upload stream file."""
-    from engine.formats.khr1.exchange import board_poses_for_upload, document_upload_poses
 
     path = Path(args.motion)
     if path.suffix.lower() == ".json":

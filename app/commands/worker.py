@@ -8,14 +8,18 @@ import signal
 import sys
 import threading
 
+from app.commands.jobs import data_dir_parent
+from app.inputs import SQLITE_INT_MAX, int_in, seconds, utf8_text
+from engine.budgets import THREADS_MAX
+from engine.distributed.ray_backend import RayBackend
+from engine.jobs import Worker, WorkerSettings
+from engine.paths import job_store_path
+
 log = logging.getLogger(__name__)
 
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add `worker` to the command line."""
-    from app.commands.jobs import data_dir_parent
-    from app.inputs import SQLITE_INT_MAX, int_in, seconds, utf8_text
-    from engine.budgets import THREADS_MAX
 
     p = sub.add_parser(
         "worker",
@@ -51,15 +55,12 @@ def make_backend(kind: str, address: str | None):
     """The simulation backend for ``--backend`` (None: the enhancer's local default)."""
     if kind == "local":
         return None
-    from engine.distributed.ray_backend import RayBackend
 
     return RayBackend.connect(address)
 
 
 def cmd_worker(args: argparse.Namespace) -> int:
     """Run the worker until SIGTERM/SIGINT (or idle/max-jobs)."""
-    from engine.jobs import Worker, WorkerSettings
-    from engine.paths import job_store_path
 
     settings = WorkerSettings.from_env(
         concurrency=args.concurrency,

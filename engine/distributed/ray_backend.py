@@ -16,7 +16,10 @@ import dataclasses
 import logging
 from typing import Any
 
+from engine.enhance.backend import concat_evaluations
+from engine.enhance.local_backend import LocalBackend
 from engine.errors import SimulationError
+from engine.robot import load_robot, load_robot_spec
 
 log = logging.getLogger(__name__)
 
@@ -27,7 +30,7 @@ _CACHE: dict[str, Any] = {}  # per Ray worker process: robot name -> (robot, Loc
 
 def _import_ray():
     try:
-        import ray
+        import ray  # noqa: PLC0415 - optional dependency (the cluster extra): a clear error if absent
     except ImportError as e:
         raise SimulationError(
             "the Ray backend needs Ray: pip install '.[cluster]' (on every node)"
@@ -42,8 +45,6 @@ def evaluate_chunk(robot_name: str | dict, template: Any, motions: tuple) -> Any
     the object store once per batch and shared by every chunk's task. ``robot_name``: a variant
     name, or a ``Robot.robot_spec()`` dict for a model with an overlay or --set values.
     """
-    from engine.enhance.local_backend import LocalBackend
-    from engine.robot import load_robot, load_robot_spec
 
     key = robot_name if isinstance(robot_name, str) else str(robot_name.get("model_id"))
     cached = _CACHE.get(key)
@@ -66,7 +67,6 @@ class RayBackend:
     def __init__(self, ray_module: Any, chunk_size: int = DEFAULT_CHUNK) -> None:
         if chunk_size < 1:
             raise SimulationError(f"chunk_size must be at least 1, got {chunk_size}")
-        from engine.enhance.local_backend import LocalBackend
 
         self._ray = ray_module
         self.chunk_size = int(chunk_size)
@@ -92,7 +92,6 @@ class RayBackend:
 
     def evaluate(self, robot: Any, batch: Any) -> Any:
         """χ, falls and residuals of each motion of ``batch``, in order, computed on the cluster."""
-        from engine.enhance.backend import concat_evaluations
 
         name = getattr(getattr(robot, "entry", None), "name", None) or robot.name
         if getattr(robot, "model_id", name) != name:  # an overlay or --set values: send the spec

@@ -20,7 +20,7 @@ def __getattr__(name: str) -> Any:
     """``enhance`` is imported on first use: the result, settings and state types (what the job
     store reads) do not pull in the dynamics (MuJoCo)."""
     if name == "enhance":
-        from engine.enhance.driver import enhance
+        from engine.enhance.driver import enhance  # noqa: PLC0415 - PEP 562 lazy attribute
 
         return enhance
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -10,6 +10,7 @@ from engine.budgets import check_enhance_budget
 from engine.dynamics import DynamicModel, SimSettings
 from engine.enhance.backend import Backend
 from engine.enhance.enhance_settings import EnhanceSettings
+from engine.enhance.local_backend import LocalBackend
 from engine.enhance.optimise import optimise
 from engine.enhance.problem import SimulationEvaluator
 from engine.enhance.refine import subdivide
@@ -17,6 +18,7 @@ from engine.enhance.result import EnhanceResult, IterLog
 from engine.enhance.space import build_space
 from engine.enhance.state import OptimiserState
 from engine.errors import EnhanceError, MeasureError, StudioError
+from engine.formats.khr1 import quantise_motion
 from engine.kinematics.reference import Reference, kinematic_reference
 from engine.measure import grid_times, measure_sim_settings, norm_weights
 from engine.motion import Motion
@@ -69,8 +71,6 @@ def enhance(
         raise EnhanceError("the start motion is not a variant of the authored motion")
     space = build_space(start, robot.joints.lower, robot.joints.upper, settings)
     if backend is None:
-        from engine.enhance.local_backend import LocalBackend
-
         backend = LocalBackend()
     sim, reference = make_reference(robot, motion, settings)
     weights = make_weights(robot, settings)
@@ -133,7 +133,6 @@ def make_transform(robot: Robot, settings: EnhanceSettings) -> Callable[[Motion]
     """Motion → motion simulated: the export quantisation if settings.export_aware, else None."""
     if not settings.export_aware:
         return None
-    from engine.formats.khr1 import quantise_motion
 
     fmt = settings.export_format or "hth-csv"
     profile = settings.export_profile

@@ -18,8 +18,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from engine.enhance.driver import enhance
 from engine.enhance.enhance_settings import EnhanceSettings
 from engine.enhance.result import EnhanceResult, IterLog
+from engine.formats.khr1 import quantise_motion
+from engine.formats.khr1.playback import POSE_LIMIT
+from engine.formats.khr1.quantise import FORMAT_BOARD
 from engine.measure import Measurement, MeasureSettings, measure_model, measure_motion
 from engine.motion import Motion, interpolate
 from engine.program import MotionDocument, ProgramStatus, make_program, program_status
@@ -32,8 +36,6 @@ MAX_AUTO_PARTS = 4  # docs/enhancer-goals.md: 4 parts per phase reach ≥ 5× on
 
 def auto_parts(n_phases: int, board_format: str = DEFAULT_FORMAT) -> int:
     """Parts per drawn phase: as many as help χ (4) and fit the board's pose limit (RCB-1: 100)."""
-    from engine.formats.khr1.playback import POSE_LIMIT
-    from engine.formats.khr1.quantise import FORMAT_BOARD
 
     limit = POSE_LIMIT.get(FORMAT_BOARD.get(board_format, ""))
     if limit is None:
@@ -105,7 +107,6 @@ def build_program(
     motion, as the board plays it when ``export_aware``). A program already in ``doc`` (fresh or
     stale) is the starting point.
     """
-    from engine.enhance.driver import enhance
 
     settings = program_settings(
         settings, doc.drawn.n_phases, board_format, profile, parts, export_aware
@@ -162,7 +163,6 @@ def playing(
 ) -> Playing:
     """The program when present and fresh (as its board plays it if it was made export-aware),
     else the drawn motion; ``as_exported`` FORMAT: exactly what that export plays."""
-    from engine.formats.khr1 import quantise_motion
 
     status = program_status(doc, robot, as_exported, profile)
     p = doc.program
@@ -236,7 +236,6 @@ def check_export(
 ) -> ExportCheck:
     """The motion an export writes (fresh program, else drawn), its report and warnings; with
     ``measure`` also χ as designed and as exported, both against the drawn motion."""
-    from engine.formats.khr1 import quantise_motion
 
     status = program_status(doc, robot, board_format, profile)
     warnings = []

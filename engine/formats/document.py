@@ -24,6 +24,8 @@ import numpy as np
 from engine.errors import FormatError, MotionError
 from engine.fileio import write_atomic
 from engine.formats import native
+from engine.formats.khr1.quantise import FORMAT_BOARD
+from engine.formats.khr1.timing import PROFILES_DIR, load_profile
 from engine.motion import Motion, validate_motion
 from engine.program import BoardProgram, MotionDocument, check_fits
 
@@ -190,8 +192,6 @@ def _program_from_dict(data: Any, drawn: Motion, robot: Robot | None, source: st
 
 def _check_profile(program: BoardProgram) -> None:
     """A shipped profile of another board than the program's format does not fit."""
-    from engine.formats.khr1.quantise import FORMAT_BOARD
-    from engine.formats.khr1.timing import PROFILES_DIR, load_profile
 
     if not (PROFILES_DIR / f"{program.profile}.toml").is_file():
         return  # a user's profile file: it may live elsewhere; staleness compares its hash

@@ -28,6 +28,8 @@ from engine.errors import FormatError, ModelError, MotionError
 from engine.fileio import write_atomic
 from engine.formats import strict_json
 from engine.motion import LINEAR, Motion, validate_motion
+from engine.robot import load_robot
+from engine.robot.registry import shipped_names
 
 if TYPE_CHECKING:
     from engine.robot import Robot
@@ -158,8 +160,6 @@ def _robot_for(name: str, robot: Robot | None, source: str) -> Robot:
         if robot.name != name:
             raise MotionError(f"{source}: motion is for robot {name!r}, not {robot.name!r}")
         return robot
-    from engine.robot import load_robot  # lazy: loading MuJoCo/Pinocchio is slow
-    from engine.robot.registry import shipped_names
 
     known = shipped_names()
     if name not in known:  # never a path: MuJoCo must not open files a document points at

@@ -67,7 +67,7 @@ class PoseSolver:
         weights: IKWeights | None = None,
         tolerance: tuple[float, float] = (5e-4, 5e-3),
     ) -> None:
-        import placo  # slow to import; only IK users pay for it
+        import placo  # noqa: PLC0415 - slow to import; only IK users pay for it
 
         self._placo = placo
         self.robot = robot

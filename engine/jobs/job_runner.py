@@ -133,8 +133,9 @@ def _run(
     def should_stop() -> bool:
         return beat.lost.is_set() or shutdown.is_set() or store.cancel_requested(claim)
 
-    from engine.enhance.driver import enhance  # first use: the dynamics (MuJoCo) load here
-    from engine.robot import cached_robot  # pinocchio and MuJoCo: only where a job runs
+    # lazy on purpose: engine.jobs is meant to import without MuJoCo/Pinocchio (loaded per job)
+    from engine.enhance.driver import enhance  # noqa: PLC0415
+    from engine.robot import cached_robot  # noqa: PLC0415
 
     robot = cached_robot(job.robot, spec)
     res = enhance(

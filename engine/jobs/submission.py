@@ -13,8 +13,13 @@ from pathlib import Path
 from typing import Any
 
 from engine.budgets import check_enhance_budget
+from engine.enhance import EnhanceSettings
+from engine.enhance.driver import make_weights
+from engine.enhance.space import build_space
 from engine.errors import EnhanceError
+from engine.formats.native import load_motion
 from engine.motion import Motion, validate_motion
+from engine.robot import cached_robot
 
 log = logging.getLogger(__name__)
 
@@ -23,8 +28,6 @@ ROBOT_MODEL_KEY = "robot_model"  # settings key of a job's robot model spec (Rob
 
 def load_checked_motion(path: str | Path, robot_name: str | None = None) -> Motion:
     """Read a native motion file and validate it (for ``robot_name`` if given)."""
-    from engine.formats.native import load_motion
-    from engine.robot import cached_robot
 
     robot = cached_robot(robot_name) if robot_name else None  # ModelError lists known robots
     return load_motion(path, robot)
@@ -33,9 +36,6 @@ def load_checked_motion(path: str | Path, robot_name: str | None = None) -> Moti
 def checked_settings(values: dict[str, Any], motion: Motion, robot: Any) -> dict[str, Any]:
     """The full settings dict the job will store: defaults + ``values``, validated, and tried
     on ``motion`` (masks, weights); EnhanceError names the bad setting."""
-    from engine.enhance import EnhanceSettings
-    from engine.enhance.driver import make_weights
-    from engine.enhance.space import build_space
 
     base = EnhanceSettings().to_dict()
     values = {k: v for k, v in values.items() if k != ROBOT_MODEL_KEY}
@@ -57,7 +57,6 @@ def checked_settings(values: dict[str, Any], motion: Motion, robot: Any) -> dict
 
 def validated_settings(values: dict[str, Any]) -> dict[str, Any]:
     """The full settings dict (defaults + ``values``), validated; EnhanceError if impossible."""
-    from engine.enhance import EnhanceSettings
 
     model = values.get(ROBOT_MODEL_KEY)  # the robot model spec travels beside the settings
     values = {k: v for k, v in values.items() if k != ROBOT_MODEL_KEY}
@@ -77,7 +76,6 @@ def prepare(
     ``robot``: the model to enhance on when it is not the table's (an overlay or --set values):
     its spec is stored with the settings under ``robot_model`` so the worker builds the same.
     """
-    from engine.robot import cached_robot
 
     if robot is None:
         robot = cached_robot(motion.robot)  # ModelError names the known robots

@@ -9,6 +9,7 @@ import mujoco
 import numpy as np
 
 from engine.robot.description import Box, JointSpec, RobotDescription, SegmentSpec
+from engine.robot.meshes import mesh_files
 from engine.robot.mjcf_options import (
     FLOOR_BOX_HALF,
     NO_FLOOR_CONTYPE,
@@ -203,12 +204,10 @@ def _home_height(xml: str, desc: RobotDescription, mesh_dir: str) -> float:
 
 def mesh_assets(desc: RobotDescription, mesh_dir: str = "meshes") -> dict[str, bytes]:
     """The visual meshes as MuJoCo assets, for compiling generated MJCF text in memory."""
-    from engine.robot.meshes import mesh_files
 
     return {f"{mesh_dir}/{k}": v for k, v in mesh_files(desc).items()}
 
 
 def _mesh_assets(desc: RobotDescription, mesh_dir: str) -> dict[str, bytes]:
-    from engine.robot.meshes import mesh_files
 
     return {f"{mesh_dir}/{k}": v for k, v in mesh_files(desc).items()} | mesh_files(desc)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+import hashlib
 import logging
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -16,8 +18,8 @@ from engine.errors import ModelError
 from engine.robot.description import RobotDescription
 from engine.robot.mjcf import ROOT_JOINT, build_mjcf, mesh_assets
 from engine.robot.options import Override
-from engine.robot.overlay import Overlay, is_overlay, load_overlay
-from engine.robot.overrides import apply_overrides, identity_hash
+from engine.robot.overlay import Overlay, is_overlay, load_overlay, parse_overlay
+from engine.robot.overrides import apply_overrides, identity_hash, overrides_from_sets
 from engine.robot.registry import ModelEntry, find_model
 from engine.robot.table import load_description
 
@@ -110,8 +112,6 @@ class Robot:
         (so an in-memory change, e.g. calibrated gains, changes it), but no file names or paths.
         A board program records it; a different hash makes the program stale.
         """
-        import dataclasses
-        import hashlib
 
         h = hashlib.sha256(self.name.encode())
         h.update(repr(dataclasses.replace(self.description, source=Path())).encode())
@@ -243,7 +243,7 @@ class Robot:
 
     def placo_robot(self):  # -> placo.HumanoidRobot (placo imported lazily: it is slow to load)
         """A fresh placo HumanoidRobot of this variant (not thread-safe: one per user)."""
-        import placo
+        import placo  # noqa: PLC0415 - slow to import; only IK users pay for it
 
         return placo.HumanoidRobot(str(self.entry.urdf))
 
@@ -296,8 +296,6 @@ def load_robot(
 
 def load_robot_spec(spec: dict) -> Robot:
     """The robot a ``Robot.robot_spec()`` describes (a job's worker rebuilds its model so)."""
-    from engine.robot.overlay import parse_overlay
-    from engine.robot.overrides import overrides_from_sets
 
     if not isinstance(spec, dict) or not isinstance(spec.get("base"), str):
         raise ModelError(f"robot model spec: expected {{base, overlay, set}}, got {spec!r}")

@@ -11,7 +11,10 @@ from pathlib import Path
 import numpy as np
 
 from engine.errors import StudioError
+from engine.formats.khr1 import quantise_motion
+from engine.formats.khr1.exchange import export_motion
 from engine.motion import Motion
+from studio import documents
 from studio.panels import Panel, PanelContext, notify
 from studio.session import View
 
@@ -25,10 +28,7 @@ SUFFIX = {"hth-csv": ".csv", "rcb3": ".RCB", "json": ".json"}
 def export_bytes(robot, motion: Motion, fmt: str) -> bytes:
     """The file ``motion`` exports to in ``fmt`` (board formats through engine.formats)."""
     if fmt == "json":
-        from studio import documents
-
         return documents.dump(motion)
-    from engine.formats.khr1.exchange import export_motion
 
     with tempfile.TemporaryDirectory(prefix="gaitstudio-export-") as tmp:
         path = Path(tmp) / f"motion{SUFFIX[fmt]}"
@@ -40,7 +40,6 @@ def error_text(robot, motion: Motion, fmt: str) -> str:
     """Markdown: what quantisation to ``fmt`` does to the motion (worst timing/angle error)."""
     if fmt == "json":
         return "native JSON: exact (no quantisation)"
-    from engine.formats.khr1 import quantise_motion
 
     played, report = quantise_motion(motion, robot, fmt)
     s = report.summary()

@@ -14,6 +14,7 @@ import viser
 import viser.uplot as uplot
 
 from engine.errors import StudioError
+from engine.reporting import job_report_html
 from studio.jobs_view import HistoryPoint, JobRecord
 from studio.panels import Panel, PanelContext, notify
 
@@ -164,7 +165,6 @@ class JobsPanel(Panel):
         notify(self._ctx.server, client, "Report", f"writing the report of job {job_id}…")
 
         def work() -> None:  # simulations: off the GUI's threads
-            from engine.reporting import job_report_html
 
             try:
                 html = job_report_html(self._jobs.store, job_id)

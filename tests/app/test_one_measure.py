@@ -16,6 +16,8 @@ from engine.formats.native import load_motion, save_motion
 from engine.jobs import JobStore
 from engine.measure import FootMeasure, measure_model, measure_motion
 from engine.robot import load_robot
+from studio.app import start_studio
+from studio.panels.dynamics import DynamicsPanel
 from tests.jobs.procs import FAST_ENV, arm_motion, gaitstudio, kill_started, start_worker, wait_for
 
 # one enhancer iteration on two shoulder angles of keyframe 1 (three simulations a gradient),
@@ -85,9 +87,6 @@ def test_simulate_enhance_job_studio_and_report_show_one_measure(tmp_path):
                    "--no-export-aware", "--json")  # fmt: skip
     try:
         # the studio's Dynamics panel, in this process (no browser): Simulate, then its text
-        from studio.app import start_studio
-        from studio.panels.dynamics import DynamicsPanel
-
         studio = start_studio(port=0, motion=load_motion(path), data_dir=tmp_path / "studio")
         try:
             dyn = studio.sidebar[DynamicsPanel]

@@ -11,7 +11,7 @@ from engine.errors import ModelError
 from engine.formats.native import save_motion
 from engine.robot import load_robot
 from engine.robot.overlay import load_overlay
-from tests.jobs.procs import arm_motion
+from tests.jobs.procs import TINY, arm_motion
 
 OVERLAY = """# my robot, measured
 base = "khr1-21"
@@ -139,7 +139,6 @@ def test_serve_refuses_a_bad_model_value_before_starting(capsys):
 
 
 def test_enhance_runs_on_the_model_set_on_its_command_line(motion_file, tmp_path, capsys):
-    from tests.jobs.procs import TINY
 
     settings = tmp_path / "tiny.json"
     settings.write_text(json.dumps(TINY))

@@ -20,7 +20,21 @@ import os
 import time
 from pathlib import Path
 
+import mujoco
 import numpy as np
+from mujoco import rollout
+
+from engine.enhance import EnhanceSettings, enhance
+from engine.enhance.driver import make_reference, make_weights
+from engine.enhance.evaluator import Budget
+from engine.enhance.gradient import fd_gradient
+from engine.enhance.local_backend import LocalBackend
+from engine.enhance.problem import SimulationEvaluator
+from engine.enhance.refine import subdivide
+from engine.enhance.space import build_space
+from engine.gaits.step import forward_step
+from engine.measure import measure_model, measure_motion
+from engine.robot import load_robot
 
 log = logging.getLogger(__name__)
 
@@ -41,7 +55,6 @@ def _config() -> tuple[list[float], int, float | None]:
 
 
 def _row(label, length, method, motion, authored, robot, settings, res=None) -> dict:
-    from engine.measure import measure_model, measure_motion
 
     m = measure_motion(measure_model(robot, settings, settings.threads), authored, motion, settings)
     left, right = m.feet["left"], m.feet["right"]
@@ -71,8 +84,6 @@ def _row(label, length, method, motion, authored, robot, settings, res=None) -> 
 
 
 def _experiment(robot, lengths, max_iter, limit) -> list[dict]:
-    from engine.enhance import EnhanceSettings, enhance
-    from engine.gaits.step import forward_step
 
     rows = []
     for length in lengths:
@@ -97,11 +108,6 @@ def _experiment(robot, lengths, max_iter, limit) -> list[dict]:
 
 def _step_problem(robot, parts: int = 1):
     """The 3 cm step, its settings, decision space (refined to ``parts``), sim settings, Γ_Kin."""
-    from engine.enhance import EnhanceSettings
-    from engine.enhance.driver import make_reference
-    from engine.enhance.refine import subdivide
-    from engine.enhance.space import build_space
-    from engine.gaits.step import forward_step
 
     m = forward_step(robot, 0.03, "right")
     s = EnhanceSettings(subdivide=parts).validate()
@@ -112,10 +118,6 @@ def _step_problem(robot, parts: int = 1):
 
 def _one_gradient(robot, problem, backend, reuse: bool) -> tuple[int, float]:
     """Simulated steps and wall time [s] of one FD gradient at the problem's start point."""
-    from engine.enhance.driver import make_weights
-    from engine.enhance.evaluator import Budget
-    from engine.enhance.gradient import fd_gradient
-    from engine.enhance.problem import SimulationEvaluator
 
     _, s, space, sim, ref = problem
     ev = SimulationEvaluator(robot, space, backend, ref, make_weights(robot, s), sim, reuse)
@@ -127,10 +129,6 @@ def _one_gradient(robot, problem, backend, reuse: bool) -> tuple[int, float]:
 
 def _gradient_ratios(robot) -> dict:
     """Steps/s in one gradient vs raw rollout; steps with vs without prefix reuse (3 cm step)."""
-    import mujoco
-    from mujoco import rollout
-
-    from engine.enhance.local_backend import LocalBackend
 
     problem = _step_problem(robot)
     m, _, space, sim, ref = problem
@@ -169,7 +167,6 @@ def _gradient_ratios(robot) -> dict:
 
 def _prefix_steps(robot, parts: int) -> dict:
     """Simulated steps of one gradient with / without prefix reuse, 3 cm step in ``parts``."""
-    from engine.enhance.local_backend import LocalBackend
 
     problem = _step_problem(robot, parts)
     steps = {reuse: _one_gradient(robot, problem, LocalBackend(), reuse)[0] for reuse in (0, 1)}
@@ -179,7 +176,6 @@ def _prefix_steps(robot, parts: int) -> dict:
 
 def _raw_outputs(robot, n: int, nsteps: int) -> tuple[np.ndarray, np.ndarray]:
     """Output arrays for mujoco.rollout of n × nsteps, touched once so the timing is MuJoCo's."""
-    import mujoco
 
     spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
     state = np.zeros((n, nsteps, mujoco.mj_stateSize(robot.mj_model, spec)))
@@ -189,7 +185,6 @@ def _raw_outputs(robot, n: int, nsteps: int) -> tuple[np.ndarray, np.ndarray]:
 
 def _physics(robot, rows: np.ndarray, spec) -> np.ndarray:
     """Full-physics state rows of mjSTATE_INTEGRATION rows (what mujoco.rollout starts from)."""
-    import mujoco
 
     m = robot.mj_model
     d = mujoco.MjData(m)
@@ -284,7 +279,6 @@ def lm_vs_nlcg(rows: list[dict]) -> list[dict]:
 
 def main(results_dir: Path) -> None:
     """Run the experiment and the ratios; write bench_enhance.md and .json to results_dir."""
-    from engine.robot import load_robot
 
     robot = load_robot("khr1-21")
     lengths, max_iter, limit = _config()

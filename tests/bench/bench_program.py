@@ -19,6 +19,13 @@ import os
 import time
 from pathlib import Path
 
+from engine.enhance.enhance_settings import EnhanceSettings
+from engine.enhance.program import build_program, check_export
+from engine.gaits import forward_step
+from engine.measure import MeasureSettings, measure_model, measure_motion
+from engine.program import MotionDocument
+from engine.robot import load_robot
+
 log = logging.getLogger(__name__)
 
 GOAL_RATIO, GOAL_MM, GOAL_DEG = 5.0, 3.0, 1.0
@@ -44,12 +51,6 @@ def _time_limit() -> float | None:
 
 def run_case(length: float, foot: str, robot_name: str, max_iter: int | None) -> dict:
     """One step: baseline, drawn as exported, the default program as exported."""
-    from engine.enhance.enhance_settings import EnhanceSettings
-    from engine.enhance.program import build_program, check_export
-    from engine.gaits import forward_step
-    from engine.measure import MeasureSettings, measure_model, measure_motion
-    from engine.program import MotionDocument
-    from engine.robot import load_robot
 
     robot = load_robot(robot_name)
     drawn = forward_step(robot, length, foot)

@@ -13,11 +13,16 @@ from __future__ import annotations
 
 import asyncio
 import json
+import tempfile
 import threading
 import time
 from pathlib import Path
 
 import numpy as np
+import viser
+import websockets
+
+from studio.app import start_studio
 
 N_DRAGS = 200
 N_CLIENTS = 30
@@ -26,9 +31,6 @@ PLAY_S = 3.0
 
 def main(results_dir: Path) -> None:
     """Run both measurements and write results/bench_studio.{md,json}."""
-    import tempfile
-
-    from studio.app import start_studio
 
     studio = start_studio(port=0, demo=True, data_dir=tempfile.mkdtemp(prefix="gs-bench-"))
     try:
@@ -91,7 +93,6 @@ def _playback_fps(studio, n_clients: int) -> tuple[float, float]:
     url = f"ws://127.0.0.1:{studio.server.get_port()}/?token={token}"
 
     async def client(i: int) -> None:
-        import websockets
 
         async with websockets.connect(url, subprotocols=["viser-v" + _viser_version()]) as ws:
             while not stop.is_set():
@@ -123,6 +124,5 @@ def _playback_fps(studio, n_clients: int) -> tuple[float, float]:
 
 
 def _viser_version() -> str:
-    import viser
 
     return viser.__version__

@@ -30,6 +30,12 @@ import time
 from pathlib import Path
 
 import numpy as np
+from playwright.sync_api import sync_playwright
+
+from engine.jobs import JobState
+from studio.app import start_studio
+from tests.jobs.procs import kill_started, start_worker
+from tests.studio.test_browser import CHROMIUM_ARGS
 
 log = logging.getLogger(__name__)
 
@@ -47,12 +53,6 @@ AWAKE = [  # tab B is a background tab: without these its timers run at 1 Hz
 
 def main(results_dir: Path) -> None:
     """Measure both conditions and write results/bench_studio_jobs.{md,json}."""
-    from playwright.sync_api import sync_playwright
-
-    from engine.jobs import JobState
-    from studio.app import start_studio
-    from tests.jobs.procs import kill_started, start_worker
-    from tests.studio.test_browser import CHROMIUM_ARGS
 
     data = Path(tempfile.mkdtemp(prefix="gs-bench-jobs-"))
     studio = start_studio(port=0, demo=True, data_dir=data)

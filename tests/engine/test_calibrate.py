@@ -8,13 +8,15 @@ import numpy as np
 import pytest
 
 from app.cli import main
+from engine.calibrate.bench import BenchLog, replay
 from engine.calibrate.trials import predict, read_trials, write_trials
 from engine.dynamics import DynamicModel
 from engine.errors import CalibrationError
 from engine.formats.native import save_motion
 from engine.gaits import forward_step
-from engine.robot import load_robot
-from engine.robot.overrides import overrides_from_sets
+from engine.robot import load_description, load_robot
+from engine.robot.overrides import apply_overrides, overrides_from_sets
+from engine.robot.registry import MODELS_DIR
 
 TRUE = ["servo.kp=10.5", "servo.backlash_deg=1.0"]  # kp × 0.7 and 1° of gear play
 STEPS = [(0.03, "left"), (0.03, "right"), (0.04, "left"), (0.025, "right")]  # the last: held out
@@ -83,10 +85,6 @@ def test_bad_trials_are_refused_naming_file_line_and_field(measured, tmp_path):
 
 
 def test_calibrate_from_a_servo_bench_log_recovers_the_hidden_servo(tmp_path, capsys):
-    from engine.calibrate.bench import BenchLog, replay
-    from engine.robot import load_description
-    from engine.robot.overrides import apply_overrides
-    from engine.robot.registry import MODELS_DIR
 
     base = load_description(MODELS_DIR / "khr1" / "khr1.toml", "khr1-21")
     hidden = {"servo.kp": 10.5, "servo.backlash_deg": 1.0, "servo.frictionloss": 0.02}

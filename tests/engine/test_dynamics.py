@@ -3,6 +3,7 @@ equal single simulations, blocks and chunks do not change results, bad input is 
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 
 import mujoco
@@ -193,7 +194,6 @@ def test_bad_input_is_refused_with_clear_errors(robot, model):
 def test_a_diverging_simulation_is_reported_as_a_fall_not_an_exception(
     robot, tmp_path, monkeypatch
 ):
-    import copy
 
     monkeypatch.chdir(tmp_path)  # MuJoCo logs its warning to ./MUJOCO_LOG.TXT
     stiff = copy.copy(robot.mj_model)  # absurd servo gains, no torque limit, no damping

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import pickle
+
 import numpy as np
 import pytest
 
@@ -84,7 +86,6 @@ def test_prefix_needs_the_nominals_grid(setup):
 
 
 def test_the_nominal_pickles(setup):
-    import pickle
 
     nominal = setup[4]
     again = pickle.loads(pickle.dumps(nominal))

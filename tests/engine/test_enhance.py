@@ -18,6 +18,7 @@ from engine.enhance.local_backend import LocalBackend
 from engine.enhance.problem import SimulationEvaluator
 from engine.enhance.space import build_space
 from engine.errors import EnhanceError
+from engine.formats.khr1 import quantise_motion
 from engine.motion import Motion
 from engine.norm import Weights
 from engine.robot import load_robot
@@ -161,7 +162,6 @@ def test_enhance_rejects_bad_input(robot):
 
 
 def test_export_aware_enhancement_returns_what_the_board_plays(robot):
-    from engine.formats.khr1 import quantise_motion
 
     m = arm_motion(robot)
     s = EnhanceSettings(max_iter=2, export_aware=True, fd_step_theta=np.radians(1.0),

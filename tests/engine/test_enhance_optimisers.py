@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pytest
 
@@ -213,7 +215,6 @@ def test_empty_mask_and_out_of_bounds_start_are_errors():
 
 
 def test_settings_round_trip_through_json():
-    import json
 
     s = EnhanceSettings(method="nlcg", free_joints=("a", "b"), time_limit=3.0)
     back = EnhanceSettings.from_dict(json.loads(json.dumps(s.to_dict())))

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from engine.enhance.enhance_settings import EnhanceSettings
-from engine.enhance.program import auto_parts, program_settings, resample, warm_start
+from engine.enhance.program import attach_result, auto_parts, program_settings, resample, warm_start
 from engine.enhance.refine import subdivide
 from engine.errors import FormatError, MotionError
 from engine.formats.document import (
@@ -21,6 +21,7 @@ from engine.formats.document import (
 )
 from engine.formats.native import motion_schema, motion_to_dict
 from engine.gaits import forward_step
+from engine.jobs.codec import motion_from_json, motion_to_json
 from engine.program import MotionDocument, drawn_hash, make_program, program_status
 from engine.robot import load_robot
 
@@ -149,8 +150,6 @@ def test_a_program_warm_starts_the_next_enhancement_even_at_other_parts(doc):
 
 
 def test_a_job_carries_the_drawn_motion_and_its_result_comes_back_as_the_program(robot, doc):
-    from engine.enhance.program import attach_result
-    from engine.jobs.codec import motion_from_json, motion_to_json
 
     sent = motion_from_json(motion_to_json(doc.drawn))  # what the job store keeps of the input
     assert drawn_hash(sent) == drawn_hash(doc.drawn)

@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import mujoco
 import numpy as np
 import pytest
 
+from app.commands.models import model_summary
 from engine.robot import load_robot, shipped_models
 from engine.robot.generate import generated_files
 from engine.robot.registry import MODELS_DIR
@@ -57,7 +59,6 @@ def test_masses_and_inertias_agree_between_models(robot):
         assert mj.body_mass[body] == pytest.approx(inertia.mass, abs=1e-12), name
         assert np.allclose(mj.body_ipos[body], inertia.lever, atol=1e-12), name
         R = np.zeros(9)
-        import mujoco
 
         mujoco.mju_quat2Mat(R, mj.body_iquat[body])
         R = R.reshape(3, 3)
@@ -66,7 +67,6 @@ def test_masses_and_inertias_agree_between_models(robot):
 
 
 def test_total_mass_height_and_joint_count(robot):
-    from app.commands.models import model_summary
 
     s = model_summary(robot.name)
     assert s["total_mass_kg"] == pytest.approx(1.2, rel=0.02)
@@ -116,7 +116,6 @@ def test_feet_have_flat_soles_and_the_placo_frames_exist(robot):
     placo_robot = robot.placo_robot()
     for frame in ("trunk", "left_foot", "right_foot", "left_sole", "right_sole"):
         placo_robot.get_T_world_frame(frame)
-    import mujoco
 
     data = mujoco.MjData(robot.mj_model)
     data.qpos[:] = robot.home_qpos()

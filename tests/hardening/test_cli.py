@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import logging
 import os
 import subprocess
 import sys
@@ -12,7 +13,8 @@ import time
 
 import pytest
 
-from app.cli import build_parser, main
+import app.commands.motion as motion_cmd
+from app.cli import build_parser, configure_logging, main
 from app.commands.enhance import settings_from_args
 from engine.jobs import JobStore
 from tests.hardening.helpers import ROOT, small_document, write_document
@@ -193,7 +195,6 @@ def test_jobs_show_prints_settings_one_per_line(tmp_path, motion_file, capsys):
 
 
 def test_unexpected_error_is_one_line_and_exit_2(monkeypatch, motion_file, capsys):
-    import app.commands.motion as motion_cmd
 
     def bug(args):
         raise ZeroDivisionError("division by zero")
@@ -228,9 +229,6 @@ def test_no_info_lines_by_default_and_info_with_v(tmp_path):
 
 
 def test_warnings_are_shown_without_v(capsys):
-    import logging
-
-    from app.cli import configure_logging
 
     configure_logging(0)
     assert logging.getLogger("engine.x").isEnabledFor(logging.WARNING)

@@ -16,7 +16,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from app.cli import main
+from app.cli import build_parser, main
 from engine.enhance import EnhanceSettings
 from engine.errors import StudioError
 from engine.formats.khr1.exchange import import_motion
@@ -180,7 +180,6 @@ NAMES = ["khr1", "khr1-21", "khr9", "hth-csv", "rcb3", "rcb1-upload", "lm", "nlc
 
 
 def _options(command: str) -> list[str]:
-    from app.cli import build_parser
 
     parser = build_parser()
     for word in command.split():
@@ -263,7 +262,6 @@ PARSE_ONLY = {
 @fuzz_settings(examples=40, deadline_s=10)
 @given(data=st.data())
 def test_fuzz_long_running_commands_options(files, capsys, data):
-    from app.cli import build_parser
 
     command = data.draw(st.sampled_from(sorted(PARSE_ONLY)))
     argv = command.split() + [str(files / "good.json") for _ in PARSE_ONLY[command]]

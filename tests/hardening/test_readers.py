@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 
 import pytest
 
 from app.cli import main
+from app.inputs import robot_by_name
 from engine.errors import FormatError, ModelError, MotionError
 from engine.formats import strict_json
 from engine.formats.khr1 import channel_map, load_profile
@@ -100,7 +102,6 @@ def test_lone_surrogate_name_refused_before_enhance(tmp_path, capsys):
 
 
 def test_lone_surrogate_in_a_motion_built_in_python_is_refused(khr1_21, tmp_path):
-    import dataclasses
 
     bad = dataclasses.replace(small_motion(), name="x\udcff")
     with pytest.raises(MotionError, match="name: character 1"):
@@ -211,8 +212,6 @@ def test_khr1_csv_still_reads_for_both_variants(khr1, khr1_21, tmp_path):
 
 def test_unknown_robot_names_list_the_known_ones():
     with pytest.raises(ModelError, match=r"known robots: \['khr1', 'khr1-21'\]"):
-        from app.inputs import robot_by_name
-
         robot_by_name("khr2")
 
 

@@ -2,12 +2,19 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 
+import numpy as np
+
 from app.cli import main
+from engine.distributed.ray_backend import evaluate_chunk
+from engine.enhance import EnhanceSettings, enhance
+from engine.enhance.local_backend import LocalBackend
 from engine.formats.native import save_motion
 from engine.jobs import JobState, JobStore, Worker, WorkerSettings
-from engine.robot import cached_robot
+from engine.robot import cached_robot, load_robot
+from engine.robot.overrides import overrides_from_sets
 from tests.jobs.procs import TINY, arm_motion
 
 
@@ -57,15 +64,6 @@ def test_bad_model_values_are_refused_before_queueing(tmp_path, capsys, robot):
 
 
 def test_a_ray_task_rebuilds_the_overridden_model_from_its_spec(robot):
-    import dataclasses
-
-    import numpy as np
-
-    from engine.distributed.ray_backend import evaluate_chunk
-    from engine.enhance import EnhanceSettings, enhance
-    from engine.enhance.local_backend import LocalBackend
-    from engine.robot import load_robot
-    from engine.robot.overrides import overrides_from_sets
 
     changed = load_robot("khr1-21", overrides=overrides_from_sets(["servo.backlash_deg=1.0"]))
     batches = []

@@ -16,6 +16,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from engine.distributed.ray_backend import RayBackend
+from engine.enhance import EnhanceSettings, enhance
+from engine.enhance.local_backend import LocalBackend
+from engine.jobs import JobState, JobStore
+from engine.jobs.codec import motion_to_json
 from tests.jobs.procs import TINY, arm_motion, start_worker, wait_for, worker_logs
 
 ray = pytest.importorskip(
@@ -85,7 +90,6 @@ class Recorded:
 
 def _one_iteration(robot, backend):
     """One LM iteration of the arm motion (keyframe 1 and both τ free: 23 FD probes)."""
-    from engine.enhance import EnhanceSettings, enhance
 
     settings = EnhanceSettings(max_iter=1, free_keyframes=(1,), threads=1)
     recorded = Recorded(backend)
@@ -94,8 +98,6 @@ def _one_iteration(robot, backend):
 
 
 def test_gradient_on_a_ray_cluster_equals_the_local_one_bit_for_bit(ray_head, robot):
-    from engine.distributed.ray_backend import RayBackend
-    from engine.enhance.local_backend import LocalBackend
 
     local, local_evals = _one_iteration(robot, LocalBackend(threads=1))
     backend = RayBackend.connect(ray_head, chunk_size=8)
@@ -117,9 +119,6 @@ def test_gradient_on_a_ray_cluster_equals_the_local_one_bit_for_bit(ray_head, ro
 
 
 def test_worker_with_the_ray_backend_runs_a_job_like_a_local_one(ray_head, robot, tmp_path):
-    from engine.enhance import EnhanceSettings, enhance
-    from engine.jobs import JobState, JobStore
-    from engine.jobs.codec import motion_to_json
 
     with JobStore.open(tmp_path) as store:
         submitted = store.submit(arm_motion(robot), TINY)

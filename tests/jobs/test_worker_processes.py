@@ -8,6 +8,7 @@ import signal
 import numpy as np
 
 from app.cli import main as cli_main
+from engine.formats.native import load_motion, save_motion
 from engine.jobs import EventFeed, JobState, JobStore
 from tests.jobs.procs import (
     LONG,
@@ -150,7 +151,6 @@ def test_stopping_and_restarting_serve_keeps_every_job_and_history(tmp_path, rob
 
 
 def test_submit_wait_watch_show_and_result_through_the_command_line(tmp_path, robot):
-    from engine.formats.native import load_motion, save_motion
 
     motion_file = tmp_path / "arms.json"
     save_motion(arm_motion(robot), motion_file)

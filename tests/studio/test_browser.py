@@ -13,6 +13,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import viser
+
+from studio.app import start_studio
+from studio.panels.joints import limb_of
 
 CHROMIUM = Path("/usr/bin/chromium")
 ARTIFACTS = Path(__file__).resolve().parents[2] / "test-artifacts"
@@ -35,7 +39,6 @@ pytestmark = [
 
 @pytest.fixture(scope="module")
 def studio(tmp_path_factory):
-    from studio.app import start_studio
 
     st = start_studio(port=0, demo=True, data_dir=tmp_path_factory.mktemp("data"))
     yield st
@@ -96,8 +99,6 @@ def slider_input(page, label: str):
 def set_slider(page, label: str, value: float) -> None:
     box = slider_input(page, label)
     if not box.is_visible():  # a collapsed limb folder (arms, head): open it
-        from studio.panels.joints import limb_of
-
         page.get_by_text(limb_of(label), exact=True).first.click()
         box.wait_for(state="visible", timeout=5_000)
     box.fill(f"{value:g}")
@@ -151,7 +152,6 @@ def _screen_point(page, studio, p_world: np.ndarray) -> tuple[float, float]:
     The camera is the one the browser reported (viser's OpenCV convention: x right, y down,
     z forward; ``fov`` vertical), projected onto the canvas's box.
     """
-    import viser
 
     (client,) = studio.server.get_clients().values()
     cam = client.camera
@@ -168,7 +168,6 @@ def _screen_point(page, studio, p_world: np.ndarray) -> tuple[float, float]:
 def _drag_gizmo_axis(page, studio, name: str, axis: int, distance_m: float) -> None:
     """Drag gizmo ``name``'s arrow ``axis`` (0 = x) by ``distance_m`` with the real mouse."""
     g = studio.gizmos.handles[name]
-    import viser
 
     R = viser.transforms.SO3(np.asarray(g.wxyz)).as_matrix()
     a = R[:, axis]

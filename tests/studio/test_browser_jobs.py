@@ -16,7 +16,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from engine.formats.khr1 import quantise_motion
+from engine.formats.khr1.exchange import import_motion
 from engine.jobs import JobState
+from engine.measure import measure_model, measure_motion
+from engine.robot import load_robot
+from studio.app import start_studio
 from studio.panels.compare import ComparePanel
 from studio.panels.dynamics import DynamicsPanel
 from studio.panels.enhance import EnhancePanel
@@ -48,8 +53,6 @@ def data_dir(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def studio(data_dir):
-    from engine.robot import load_robot
-    from studio.app import start_studio
 
     st = start_studio(port=0, motion=arm_motion(load_robot("khr1-21")), data_dir=data_dir)
     yield st
@@ -163,7 +166,6 @@ def test_dynamics_preview_ghost_moves(page, studio):
     page.get_by_text(re.compile("simulated in")).first.wait_for(timeout=60_000)
     r = dyn.preview.result
     assert r is not None and r.motion is studio.session.motion and not r.fell
-    from engine.measure import measure_model, measure_motion
 
     again = measure_motion(measure_model(studio.robot), studio.session.motion)
     np.testing.assert_allclose(r.Ts_dyn, again.Ts_dyn, atol=1e-12)  # the engine's simulation
@@ -246,8 +248,6 @@ def test_cancel_a_second_job(page, studio, worker):
 
 
 def test_accept_then_export_hth_csv_matches(page, studio, tmp_path):
-    from engine.formats.khr1 import quantise_motion
-    from engine.formats.khr1.exchange import import_motion
 
     s = studio.session
     job = studio.jobs.store.get(studio.sidebar[JobsPanel].selected)

@@ -14,8 +14,14 @@ import numpy as np
 import pytest
 
 import studio.panels as panels_pkg
+from engine.jobs import JobState
+from engine.jobs.records import Job
+from engine.robot import load_robot
+from studio.app import start_studio
 from studio.jobs_view import HistoryPoint, JobRecord, history_point
 from studio.panels import Panel
+from studio.panels.compare import ComparePanel
+from studio.panels.dynamics import DynamicsPanel
 from studio.panels.jobs import job_label, plot_data
 from studio.preview_service import THREAD_NAME
 from studio.sidebar import PANELS, Sidebar
@@ -72,8 +78,6 @@ def _preview_threads() -> list[threading.Thread]:
 
 @pytest.fixture(scope="module")
 def running(tmp_path_factory):
-    from engine.robot import load_robot
-    from studio.app import start_studio
 
     before = {t.ident for t in _preview_threads()}
     st = start_studio(
@@ -90,8 +94,6 @@ def test_a_studio_builds_every_panel_once_and_runs_one_preview_thread(running):
     new = [t for t in _preview_threads() if t.ident not in before]
     assert len(new) == 1, f"{len(new)} preview threads"
     # the Dynamics and Compare panels subscribe to the studio's service, not their own
-    from studio.panels.compare import ComparePanel
-    from studio.panels.dynamics import DynamicsPanel
 
     document = st.sidebar[DynamicsPanel].preview
     assert document is st.preview.channel("document")
@@ -99,7 +101,6 @@ def test_a_studio_builds_every_panel_once_and_runs_one_preview_thread(running):
 
 
 def test_the_document_is_simulated_on_the_shared_service_and_the_ghost_follows(running):
-    from studio.panels.dynamics import DynamicsPanel
 
     st, before = running
     dyn = st.sidebar[DynamicsPanel]
@@ -119,7 +120,6 @@ def test_the_document_is_simulated_on_the_shared_service_and_the_ghost_follows(r
 
 
 def test_a_studio_stops_its_preview_thread(tmp_path):
-    from studio.app import start_studio
 
     before = {t.ident for t in _preview_threads()}
     st = start_studio(port=0, demo=True, data_dir=tmp_path)
@@ -147,8 +147,6 @@ def test_history_point_is_one_typed_adapter():
 
 
 def test_panels_read_typed_history():
-    from engine.jobs import JobState
-    from engine.jobs.records import Job
 
     points = [history_point(_row(iteration=i, chi=c)) for i, c in enumerate((1.0, 0.5))]
     points.append(history_point(_row(iteration=2, chi=None)))

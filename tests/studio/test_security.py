@@ -8,6 +8,7 @@ hook into viser's websocket server is in place (this fails if a viser upgrade br
 from __future__ import annotations
 
 import asyncio
+import inspect
 import urllib.error
 import urllib.request
 
@@ -15,9 +16,12 @@ import pytest
 import viser
 import websockets
 import websockets.asyncio.server
+from viser import _messages
+from viser.infra import _infra
 from websockets.exceptions import InvalidStatus
 
 from studio import security
+from studio.app import start_studio
 from studio.security import Access, AccessError
 
 PROTOCOL = "viser-v" + viser.__version__
@@ -25,7 +29,6 @@ PROTOCOL = "viser-v" + viser.__version__
 
 @pytest.fixture(scope="module")
 def studio(tmp_path_factory):
-    from studio.app import start_studio
 
     st = start_studio(port=0, demo=True, data_dir=tmp_path_factory.mktemp("data"))
     yield st
@@ -54,7 +57,6 @@ def handshake(url: str, **kwargs) -> int:
 
 def test_the_hook_is_in_viser_and_counted(studio):
     """viser still starts its server through websockets' serve(); the guard saw it happen."""
-    from viser.infra import _infra
 
     assert _infra.websockets.asyncio.server is websockets.asyncio.server
     assert "websockets.asyncio.server.serve(" in _source(_infra.WebsockServer._background_worker)
@@ -65,7 +67,6 @@ def test_the_hook_is_in_viser_and_counted(studio):
 
 
 def _source(fn) -> str:
-    import inspect
 
     return inspect.getsource(fn)
 
@@ -134,7 +135,6 @@ def test_allowed_origins_are_configurable():
 def test_the_client_input_guards_are_in_viser_handlers(studio):
     """viser still dispatches widget updates and uploads through GuiApi's handlers on the
     websocket server, and those are the guarded ones (studio/guards.py)."""
-    from viser import _messages
 
     handlers = studio.server._websock_server._incoming_handlers
     for message_cls, name in (

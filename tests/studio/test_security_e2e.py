@@ -23,7 +23,12 @@ import time
 from pathlib import Path
 
 import pytest
+import viser
 
+from engine.formats.native import motion_to_dict
+from engine.gaits.step import forward_step
+from engine.robot import load_robot
+from tests.studio.test_browser import CHROMIUM_ARGS
 from tests.studio.wsclient import Client
 
 CHROMIUM = Path("/usr/bin/chromium")
@@ -88,9 +93,6 @@ def served(tmp_path_factory):
 
 def hostile_documents() -> dict[str, bytes]:
     """τ = 20,000 s; 100,000 keyframes; a 401-digit angle — each otherwise a valid document."""
-    from engine.formats.native import motion_to_dict
-    from engine.gaits.step import forward_step
-    from engine.robot import load_robot
 
     base = motion_to_dict(forward_step(load_robot("khr1-21"), 0.03, "left"))
     long_tau = copy.deepcopy(base)
@@ -150,7 +152,6 @@ def test_hostile_documents_sent_by_a_script_are_refused_memory_unchanged(served)
 
 def chromium(tmp_path_factory):
     sync_api = pytest.importorskip("playwright.sync_api")
-    from tests.studio.test_browser import CHROMIUM_ARGS
 
     with sync_api.sync_playwright() as p:
         ctx = p.chromium.launch_persistent_context(
@@ -214,7 +215,6 @@ class _EvilPage(http.server.BaseHTTPRequestHandler):
 
 
 def _viser_version() -> str:
-    import viser
 
     return viser.__version__
 

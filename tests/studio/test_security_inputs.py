@@ -13,14 +13,15 @@ import math
 import time
 
 import pytest
+from viser import _messages
 
+from studio.app import start_studio
 from studio.panels.enhance import EnhancePanel
 from tests.studio.wsclient import Client
 
 
 @pytest.fixture(scope="module")
 def studio(tmp_path_factory):
-    from studio.app import start_studio
 
     st = start_studio(port=0, demo=True, data_dir=tmp_path_factory.mktemp("data"))
     yield st
@@ -80,7 +81,6 @@ def test_an_option_not_offered_and_other_properties_are_refused(studio):
         await c.set_value("Method", "rm -rf")
         await c.wait_notice("not one of the options")
         uuid = c.widgets["Max iterations"]["uuid"]
-        from viser import _messages
 
         await c.send(_messages.GuiUpdateMessage(uuid, {"max": 1e9}))
         await c.wait_notice("only a widget's value")

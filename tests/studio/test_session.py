@@ -12,6 +12,7 @@ from engine.errors import FormatError, MotionError
 from engine.gaits.step import forward_step
 from engine.robot import load_robot
 from studio import documents
+from studio.app import initial_motion
 from studio.session import Session
 
 M = np.diag([1.0, -1.0, 1.0])
@@ -187,7 +188,6 @@ def test_autosave_writes_the_latest_motion_atomically(session, tmp_path):
 
 
 def test_serving_without_a_file_reopens_the_autosave(session, robot, tmp_path):
-    from studio.app import initial_motion
 
     session.set_joint("left_knee", -1.0)
     session.flush_autosave()

@@ -9,8 +9,12 @@ import math
 import numpy as np
 import pytest
 
+from engine.budgets import limits_of
 from engine.errors import EnhanceError, MotionError
+from engine.gaits.step import forward_step
+from engine.robot import load_robot
 from studio import validation
+from studio.app import start_studio
 from studio.panels.enhance import EnhancePanel, settings_from_form
 from studio.session import Session
 
@@ -23,14 +27,12 @@ FORM = {
 
 @pytest.fixture(scope="module")
 def robot():
-    from engine.robot import load_robot
 
     return load_robot("khr1-21")
 
 
 @pytest.fixture
 def session(robot):
-    from engine.gaits.step import forward_step
 
     return Session(robot, forward_step(robot, 0.03, "left"))
 
@@ -63,7 +65,6 @@ def test_a_good_form_still_gives_its_settings(robot):
 
 
 def test_the_server_limits_are_the_widgets_limits(tmp_path):
-    from studio.app import start_studio
 
     st = start_studio(port=0, demo=True, data_dir=tmp_path)
     try:
@@ -102,7 +103,6 @@ def test_session_commands_refuse_what_no_widget_sends(session, robot):
 
 
 def test_edits_stay_within_the_engines_budgets(session):
-    from engine.budgets import limits_of
 
     tau_max = limits_of(session.robot).duration_max_s
     session.select(0)

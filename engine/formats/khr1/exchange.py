@@ -7,17 +7,28 @@ from typing import TYPE_CHECKING
 
 from engine.errors import FormatError
 from engine.fileio import write_atomic_files
-from engine.formats.khr1.fileio import read_guarded
-from engine.formats.khr1.hth_csv import hth_csv_files, read_hth_csv
-from engine.formats.khr1.quantise import FORMAT_BOARD, BoardPoses, QuantiseReport, quantise_motion
+from engine.formats.document import load_document
+from engine.formats.khr1.fileio import decode_text, read_guarded
+from engine.formats.khr1.hth_csv import hth_csv_files, parse_hth_csv, read_hth_csv
+from engine.formats.khr1.quantise import (
+    FORMAT_BOARD,
+    BoardPoses,
+    QuantiseReport,
+    quantise_motion,
+    resolve,
+)
 from engine.formats.khr1.rcb1_protocol import (
     N_SLOTS,
     SET_MOTION_POS,
+    parse_upload,
     rcb1_upload_bytes,
     read_rcb1_upload,
 )
+from engine.formats.khr1.rcb1_serial import upload
 from engine.formats.khr1.rcb3 import rcb3_bytes, read_rcb3
 from engine.motion import Motion
+from engine.program import program_status
+from engine.robot import load_robot
 
 if TYPE_CHECKING:
     from engine.formats.khr1.aliases import HomeLike, ProfileLike, RobotLike
@@ -91,7 +102,6 @@ def document_upload_poses(
     doc: MotionDocument, robot: Robot, home: HomeLike = None, profile: ProfileLike = None
 ) -> BoardPoses:
     """The RCB-1 poses to upload of a native document: its fresh program, else its drawn motion."""
-    from engine.program import program_status
 
     fresh = program_status(doc, robot, "rcb1-upload", profile).fresh
     motion = doc.program.motion if fresh and doc.program is not None else doc.drawn
@@ -107,16 +117,9 @@ def board_poses_for_upload(
 ) -> BoardPoses:
     """The RCB-1 poses to upload from a native motion (its fresh program, else its drawn motion),
     an HTH CSV or an upload stream file; ``robot`` (default: the one named) is the robot's model."""
-    from engine.formats.khr1.fileio import decode_text
-    from engine.formats.khr1.hth_csv import parse_hth_csv
-    from engine.formats.khr1.quantise import resolve
-    from engine.formats.khr1.rcb1_protocol import parse_upload
-    from engine.robot import load_robot
 
     path = Path(path)
     if path.suffix.lower() == ".json":
-        from engine.formats.document import load_document
-
         doc = load_document(path, robot)
         return document_upload_poses(doc, robot or load_robot(doc.drawn.robot), home, profile)
     fmt = detect_format(path)
@@ -166,7 +169,6 @@ def upload_poses(
     port: str, poses: BoardPoses, slot: int, verify: bool = True, timeout_s: float = 0.25
 ) -> int:
     """Send ``poses`` into RCB-1 motion ``slot`` over the serial ``port``; frames sent."""
-    from engine.formats.khr1.rcb1_serial import upload
 
     return upload(port, poses, slot, verify=verify, timeout_s=timeout_s)
 

@@ -7,6 +7,7 @@ import time
 from typing import Any
 
 import numpy as np
+import serial  # pyserial
 
 from engine.errors import FormatError
 from engine.formats.khr1 import rcb1_protocol as p
@@ -22,8 +23,6 @@ class Rcb1Link:
     """An open serial link to the KHR-1's boards; frames are retried like RoadNarrows' host."""
 
     def __init__(self, port: str, timeout_s: float = 0.25, tries: int = 3) -> None:
-        import serial  # pyserial, imported lazily: only the upload needs it
-
         try:
             self.ser = serial.Serial(
                 port, BAUD, bytesize=8, parity="N", stopbits=1, timeout=timeout_s
