@@ -11,7 +11,7 @@ import threading
 
 import numpy as np
 import viser
-import viser.uplot as uplot
+from viser import uplot
 
 from engine.errors import StudioError
 from engine.reporting import job_report_html
