@@ -13,8 +13,6 @@ from engine.budgets import THREADS_MAX
 from engine.errors import ModelError
 from engine.jobs.local_workers import start_local_workers
 from engine.robot.registry import shipped_names
-from studio.app import serve_forever
-from studio.security import Access
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -48,10 +46,12 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def cmd_serve(args: argparse.Namespace) -> int:
     """Serve the studio until interrupted."""
-
     if args.robot not in shipped_names():
         raise ModelError(f"unknown robot {args.robot!r}; known robots: {shipped_names()}")
     logging.getLogger("studio.app").setLevel(logging.INFO)  # its URL line shows without -v
+    # lazy: the studio (viser) loads for `serve` only, not for every command and `--help`
+    from studio.app import serve_forever  # noqa: PLC0415
+    from studio.security import Access  # noqa: PLC0415
 
     # checked before anything starts: a bad --token/--no-token/--allow-origin is exit 2
     access = Access.make(args.host, args.token, args.no_token, args.allow_origin)
