@@ -14,8 +14,13 @@ from app.output import print_json, print_settings, print_table
 from app.robot_options import add_robot_options, other_sets, robot_from_args
 from engine.errors import EnhanceError, JobError
 from engine.formats import strict_json
+from engine.formats.document import save_document
 from engine.jobs import EventFeed, Job, JobState, JobStore
 from engine.jobs.events import TERMINAL_KINDS
+from engine.jobs.schema import init_store
+from engine.jobs.submission import load_checked_document, prepare_program
+from engine.paths import job_store_path
+from engine.reporting import write_job_report
 
 
 def data_dir_parent() -> argparse.ArgumentParser:
@@ -166,7 +171,6 @@ def utf8_or_refuse(text: str, where: str) -> str:
 
 def cmd_submit(args: argparse.Namespace) -> int:
     """Check the motion, robot and settings; queue the job only if all are valid."""
-    from engine.jobs.submission import load_checked_document, prepare_program
 
     if not args.motion.is_file():
         raise JobError(f"{args.motion}: motion file not found")
@@ -347,7 +351,6 @@ def cmd_cancel(args: argparse.Namespace) -> int:
 def cmd_result(args: argparse.Namespace) -> int:
     """Write the job's drawn motion with its board program (or, with --best, the best so far)
     attached, as a version 2 document."""
-    from engine.formats.document import save_document
 
     check_writable(args.output, "-o")
     with _store(args) as store:
@@ -371,8 +374,6 @@ def cmd_result(args: argparse.Namespace) -> int:
 
 def cmd_init(args: argparse.Namespace) -> int:
     """Create the job store, keep a usable one, or move an unusable one aside and start anew."""
-    from engine.jobs.schema import init_store
-    from engine.paths import job_store_path
 
     print(init_store(job_store_path(args.data_dir)))
     return 0
@@ -380,7 +381,6 @@ def cmd_init(args: argparse.Namespace) -> int:
 
 def cmd_report(args: argparse.Namespace) -> int:
     """Write the job's report (χ per iteration, feet before/after, settings) as HTML."""
-    from engine.reporting import write_job_report
 
     check_writable(args.output, "-o")
     with _store(args) as store:

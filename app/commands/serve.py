@@ -11,6 +11,8 @@ from app.inputs import int_in
 from app.robot_options import add_robot_options, robot_from_args
 from engine.budgets import THREADS_MAX
 from engine.errors import ModelError
+from engine.jobs.local_workers import start_local_workers
+from engine.robot.registry import shipped_names
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -31,7 +33,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--allow-origin", action="append", default=[], metavar="ORIGIN",
         help="also accept websockets from this origin (scheme://host:port; repeatable)",
     )  # fmt: skip
-    # jobs hook: local enhancer workers live as long as the studio (engine/jobs/local.py)
+    # jobs hook: local enhancer workers live as long as the studio (engine/jobs/local_workers.py)
     p.add_argument(
         "--workers",
         type=int_in(0, THREADS_MAX),
@@ -44,14 +46,12 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def cmd_serve(args: argparse.Namespace) -> int:
     """Serve the studio until interrupted."""
-    from engine.jobs.local import start_local_workers
-    from engine.robot.registry import shipped_names
-
     if args.robot not in shipped_names():
         raise ModelError(f"unknown robot {args.robot!r}; known robots: {shipped_names()}")
     logging.getLogger("studio.app").setLevel(logging.INFO)  # its URL line shows without -v
-    from studio.app import serve_forever
-    from studio.security import Access
+    # lazy: the studio (viser) loads for `serve` only, not for every command and `--help`
+    from studio.app import serve_forever  # noqa: PLC0415
+    from studio.security import Access  # noqa: PLC0415
 
     # checked before anything starts: a bad --token/--no-token/--allow-origin is exit 2
     access = Access.make(args.host, args.token, args.no_token, args.allow_origin)

@@ -7,8 +7,8 @@ gradients and prefix reuse, inside the set D of motions in which the robot does 
 
 from typing import TYPE_CHECKING, Any
 
+from engine.enhance.enhance_settings import EnhanceSettings
 from engine.enhance.result import EnhanceResult, IterLog, Status
-from engine.enhance.settings import EnhanceSettings
 
 if TYPE_CHECKING:
     from engine.enhance.driver import enhance
@@ -20,7 +20,7 @@ def __getattr__(name: str) -> Any:
     """``enhance`` is imported on first use: the result, settings and state types (what the job
     store reads) do not pull in the dynamics (MuJoCo)."""
     if name == "enhance":
-        from engine.enhance.driver import enhance
+        from engine.enhance.driver import enhance  # noqa: PLC0415 - PEP 562 lazy attribute
 
         return enhance
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -14,6 +14,7 @@ from typing import Any
 from engine.enhance.result import EnhanceResult
 from engine.enhance.state import OptimiserState
 from engine.errors import JobError, StudioError
+from engine.formats.document import document_from_dict, document_to_dict
 from engine.formats.native import motion_from_dict, motion_to_dict
 from engine.motion import Motion
 from engine.program import MotionDocument
@@ -28,7 +29,6 @@ def motion_to_json(motion: Motion) -> str:
 def document_to_json(doc: MotionDocument) -> str:
     """MotionDocument → JSON text of its native version 2 document (the drawn motion, then its
     program if any); a drawn-only document is exactly :func:`motion_to_json`'s text."""
-    from engine.formats.document import document_to_dict
 
     return json.dumps(document_to_dict(doc), allow_nan=False, ensure_ascii=False)
 
@@ -36,7 +36,6 @@ def document_to_json(doc: MotionDocument) -> str:
 def document_from_json(text: str, what: str = "stored motion") -> MotionDocument:
     """JSON text written by :func:`document_to_json` (or :func:`motion_to_json`) → the drawn
     motion and its program; JobError saying why not."""
-    from engine.formats.document import document_from_dict
 
     try:
         data = json.loads(text)

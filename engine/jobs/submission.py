@@ -13,9 +13,18 @@ from pathlib import Path
 from typing import Any
 
 from engine.budgets import check_enhance_budget
+from engine.enhance import EnhanceSettings
+from engine.enhance.driver import make_weights
+from engine.enhance.program import DEFAULT_FORMAT, program_settings
+from engine.enhance.refine import subdivide
+from engine.enhance.space import build_space
 from engine.errors import EnhanceError
+from engine.formats.document import load_document
+from engine.formats.khr1.quantise import FORMAT_BOARD
+from engine.formats.native import load_motion
 from engine.motion import Motion, validate_motion
-from engine.program import MotionDocument
+from engine.program import MotionDocument, resolve_profile
+from engine.robot import cached_robot
 
 log = logging.getLogger(__name__)
 
@@ -24,8 +33,6 @@ ROBOT_MODEL_KEY = "robot_model"  # settings key of a job's robot model spec (Rob
 
 def load_checked_motion(path: str | Path, robot_name: str | None = None) -> Motion:
     """Read a native motion file and validate it (for ``robot_name`` if given)."""
-    from engine.formats.native import load_motion
-    from engine.robot import cached_robot
 
     robot = cached_robot(robot_name) if robot_name else None  # ModelError lists known robots
     return load_motion(path, robot)
@@ -34,8 +41,6 @@ def load_checked_motion(path: str | Path, robot_name: str | None = None) -> Moti
 def load_checked_document(path: str | Path, robot_name: str | None = None) -> MotionDocument:
     """Read a native motion file (version 1 or 2: with its board program if it has one) and
     validate it (for ``robot_name`` if given)."""
-    from engine.formats.document import load_document
-    from engine.robot import cached_robot
 
     robot = cached_robot(robot_name) if robot_name else None  # ModelError lists known robots
     return load_document(path, robot)
@@ -43,7 +48,6 @@ def load_checked_document(path: str | Path, robot_name: str | None = None) -> Mo
 
 def _settings(values: dict[str, Any]) -> Any:
     """EnhanceSettings of defaults + ``values`` (no robot model key), validated."""
-    from engine.enhance import EnhanceSettings
 
     base = EnhanceSettings().to_dict()
     values = {k: v for k, v in values.items() if k != ROBOT_MODEL_KEY}
@@ -60,9 +64,6 @@ def checked_settings(values: dict[str, Any], motion: Motion, robot: Any) -> dict
     """The full settings dict the job will store: defaults + ``values``, validated, and tried
     on ``motion`` (masks, weights; masks index the motion refined ``subdivide`` times);
     EnhanceError names the bad setting."""
-    from engine.enhance.driver import make_weights
-    from engine.enhance.refine import subdivide
-    from engine.enhance.space import build_space
 
     settings = _settings(values)
     check_enhance_budget(motion, settings, robot)  # sizes first: the refinement is bounded
@@ -77,7 +78,6 @@ def checked_settings(values: dict[str, Any], motion: Motion, robot: Any) -> dict
 
 def validated_settings(values: dict[str, Any]) -> dict[str, Any]:
     """The full settings dict (defaults + ``values``), validated; EnhanceError if impossible."""
-    from engine.enhance import EnhanceSettings
 
     model = values.get(ROBOT_MODEL_KEY)  # the robot model spec travels beside the settings
     values = {k: v for k, v in values.items() if k != ROBOT_MODEL_KEY}
@@ -97,7 +97,6 @@ def prepare(
     ``robot``: the model to enhance on when it is not the table's (an overlay or --set values):
     its spec is stored with the settings under ``robot_model`` so the worker builds the same.
     """
-    from engine.robot import cached_robot
 
     if robot is None:
         robot = cached_robot(motion.robot)  # ModelError names the known robots
@@ -127,7 +126,6 @@ def program_job_settings(
     ``values`` also means automatic, as in ``enhance --settings``), export-aware, ``hth-csv``
     with the board's default profile (``engine.enhance.program.program_settings``).
     """
-    from engine.enhance.program import DEFAULT_FORMAT, program_settings
 
     given = {k: v for k, v in values.items() if k not in PROGRAM_KEYS}
     settings = _settings(given)
@@ -139,8 +137,6 @@ def program_job_settings(
         raise EnhanceError(f"export_aware: expected true or false, got {export_aware!r}")
     board: str = board_format or values.get("export_format") or DEFAULT_FORMAT
     profile = profile or values.get("export_profile")
-    from engine.formats.khr1.quantise import FORMAT_BOARD
-    from engine.program import resolve_profile
 
     if board not in FORMAT_BOARD:
         raise EnhanceError(f"export_format {board!r}: formats are {sorted(FORMAT_BOARD)}")

@@ -17,6 +17,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from engine.enhance import EnhanceSettings
+from engine.enhance.program import measure_document
 from engine.errors import JobError
 from engine.fileio import write_atomic
 from engine.measure import Measurement, measure_model, measure_motion
@@ -101,8 +102,6 @@ def job_report_html(store: JobStore, job_id: int) -> str:
     measured = [("drawn", "as drawn", measure_motion(model, job.motion, settings=settings))]
     best = job.best_motion
     if best is not None:  # the program as it plays (as the board plays it if export-aware)
-        from engine.enhance.program import measure_document
-
         after = measure_document(robot, job.document(robot))
         measured.append(("enhanced", "enhanced (against the drawn motion)", after))
     before = feet_plots(robot, measured[0][2], "before (as authored)")

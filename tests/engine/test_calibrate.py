@@ -8,13 +8,16 @@ import numpy as np
 import pytest
 
 from app.cli import main
+from engine.calibrate.bench import BenchLog, replay
+from engine.calibrate.fit import profile_interval
 from engine.calibrate.trials import predict, read_trials, write_trials
 from engine.dynamics import DynamicModel
 from engine.errors import CalibrationError
 from engine.formats.native import save_motion
 from engine.gaits import forward_step
-from engine.robot import load_robot
-from engine.robot.overrides import overrides_from_sets
+from engine.robot import load_description, load_robot
+from engine.robot.overrides import apply_overrides, overrides_from_sets
+from engine.robot.registry import MODELS_DIR, shipped_overlays
 
 TRUE = ["servo.kp=10.5", "servo.backlash_deg=1.0"]  # kp × 0.7 and 1° of gear play
 STEPS = [(0.03, "left"), (0.03, "right"), (0.04, "left"), (0.025, "right")]  # the last: held out
@@ -66,7 +69,6 @@ def test_calibrate_recovers_the_hidden_values_and_predicts_a_held_out_step(measu
 
 
 def test_the_profile_interval_is_wide_where_the_cost_is_flat():
-    from engine.calibrate.fit import profile_interval
 
     grid = np.linspace(8.0, 25.0, 5)
     flat = np.array([10.2, 10.0, 10.1, 10.3, 10.4])  # χ² hardly moves: kp is not pinned down
@@ -100,10 +102,6 @@ def test_bad_trials_are_refused_naming_file_line_and_field(measured, tmp_path):
 
 
 def test_calibrate_from_a_servo_bench_log_recovers_the_hidden_servo(tmp_path, capsys):
-    from engine.calibrate.bench import BenchLog, replay
-    from engine.robot import load_description
-    from engine.robot.overrides import apply_overrides
-    from engine.robot.registry import MODELS_DIR
 
     base = load_description(MODELS_DIR / "khr1" / "khr1.toml", "khr1-21")
     hidden = {"servo.kp": 10.5, "servo.backlash_deg": 1.0, "servo.frictionloss": 0.02}
@@ -139,7 +137,6 @@ def test_calibrate_from_a_servo_bench_log_recovers_the_hidden_servo(tmp_path, ca
 def test_the_paper_dymola_overlay_turns_the_drawn_right_step_right():
     """Issue #13 item 4: under the shipped overlay the 3 cm right-foot step turns right by about
     the paper's 7–11° (measured −9.8°), where the table's model hardly turns (−0.2°)."""
-    from engine.robot.registry import shipped_overlays
 
     robot = load_robot(shipped_overlays()["paper-dymola"])
     assert robot.description.foot["contact"].value == "point"

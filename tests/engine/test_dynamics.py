@@ -3,6 +3,7 @@ equal single simulations, blocks and chunks do not change results, bad input is 
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 
 import mujoco
@@ -11,7 +12,7 @@ import pytest
 
 from engine.dynamics import DynamicModel, SimSettings, poses_from_pq, simulate
 from engine.dynamics.falls import check_samples, lowest_points
-from engine.dynamics.settings import FallCriteria
+from engine.dynamics.sim_settings import FallCriteria
 from engine.errors import MotionError, SimulationError
 from engine.kinematics import kinematic_reference
 from engine.motion import Motion
@@ -193,7 +194,6 @@ def test_bad_input_is_refused_with_clear_errors(robot, model):
 def test_a_diverging_simulation_is_reported_as_a_fall_not_an_exception(
     robot, tmp_path, monkeypatch
 ):
-    import copy
 
     monkeypatch.chdir(tmp_path)  # MuJoCo logs its warning to ./MUJOCO_LOG.TXT
     stiff = copy.copy(robot.mj_model)  # absurd servo gains, no torque limit, no damping

@@ -2,14 +2,16 @@
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pytest
 
-from engine.enhance.evaluate import Budget, Point
+from engine.enhance.enhance_settings import EnhanceSettings
+from engine.enhance.evaluator import Budget, Point
 from engine.enhance.gradient import central_gradient, fd_gradient
 from engine.enhance.optimise import optimise
 from engine.enhance.result import Status
-from engine.enhance.settings import EnhanceSettings
 from engine.enhance.space import build_space
 from engine.errors import EnhanceError
 from engine.motion import Motion
@@ -213,7 +215,6 @@ def test_empty_mask_and_out_of_bounds_start_are_errors():
 
 
 def test_settings_round_trip_through_json():
-    import json
 
     s = EnhanceSettings(method="nlcg", free_joints=("a", "b"), time_limit=3.0)
     back = EnhanceSettings.from_dict(json.loads(json.dumps(s.to_dict())))

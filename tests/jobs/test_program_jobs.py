@@ -11,12 +11,17 @@ import numpy as np
 import pytest
 
 from app.cli import main
-from engine.enhance.program import measure_document
+from engine.enhance import EnhanceSettings, enhance
+from engine.enhance.program import measure_document, warm_start
 from engine.enhance.refine import subdivide
 from engine.formats.document import load_document, save_document
 from engine.formats.native import save_motion
 from engine.jobs import JobState, JobStore
+from engine.jobs.job_runner import run_claimed
+from engine.jobs.submission import prepare_program
 from engine.program import MotionDocument, make_program, program_status
+from studio.jobs_view import JobsView
+from tests.app.test_one_measure import _report_row
 from tests.jobs.procs import (
     LONG,
     TINY,
@@ -93,7 +98,6 @@ def test_a_v2_job_comes_back_as_drawn_motion_plus_a_fresh_program_like_enhance(
         == 0
     )
     capsys.readouterr()
-    from tests.app.test_one_measure import _report_row
 
     row = _report_row((tmp_path / "r.html").read_text(encoding="utf-8"), "enhanced")
     assert abs(float(row["chi"]) - chi) <= 1e-9
@@ -161,10 +165,6 @@ class _StopAfter(threading.Event):
 
 
 def test_a_warm_started_job_resumes_exactly_from_its_checkpoint(store, robot):
-    from engine.enhance import EnhanceSettings, enhance
-    from engine.enhance.program import warm_start
-    from engine.jobs.runner import run_claimed
-    from engine.jobs.submission import prepare_program
 
     doc = _warm_document(robot)
     values = {**LONG, "max_iter": 3}  # keyframe 1 and τ free: it descends every iteration
@@ -192,7 +192,6 @@ def test_a_warm_started_job_resumes_exactly_from_its_checkpoint(store, robot):
 
 
 def test_the_studios_submit_queues_a_program_job_warm_started_from_the_document(tmp_path, robot):
-    from studio.jobs_view import JobsView
 
     view = JobsView(tmp_path)
     try:

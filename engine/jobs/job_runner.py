@@ -18,12 +18,14 @@ import time
 from typing import TYPE_CHECKING
 
 from engine.enhance import EnhanceResult, EnhanceSettings, IterLog, Status
+from engine.enhance.program import warm_start
 from engine.errors import JobError, StudioError
 from engine.jobs.codec import motion_to_json, state_to_json
-from engine.jobs.model import Claim, IterationRecord, Job, JobState
+from engine.jobs.records import Claim, IterationRecord, Job, JobState
 from engine.jobs.store import JobStore
 from engine.jobs.submission import ROBOT_MODEL_KEY
 from engine.jsonsafe import finite_or_none
+from engine.program import MotionDocument
 
 if TYPE_CHECKING:
     from engine.enhance.backend import Backend
@@ -135,8 +137,9 @@ def _run(
     def should_stop() -> bool:
         return beat.lost.is_set() or shutdown.is_set() or store.cancel_requested(claim)
 
-    from engine.enhance.driver import enhance  # first use: the dynamics (MuJoCo) load here
-    from engine.robot import cached_robot  # pinocchio and MuJoCo: only where a job runs
+    # lazy on purpose: engine.jobs is meant to import without MuJoCo/Pinocchio (loaded per job)
+    from engine.enhance.driver import enhance  # noqa: PLC0415
+    from engine.robot import cached_robot  # noqa: PLC0415
 
     robot = cached_robot(job.robot, spec)
     res = enhance(
@@ -156,8 +159,6 @@ def _start(job: Job, motion, program, settings: EnhanceSettings, legacy: bool):
     """Where the job's run starts: a legacy resume's best motion, else the submitted program
     (as ``gaitstudio enhance`` warm-starts; a checkpoint's iterate is relative to it), else the
     drawn motion (None). Whatever the start, χ is scored against the drawn motion."""
-    from engine.enhance.program import warm_start
-    from engine.program import MotionDocument
 
     if legacy:
         return job.best_motion

@@ -9,6 +9,8 @@ from dataclasses import dataclass, field
 from enum import StrEnum
 from typing import Any
 
+from engine.enhance import EnhanceSettings
+from engine.enhance.program import attach_result
 from engine.enhance.result import IterLog
 from engine.enhance.state import OptimiserState
 from engine.errors import JobError
@@ -18,9 +20,11 @@ from engine.jobs.codec import (
     motion_from_json,
     state_from_json,
 )
+from engine.jobs.submission import ROBOT_MODEL_KEY
 from engine.jsonsafe import finite_or_none
 from engine.motion import Motion
 from engine.program import BoardProgram, MotionDocument
+from engine.robot import cached_robot
 
 
 class JobState(StrEnum):
@@ -159,8 +163,6 @@ class Job:
 
     def robot_model(self) -> Any:
         """The robot model the job runs on (the table's, or the spec it was submitted with)."""
-        from engine.jobs.submission import ROBOT_MODEL_KEY
-        from engine.robot import cached_robot
 
         return cached_robot(self.robot, self.settings.get(ROBOT_MODEL_KEY))
 
@@ -168,9 +170,6 @@ class Job:
         """The job's outcome as a document: its drawn motion untouched with the best motion so
         far (the result once succeeded) attached as the board program, with its provenance
         (``robot``: the model it is for, default :meth:`robot_model`); JobError before any."""
-        from engine.enhance import EnhanceSettings
-        from engine.enhance.program import attach_result
-        from engine.jobs.submission import ROBOT_MODEL_KEY
 
         best = self.best_motion
         if best is None:
