@@ -14,6 +14,7 @@ import viser
 from engine.kinematics import key_support, kinematic_reference
 from engine.motion import Motion, phase_of
 from engine.paths import data_dir as resolve_data_dir
+from engine.program import MotionDocument
 from engine.robot import Robot, load_robot
 from studio import documents, guards, security
 from studio.gizmos import Gizmos
@@ -151,8 +152,11 @@ class Studio:
                 log.exception("redraw failed")
 
 
-def initial_motion(robot: Robot, motion_path: str | None, demo: bool, autosave: Path) -> Motion:
-    """The document to open: a file, the demo step, the last autosave, or a new one."""
+def initial_motion(
+    robot: Robot, motion_path: str | None, demo: bool, autosave: Path
+) -> Motion | MotionDocument:
+    """The document to open: a file (with its program), the demo step, the last autosave (with
+    its program), or a new one."""
     if motion_path:
         return documents.read(Path(motion_path), robot)
     if demo:
@@ -166,7 +170,7 @@ def start_studio(
     host: str = "127.0.0.1",
     port: int = 8080,
     robot: str | Robot = "khr1-21",
-    motion: Motion | None = None,
+    motion: Motion | MotionDocument | None = None,
     data_dir: str | Path | None = None,
     motion_path: str | None = None,
     demo: bool = False,

@@ -12,8 +12,10 @@ import numpy as np
 from engine.errors import FormatError, MotionError, StudioError
 from engine.fileio import write_atomic
 from engine.formats import strict_json
-from engine.formats.native import motion_from_dict, motion_to_dict
+from engine.formats.document import document_from_dict, document_to_dict
+from engine.formats.native import motion_to_dict
 from engine.motion import Motion, validate_motion
+from engine.program import MotionDocument
 from engine.robot import Robot
 
 log = logging.getLogger(__name__)
@@ -23,7 +25,13 @@ AUTOSAVE_PERIOD_S = 0.5
 
 
 def parse(data: bytes, robot: Robot, name: str = "upload") -> Motion:
-    """A Motion of ``robot`` from native JSON bytes, or FormatError saying what is wrong."""
+    """The drawn Motion of ``robot`` from native JSON bytes, or FormatError saying what is wrong."""
+    return parse_document(data, robot, name).drawn
+
+
+def parse_document(data: bytes, robot: Robot, name: str = "upload") -> MotionDocument:
+    """The document (drawn motion and board program, native v1 or v2) of ``robot`` from JSON
+    bytes, or FormatError saying what is wrong."""
     if len(data) > MAX_UPLOAD_BYTES:
         raise FormatError(
             f"{name}: {len(data)} bytes is larger than the {MAX_UPLOAD_BYTES} allowed"
@@ -37,24 +45,27 @@ def parse(data: bytes, robot: Robot, name: str = "upload") -> Motion:
     if not isinstance(obj, dict):
         raise FormatError(f"{name}: a motion document is a JSON object, got {type(obj).__name__}")
     try:
-        motion = motion_from_dict(obj, robot, name)
+        doc = document_from_dict(obj, robot, name)
     except StudioError as e:
         raise FormatError(str(e)) from e
     except (KeyError, TypeError, ValueError, OverflowError, RecursionError) as e:
         text = str(e)[:200]
         raise FormatError(f"{name}: not a motion document ({type(e).__name__}: {text})") from None
     try:
-        return check_for_robot(motion, robot)
+        check_for_robot(doc.drawn, robot)
+        if doc.program is not None:
+            check_for_robot(doc.program.motion, robot)
     except MotionError as e:
         raise FormatError(f"{name}: {e}") from e
+    return doc
 
 
-def read(path: Path, robot: Robot) -> Motion:
-    """The motion in file ``path``; its size is checked before it is read (FormatError)."""
+def read(path: Path, robot: Robot) -> MotionDocument:
+    """The document in file ``path``; its size is checked before it is read (FormatError)."""
     size = path.stat().st_size
     if size > MAX_UPLOAD_BYTES:
         raise FormatError(f"{path}: {size} bytes is larger than the {MAX_UPLOAD_BYTES} allowed")
-    return parse(path.read_bytes(), robot, str(path))
+    return parse_document(path.read_bytes(), robot, str(path))
 
 
 def check_for_robot(motion: Motion, robot: Robot) -> Motion:
@@ -84,9 +95,11 @@ def check_for_robot(motion: Motion, robot: Robot) -> Motion:
     return motion
 
 
-def dump(motion: Motion) -> bytes:
-    """Native JSON bytes of ``motion`` (what `save` downloads and `open` reads back)."""
-    return json.dumps(motion_to_dict(motion), indent=1, allow_nan=False).encode("utf-8")
+def dump(doc: Motion | MotionDocument) -> bytes:
+    """Native JSON bytes of a motion or a document with its program (what `save` downloads,
+    autosave writes and `open` reads back)."""
+    data = motion_to_dict(doc) if isinstance(doc, Motion) else document_to_dict(doc)
+    return json.dumps(data, indent=1, allow_nan=False).encode("utf-8")
 
 
 def new_motion(robot: Robot) -> Motion:
@@ -96,17 +109,17 @@ def new_motion(robot: Robot) -> Motion:
 
 
 class Autosaver:
-    """Writes the latest motion to ``path`` at most every AUTOSAVE_PERIOD_S, from its own thread."""
+    """Writes the latest document to ``path`` at most every AUTOSAVE_PERIOD_S (own thread)."""
 
     def __init__(self, path: Path) -> None:
         self.path = path
-        self._pending: Motion | None = None
+        self._pending: Motion | MotionDocument | None = None
         self._cond = threading.Condition()
         self._thread = threading.Thread(target=self._run, name="autosave", daemon=True)
         self._thread.start()
 
-    def request(self, motion: Motion) -> None:
-        """Schedule ``motion`` to be written (the latest request wins)."""
+    def request(self, motion: Motion | MotionDocument) -> None:
+        """Schedule ``motion`` (a motion or a document) to be written (the latest request wins)."""
         with self._cond:
             self._pending = motion
             self._cond.notify()
@@ -129,7 +142,7 @@ class Autosaver:
     def _cond_wait(self, seconds: float) -> None:
         threading.Event().wait(seconds)
 
-    def _write(self, motion: Motion) -> None:
+    def _write(self, motion: Motion | MotionDocument) -> None:
         try:
             self.path.parent.mkdir(parents=True, exist_ok=True)
             write_atomic(self.path, dump(motion), StudioError)
@@ -137,8 +150,8 @@ class Autosaver:
             log.error("autosave to %s failed: %s", self.path, e)
 
 
-def load_autosave(path: Path, robot: Robot) -> Motion | None:
-    """The autosaved motion at ``path`` if it exists and is valid, else None (logged)."""
+def load_autosave(path: Path, robot: Robot) -> MotionDocument | None:
+    """The autosaved document at ``path`` if it exists and is valid, else None (logged)."""
     if not path.is_file():
         return None
     try:

@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from engine.measure import Measurement, measure_motion
+from engine.measure import Measurement, MeasureSettings, MeasureSpec, measure_motion
 from engine.motion import Motion
 
 if TYPE_CHECKING:
@@ -36,7 +36,10 @@ class Simulated:
     Attributes:
         version: the session version that was simulated; motion: the motion simulated (played);
         drawn: the motion it was measured against; measurement: the engine's measure
-        (χ, feet, fall, per-segment errors, poses on the grid); wall_s: wall time [s].
+        (χ, feet, fall, per-segment errors, poses on the grid); wall_s: wall time [s];
+        simulated: ``"program"`` or ``"drawn"`` (what of the document was played);
+        as_exported: the export format it was played as (None: as designed);
+        stale: the reasons the document's program was stale and not used (() if it was not).
     """
 
     version: int
@@ -44,6 +47,9 @@ class Simulated:
     drawn: Motion
     measurement: Measurement
     wall_s: float
+    simulated: str = "drawn"
+    as_exported: str | None = None
+    stale: tuple[str, ...] = ()
 
     @property
     def times(self) -> np.ndarray:
@@ -90,11 +96,16 @@ class Simulated:
 
 
 def simulate_motion(
-    model: DynamicModel, drawn: Motion, played: Motion | None = None, version: int = 0
+    model: DynamicModel,
+    drawn: Motion,
+    played: Motion | None = None,
+    version: int = 0,
+    spec: MeasureSpec = MeasureSettings(),  # noqa: B008 - frozen, immutable default
 ) -> Simulated:
-    """Measure ``played`` (default ``drawn``) against ``drawn`` with the engine (one rollout)."""
+    """Measure ``played`` (default ``drawn``) against ``drawn`` with the engine (one rollout),
+    on ``spec``'s grid and weights."""
     t0 = time.perf_counter()
-    m = measure_motion(model, drawn, played)
+    m = measure_motion(model, drawn, played, spec)
     return Simulated(
         version, drawn if played is None else played, drawn, m, time.perf_counter() - t0
     )

@@ -7,20 +7,29 @@ that channel (only the latest motion is simulated) and may be debounced, so a sl
 start a simulation per step. The one thread (``studio-dynamics``) runs the due request of whichever
 channel is due first and calls studio/preview.py's ``simulate_motion`` (the engine's measure: one
 batched rollout, which releases the GIL) with the one measure model it builds on first use.
+
+A channel may also ask for a whole document (``request_document``): the service thread then plays
+what the CLI's ``gaitstudio simulate`` plays (engine/enhance/program.py ``playing``: the program
+when present and fresh, else the drawn motion; optionally as a board export plays it) on the
+program's grid and weights, so the studio's χ is the CLI's. ``request_export`` measures what an
+export plays (``check_export``: χ as designed and as exported, both against the drawn motion).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 from engine.dynamics import DynamicModel
 from engine.errors import StudioError
 from engine.measure import measure_model
 from engine.motion import Motion
+from engine.program import MotionDocument
 from engine.robot import Robot
 from studio.preview import Simulated, simulate_motion
 
@@ -29,14 +38,18 @@ log = logging.getLogger(__name__)
 THREAD_NAME = "studio-dynamics"
 DOCUMENT = "document"  # the channel of the session's document (Dynamics panel)
 ENHANCED = "enhanced"  # the channel of the shown job's enhanced motion (Compare panel)
+EXPORT = "export"  # the channel of the document as exported (Export panel: ExportCheck results)
 
 
 @dataclass(frozen=True, eq=False)
 class _Request:
     version: int
-    motion: Motion  # the motion simulated (played)
+    motion: Motion  # the motion simulated (played; a document's drawn motion)
     drawn: Motion | None  # the motion it is measured against (None: itself)
     not_before: float  # time.monotonic() [s]
+    document: MotionDocument | None = None  # a whole document: what it plays is simulated
+    as_exported: str | None = None  # the export format it is played as (None: as designed)
+    export: bool = False  # measure the export (an ExportCheck) rather than one simulation
 
 
 @dataclass(eq=False)
@@ -44,7 +57,7 @@ class _Slot:
     """One channel's state, guarded by the service's condition."""
 
     pending: _Request | None = None
-    result: Simulated | None = None
+    result: Any = None  # Simulated (an ExportCheck with its version on the export channel)
     error: str = ""
     busy: bool = False
 
@@ -57,8 +70,9 @@ class PreviewChannel:
         self._slot, self._cond = slot, cond
 
     @property
-    def result(self) -> Simulated | None:
-        """The latest finished simulation of this channel (or None)."""
+    def result(self) -> Any:
+        """The latest finished simulation of this channel (or None): a Simulated, or on the
+        export channel an :class:`Exported`."""
         return self._slot.result
 
     @property
@@ -77,8 +91,26 @@ class PreviewChannel:
     ) -> None:
         """Simulate ``motion`` (tagged ``version``) after ``delay_s`` [s], measured against
         ``drawn`` (default: itself); replaces a request of this channel still waiting."""
+        self._put(_Request(version, motion, drawn, time.monotonic() + delay_s))
+
+    def request_document(
+        self, version: int, doc: MotionDocument, as_exported: str | None = None, delay_s=0.0
+    ) -> None:
+        """Simulate what ``doc`` plays (its fresh program, else its drawn motion; as the
+        ``as_exported`` board plays it if given), measured against its drawn motion."""
+        when = time.monotonic() + delay_s
+        self._put(_Request(version, doc.drawn, doc.drawn, when, doc, as_exported))
+
+    def request_export(
+        self, version: int, doc: MotionDocument, board_format: str, delay_s: float = 0.0
+    ) -> None:
+        """Measure what exporting ``doc`` to ``board_format`` plays: χ designed and as exported."""
+        when = time.monotonic() + delay_s
+        self._put(_Request(version, doc.drawn, doc.drawn, when, doc, board_format, True))
+
+    def _put(self, req: _Request) -> None:
         with self._cond:
-            self._slot.pending = _Request(version, motion, drawn, time.monotonic() + delay_s)
+            self._slot.pending = req
             self._cond.notify_all()
 
     def wait(self, version: int, timeout_s: float = 30.0) -> Simulated | None:
@@ -146,7 +178,9 @@ class PreviewService:
             try:
                 if self._model is None:
                     self._model = measure_model(self.robot)  # one model for every channel
-                if req.drawn is None:
+                if req.document is not None:
+                    result = self._document(req)
+                elif req.drawn is None:
                     result = simulate_motion(self._model, req.motion, version=req.version)
                 else:
                     result = simulate_motion(self._model, req.drawn, req.motion, req.version)
@@ -164,3 +198,31 @@ class PreviewService:
                 slot.error, slot.busy = error, False
                 self._cond.notify_all()
             self._on_done()
+
+    def _document(self, req: _Request) -> Any:
+        """What a document plays, simulated as ``gaitstudio simulate`` does (or its export)."""
+        from engine.enhance.program import check_export, playing
+
+        doc = req.document
+        assert doc is not None and self._model is not None
+        if req.export:
+            assert req.as_exported is not None
+            check = check_export(self.robot, doc, req.as_exported, measure=True)
+            return Exported(req.version, doc, req.as_exported, check)
+        play = playing(self.robot, doc, req.as_exported)
+        sim = simulate_motion(self._model, doc.drawn, play.motion, req.version, play.settings)
+        stale = play.status.reasons if play.status.stale else ()
+        return dataclasses.replace(
+            sim, simulated=play.simulated, as_exported=req.as_exported, stale=stale
+        )
+
+
+@dataclass(frozen=True, eq=False)
+class Exported:
+    """A measured export of one document version: ``check`` (engine's ExportCheck: what is
+    written, designed vs played times, χ designed and as exported against the drawn motion)."""
+
+    version: int
+    document: MotionDocument
+    board_format: str
+    check: Any

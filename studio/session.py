@@ -1,9 +1,11 @@
-"""The studio's one shared document: the Motion, the selected keyframe, undo/redo and a lock.
+"""The studio's one shared document: a MotionDocument (the drawn motion and, optionally, its
+board program), the selected keyframe, undo/redo and a lock.
 
 Every browser tab edits the same Session. GUI callbacks (run on viser's thread pool) only call the
-commands below; each command takes the lock, replaces the immutable Motion with an edited copy
-(engine/motion_edit.py), records the previous state for undo, and then tells the listeners (the
-one redraw path in studio/app.py) outside the lock.
+commands below; each command takes the lock, replaces the immutable document with an edited copy
+(engine/motion_edit.py edits the drawn motion), records the previous state for undo, and then
+tells the listeners (the one redraw path in studio/app.py) outside the lock. An edit of the drawn
+motion keeps the program attached: it is then *stale* (engine/program.py ``program_status``).
 """
 
 from __future__ import annotations
@@ -21,6 +23,7 @@ from engine.budgets import check_motion_budget
 from engine.errors import MotionError
 from engine.kinematics import KeyframePoser, key_support
 from engine.motion import Motion
+from engine.program import MotionDocument, ProgramStatus, check_fits, program_status
 from engine.robot import Robot
 from studio import documents, validation
 from studio.history import History
@@ -32,10 +35,15 @@ POSE_TARGETS = ("left_foot", "right_foot", "left_forearm", "right_forearm", "tru
 
 @dataclass(frozen=True)
 class DocState:
-    """What undo restores: the motion and the selected keyframe."""
+    """What undo restores: the document (drawn motion and program) and the selected keyframe."""
 
-    motion: Motion
+    document: MotionDocument
     selected: int
+
+    @property
+    def motion(self) -> Motion:
+        """The drawn motion."""
+        return self.document.drawn
 
 
 @dataclass(frozen=True)
@@ -49,23 +57,31 @@ class View:
     ik_notice: str
     can_undo: bool
     can_redo: bool
+    document: MotionDocument | None = None  # the drawn motion (``motion``) and its program
+    program: ProgramStatus = ProgramStatus(False, False)  # fresh, stale (and why) or absent
 
 
 class Session:
     """The shared document and its edit commands (thread-safe)."""
 
     def __init__(
-        self, robot: Robot, motion: Motion, autosave: documents.Autosaver | None = None
+        self,
+        robot: Robot,
+        motion: Motion | MotionDocument,
+        autosave: documents.Autosaver | None = None,
     ) -> None:
         self.robot = robot
         self.mirror_map = edit.MirrorMap.from_robot(robot)
         self.ik_com = True
         self.ik_upright = True
         self._lock = threading.RLock()
-        self._state = DocState(documents.check_for_robot(motion, robot), 0)
+        doc = motion if isinstance(motion, MotionDocument) else MotionDocument(motion)
+        documents.check_for_robot(doc.drawn, robot)
+        self._state = DocState(doc, 0)
         self._history: History[DocState] = History()
         self._version = 0
         self._poses_cache: tuple[int, np.ndarray] | None = None
+        self._status_cache: tuple[int, ProgramStatus] | None = None
         self._poser = KeyframePoser(robot)
         self._clipboard: np.ndarray | None = None
         self._ik_notice = ""
@@ -77,8 +93,20 @@ class Session:
 
     @property
     def motion(self) -> Motion:
-        """The current motion (immutable)."""
+        """The current drawn motion (immutable)."""
         return self._state.motion
+
+    @property
+    def document(self) -> MotionDocument:
+        """The current document: the drawn motion and its board program (immutable)."""
+        return self._state.document
+
+    def program_status(self) -> ProgramStatus:
+        """The program's status for the studio's robot: absent, fresh or stale (and why)."""
+        with self._lock:
+            if self._status_cache is None or self._status_cache[0] != self._version:
+                self._status_cache = (self._version, program_status(self.document, self.robot))
+            return self._status_cache[1]
 
     @property
     def selected(self) -> int:
@@ -101,6 +129,8 @@ class Session:
                 self._ik_notice,
                 self._history.can_undo,
                 self._history.can_redo,
+                self._state.document,
+                self.program_status(),
             )
 
     def keyframe_poses(self) -> np.ndarray:
@@ -260,12 +290,12 @@ class Session:
 
     def open_bytes(self, data: bytes, name: str = "") -> None:
         """Open a native JSON document; bad input raises FormatError and changes nothing."""
-        motion = documents.parse(data, self.robot, name)
-        self._commit(lambda m: motion, 0)
+        doc = documents.parse_document(data, self.robot, name)
+        self._commit_document(lambda d: doc, 0)
 
     def new(self) -> None:
         """Start a new document: two home keyframes, one 0.5 s phase on the left foot (undoable)."""
-        self._commit(lambda m: documents.new_motion(self.robot), 0)
+        self._commit_document(lambda d: MotionDocument(documents.new_motion(self.robot)), 0)
 
     def accept(self, motion: Motion, as_new_document: bool = False) -> None:
         """Adopt an enhanced ``motion``: an undoable edit, or a new document (renamed, also
@@ -278,9 +308,41 @@ class Session:
             return
         self._commit(lambda m: motion)
 
+    def accept_program(self, doc: MotionDocument, as_new_document: bool = False) -> None:
+        """Attach ``doc``'s board program (a job's result) to the document; the drawn keyframes
+        are not changed. One undo step restores the previous document, its program included.
+        ``as_new_document``: ``doc`` (its drawn motion and program) replaces the document.
+        Refused (MotionError) if there is no program or it does not fit the drawn motion."""
+        program = doc.program
+        if program is None:
+            raise MotionError("accept: the result has no board program")
+        documents.check_for_robot(program.motion, self.robot)
+        if as_new_document:
+            drawn = documents.check_for_robot(doc.drawn, self.robot)
+            check_fits(program, drawn)
+            self._commit_document(lambda d: MotionDocument(drawn, program), 0)
+            return
+
+        def attach(d: MotionDocument) -> MotionDocument:
+            check_fits(program, d.drawn)  # names what does not fit (keyframes, supports)
+            return d.with_program(program)
+
+        self._commit_document(attach)
+
+    def bake(self) -> None:
+        """*Bake program into keyframes*: the program's keyframes become the drawn motion (and
+        the document has no program any more); one undoable step."""
+        self._commit_document(lambda d: d.baked())
+
+    def detach_program(self) -> None:
+        """Remove the board program, keeping the drawn motion (undoable)."""
+        if self.document.program is None:
+            raise MotionError("this document has no board program")
+        self._commit_document(lambda d: d.with_program(None))
+
     def save_bytes(self) -> bytes:
-        """The current document as native JSON bytes."""
-        return documents.dump(self.motion)
+        """The current document (drawn motion and program) as native JSON bytes."""
+        return documents.dump(self.document)
 
     def flush_autosave(self) -> None:
         """Write a pending autosave now (at shutdown)."""
@@ -290,17 +352,27 @@ class Session:
     # --- internals -------------------------------------------------------------------------------
 
     def _commit(self, change: Callable[[Motion], Motion], selected: int | None = None, group=None):
+        """An edit of the drawn motion (the program stays attached, stale if it changed)."""
+        self._commit_document(lambda d: MotionDocument(change(d.drawn), d.program), selected, group)
+
+    def _commit_document(
+        self,
+        change: Callable[[MotionDocument], MotionDocument],
+        selected: int | None = None,
+        group=None,
+    ) -> None:
         with self._lock:
             before = self._state
-            motion = change(before.motion)
+            doc = change(before.document)
+            motion = doc.drawn
             check_motion_budget(motion, self.robot)  # τ, duration, keyframes (engine/budgets.py)
             sel = before.selected if selected is None else selected
             sel = int(np.clip(sel, 0, motion.n_phases))
             self._history.record(before, group)
-            self._state = DocState(motion, sel)
+            self._state = DocState(doc, sel)
             self._version += 1
             if self._autosave is not None:
-                self._autosave.request(motion)
+                self._autosave.request(doc)
         self._notify()
 
     def _restore(self, pop: Callable[[DocState], DocState | None]) -> None:
@@ -311,6 +383,8 @@ class Session:
             self._state = state
             self._ik_notice = ""
             self._version += 1
+            if self._autosave is not None:
+                self._autosave.request(state.document)
         self._notify()
 
     def _notify(self) -> None:

@@ -2,7 +2,9 @@
 
 The enhanced motion's kinematic reference is drawn as a translucent green robot at the playhead
 over the solid document; a table lists per keyframe the largest angle change and τ before → after;
-*Accept* makes it an undoable edit, *Accept as new document* replaces the document (also undoable).
+*Accept* attaches the job's result as the document's board program (the drawn keyframes are not
+changed; one undoable step), *Accept as new document* replaces the document by the job's drawn
+motion with the program attached (also undoable).
 """
 
 from __future__ import annotations
@@ -14,6 +16,7 @@ import numpy as np
 from engine.errors import StudioError
 from engine.kinematics import kinematic_reference
 from engine.motion import Motion
+from engine.program import MotionDocument
 from studio.panels import Panel, PanelContext, notify
 from studio.preview_service import DOCUMENT, ENHANCED
 from studio.scene import RobotView
@@ -95,6 +98,22 @@ class ComparePanel(Panel):
             self._parsed = (rec.job.best_motion_json, rec.job.best_motion)
         return job_id, self._parsed[1]
 
+    def candidate_document(self) -> tuple[int, MotionDocument] | None:
+        """(job id, the job's drawn motion with its result attached as the board program)."""
+        from engine.enhance.program import attach_result
+        from engine.enhance.settings import EnhanceSettings
+        from engine.jobs.submission import ROBOT_MODEL_KEY
+
+        cand = self.candidate()
+        rec = None if cand is None else self._jobs.record(cand[0])
+        if cand is None or rec is None:
+            return None
+        job = rec.job
+        values = {k: v for k, v in job.settings.items() if k != ROBOT_MODEL_KEY}
+        settings = EnhanceSettings.from_dict(values)
+        doc = attach_result(self._ctx.robot, job.motion, cand[1], settings, job.best_chi)
+        return cand[0], doc
+
     def simulate_candidate(self) -> bool:
         """Simulate the shown job's motion in the background (False if there is none)."""
         cand = self.candidate()
@@ -116,24 +135,26 @@ class ComparePanel(Panel):
         return text
 
     def accept_selected(self, client=None, as_new: bool = False) -> bool:
-        """Accept the shown job's motion into the document; False (with a notice) if none."""
-        cand = self.candidate()
-        if cand is None:
-            notify(self._ctx.server, client, "Nothing to accept", "no enhanced motion yet")
-            return False
+        """Attach the shown job's result as the document's board program (the drawn keyframes
+        stay); False (with a notice) if there is none or it does not fit."""
         try:
-            self._ctx.session.accept(cand[1], as_new_document=as_new)
+            cand = self.candidate_document()
+            if cand is None:
+                notify(self._ctx.server, client, "Nothing to accept", "no enhanced motion yet")
+                return False
+            self._ctx.session.accept_program(cand[1], as_new_document=as_new)
         except StudioError as e:
             notify(self._ctx.server, client, "Not accepted", str(e), color="red")
             return False
-        notify(self._ctx.server, client, "Accepted", f"the result of job {cand[0]}")
+        n = cand[1].program.motion.n_phases + 1 if cand[1].program else 0
+        notify(self._ctx.server, client, "Accepted", f"job {cand[0]}: a program of {n} keyframes")
         return True
 
     def draw(self, t: float, view: View) -> None:
         """Refresh the table when the candidate changes; pose the overlays at t [s]."""
         document = view.motion
         original = self._document.result  # the document's simulation, if it is current
-        if original is not None and original.motion is not document:
+        if original is not None and original.drawn is not document:
             original = None
         cand = self.candidate()
         if cand is None:

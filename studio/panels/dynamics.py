@@ -1,4 +1,9 @@
-"""Dynamics panel and ghost: simulate the motion, draw the simulated robot over the reference.
+"""Dynamics panel and ghost: simulate the document, draw the simulated robot over the reference.
+
+*Simulate* plays what ``gaitstudio simulate`` plays: the board program when it is present and
+fresh, else the drawn motion (the status says which: "simulated: program" / "drawn", and why a
+stale program was not used); *As the board plays it* simulates what the export would play.
+χ is always against the drawn motion.
 
 The ghost (translucent) is the MuJoCo simulation, the solid robot the kinematic reference; the
 feet's simulated paths are drawn beside the reference ones; a fall is marked on a timeline strip
@@ -34,6 +39,9 @@ class DynamicsPanel(Panel):
         with gui.add_folder("Dynamics"):
             self.simulate = gui.add_button("Simulate", hint="simulate the motion in MuJoCo")
             self.auto = gui.add_checkbox("Auto re-simulate", False)
+            self.as_board = gui.add_checkbox(
+                "As the board plays it", False, hint="simulate what the export plays (hth-csv)"
+            )
             self.show_ghost = gui.add_checkbox("Show ghost", True)
             self.status = gui.add_markdown("*not simulated yet*")
             self.timeline = gui.add_markdown("")
@@ -52,25 +60,38 @@ class DynamicsPanel(Panel):
         self._fall.visible = False
         self._ghost_root.visible = False
         self._drawn_result: Simulated | None = None
-        self._last_motion = ctx.session.motion
+        self._last_document = ctx.session.document
+        self._simulated_document = None  # the document of the last request
         self.simulate.on_click(lambda e: self.run())
         self.show_ghost.on_update(lambda e: ctx.wake())
 
+    def board_format(self, view: View | None = None) -> str | None:
+        """The export format simulated (the program's board, else hth-csv), None: as designed."""
+        if not self.as_board.value:
+            return None
+        doc = (view or self._ctx.session.view()).document
+        program = None if doc is None else doc.program
+        return program.board_format if program is not None else "hth-csv"
+
     def run(self) -> None:
-        """Simulate the session's current motion now (in the background)."""
-        s = self._ctx.session
-        v = s.view()  # one consistent (version, motion)
-        version, motion = v.version, v.motion
+        """Simulate what the session's document plays now (in the background)."""
+        v = self._ctx.session.view()  # one consistent (version, document)
         self.status.content = "*simulating…*"
-        self.preview.request(version, motion)
+        self._request(v, 0.0)
+
+    def _request(self, v: View, delay_s: float) -> None:
+        doc = v.document
+        assert doc is not None
+        self._simulated_document = doc
+        self.preview.request_document(v.version, doc, self.board_format(v), delay_s)
 
     def refresh(self, view: View) -> None:
         """After an edit (not a selection), re-simulate once edits rest, if auto is on."""
-        if view.motion is self._last_motion:
+        if view.document is self._last_document:
             return
-        self._last_motion = view.motion
+        self._last_document = view.document
         if self.auto.value:
-            self.preview.request(view.version, view.motion, DEBOUNCE_S)
+            self._request(view, DEBOUNCE_S)
 
     def draw(self, t: float, view: View) -> None:
         """Pose the ghost at time t [s] and refresh the panel for the latest simulation."""
@@ -82,7 +103,7 @@ class DynamicsPanel(Panel):
         if r is not self._drawn_result:
             self._drawn_result = r
             self._show_result(r)
-        stale = r.motion is not view.motion
+        stale = r.drawn is not view.motion or self._simulated_document is not view.document
         note = " — *edited since*" if stale else ""
         text = _status_text(r) + note
         if self.status.content != text and not self.preview.busy:
@@ -107,13 +128,24 @@ class DynamicsPanel(Panel):
         return self.ghost.position(0)
 
 
+def source_text(r: Simulated) -> str:
+    """Markdown: which of the document was simulated (program or drawn, as exported or not)."""
+    text = f"simulated: {r.simulated}"
+    if r.as_exported:
+        text += f", as the board plays it ({r.as_exported})"
+    if r.stale:
+        text += f" — **the program is STALE** ({'; '.join(r.stale)}), not used"
+    return text
+
+
 def _status_text(r: Simulated) -> str:
-    """Markdown: the engine's measure (χ, feet, fall) and the wall time."""
+    """Markdown: what was simulated, the engine's measure (χ, feet, fall) and the wall time."""
     if r.fell:
         what = f"**fell at {r.fall_time:.2f} s** ({r.fall_reason})"
     else:
         what = "**stood** to the end"
-    return f"{what}; {r.measurement.summary(fall=False)}; simulated in {r.wall_s:.2f} s"
+    measure = r.measurement.summary(fall=False)
+    return f"{source_text(r)}  \n{what}; {measure}; simulated in {r.wall_s:.2f} s"
 
 
 def _strip(r: Simulated, t: float) -> str:

@@ -192,6 +192,6 @@ def test_serving_without_a_file_reopens_the_autosave(session, robot, tmp_path):
     session.set_joint("left_knee", -1.0)
     session.flush_autosave()
     reopened = initial_motion(robot, None, False, tmp_path / "autosave.json")
-    np.testing.assert_allclose(reopened.theta, session.motion.theta, atol=1e-9)
+    np.testing.assert_allclose(reopened.drawn.theta, session.motion.theta, atol=1e-9)
     fresh = initial_motion(robot, None, False, tmp_path / "none.json")
     np.testing.assert_array_equal(fresh.theta[0], robot.joints.home)
