@@ -14,12 +14,13 @@ from studio.panels import Panel, PanelContext
 from studio.session import View
 
 FEET_FIRST = ("left_foot", "right_foot")
-LANE_CELLS = 48
+LANE_CELLS = 30  # fits the sidebar in a code font
 
 
 def program_text(doc: MotionDocument, status: ProgramStatus) -> str:
     """Markdown: the program's line and lane, e.g. "Program: 33 keyframes for hth-csv (rcb1
-    profile), χ 0.005, fresh" over a strip of its keyframes (│ drawn, · program's parts)."""
+    profile), …, χ 0.005, fresh" over two strips on one time axis (│ a drawn keyframe, │ a
+    program keyframe)."""
     p = doc.program
     if p is None:
         return "Program: *none* (launch a job and *Accept* it to make one)"
@@ -30,12 +31,11 @@ def program_text(doc: MotionDocument, status: ProgramStatus) -> str:
         f"profile{aware}), {p.parts} per drawn phase, {chi}, "
     )
     if status.fresh:
-        head += "🟢 **fresh**"
+        head += "✔ **fresh**"
     else:
-        head += "🔴 **STALE** — " + "; ".join(status.reasons) + " (it is not used)"
-    return f"{head}  \n`drawn   {_lane(doc.drawn.times, doc.drawn.duration)}`  \n" + (
-        f"`program {_lane(p.motion.times, doc.drawn.duration)}`"
-    )
+        head += "⚠ **STALE** — " + "; ".join(status.reasons) + " (it is not used)"
+    lanes = f"`{_lane(doc.drawn.times, doc.drawn.duration)}` drawn  \n"
+    return f"{head}  \n{lanes}`{_lane(p.motion.times, doc.drawn.duration)}` program"
 
 
 def _lane(times, duration_s: float) -> str:

@@ -263,27 +263,31 @@ def test_accept_then_export_hth_csv_matches(page, studio, tmp_path):
     field(page, "Overlay enhanced, simulated").check()
     wait_until(lambda: studio.sidebar[ComparePanel].sim_overlay_shown, what="the simulated overlay")
     shot(page, "studio-compare.png")
-    click(page, "Accept")
-    wait_until(lambda: s.motion is not original, what="the accepted motion")
-    np.testing.assert_array_equal(s.motion.theta, job.best_motion.theta)
-    np.testing.assert_array_equal(s.motion.tau, job.best_motion.tau)
-    assert not np.array_equal(s.motion.theta, original.theta)
-    accepted = s.motion
+    click(page, "Accept")  # attaches the result as the board program; the drawing stays
+    wait_until(lambda: s.document.program is not None, what="the accepted program")
+    assert s.motion is original
+    program = s.document.program.motion
+    np.testing.assert_array_equal(program.theta, job.best_motion.theta)
+    np.testing.assert_array_equal(program.tau, job.best_motion.tau)
+    assert not np.array_equal(program.theta, original.theta)
+    assert s.program_status().fresh
+    accepted = s.document
     open_folder(page, "Export", "Format")
-    page.get_by_text(re.compile(r"worst timing error")).first.wait_for(timeout=10_000)
+    page.get_by_text(re.compile(r"exporting the program motion")).first.wait_for(timeout=30_000)
+    page.get_by_text(re.compile(r"duration designed")).first.wait_for(timeout=30_000)
     with page.expect_download() as download:
         click(page, "Download export")
     path = tmp_path / "accepted.csv"
     path.write_bytes(Path(download.value.path()).read_bytes())
     back = import_motion(path, studio.robot, "hth-csv")
-    played, _ = quantise_motion(accepted, studio.robot, "hth-csv")
+    played, _ = quantise_motion(program, studio.robot, "hth-csv")  # the program is exported
     np.testing.assert_allclose(back.theta, played.theta, atol=1e-9)
     np.testing.assert_allclose(back.tau, played.tau, atol=1e-9)
-    assert np.max(np.abs(back.theta - accepted.theta)) <= np.radians(0.5) + 1e-9
-    click(page, "Undo")  # accepting was one undoable edit
-    wait_until(lambda: s.motion is original, what="undo of the accept")
+    assert np.max(np.abs(back.theta - program.theta)) <= np.radians(0.5) + 1e-9
+    click(page, "Undo")  # accepting was one undoable step
+    wait_until(lambda: s.document.program is None and s.motion is original, what="undo")
     click(page, "Redo")
-    wait_until(lambda: s.motion is accepted, what="redo of the accept")
+    wait_until(lambda: s.document is accepted, what="redo of the accept")
 
 
 def test_report_download(page, studio):
