@@ -70,15 +70,19 @@ def context(tmp_path_factory):
     yield from chromium_context(tmp_path_factory, height=1100)
 
 
+LOAD_MS = 180_000  # a loaded machine's software WebGL can keep the page busy for ~35 s and more
+
+
 def _wait_loaded(page) -> None:
-    page.get_by_text("Dynamics").first.wait_for(timeout=30_000)
-    page.get_by_role("button", name="Simulate", exact=True).wait_for(timeout=30_000)
+    page.get_by_text("Dynamics").first.wait_for(timeout=LOAD_MS)
+    page.get_by_role("button", name="Simulate", exact=True).wait_for(timeout=LOAD_MS)
 
 
 @pytest.fixture(scope="module")
 def page(context, studio):
     pg = context.new_page()
-    pg.goto(studio.url)
+    pg.set_default_timeout(LOAD_MS)  # clicks and waits without their own timeout
+    pg.goto(studio.url, timeout=LOAD_MS)
     _wait_loaded(pg)
     return pg
 
