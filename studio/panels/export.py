@@ -3,8 +3,9 @@ quantisation's timing and angle errors shown before the download.
 
 A board export writes the fresh board program, else the drawn motion (engine/enhance/program.py
 ``check_export``); the panel shows the played duration beside the designed one and, measured on
-the preview service's export channel, χ as designed and as exported (both against the drawn
-motion), with a warning when played and designed differ by more than 10 %."""
+the preview service's export channel (automatically for a fresh program, else on *Measure χ as
+exported*), χ as designed and as exported (both against the drawn motion), with a warning
+when played and designed differ by more than 10 %."""
 
 from __future__ import annotations
 
@@ -106,6 +107,9 @@ class ExportPanel(Panel):
             self.format = gui.add_dropdown("Format", FORMATS, initial_value="hth-csv")
             self.report = gui.add_markdown("")
             self.chi = gui.add_markdown("")
+            self.measure = gui.add_button(
+                "Measure χ as exported", hint="simulate the design and what the board plays"
+            )
             self.download = gui.add_button("Download export")
         self.measured = ctx.preview.channel(EXPORT)
         self._shown: tuple[MotionDocument, str] | None = None
@@ -113,6 +117,15 @@ class ExportPanel(Panel):
         self._time = -np.inf  # monotonic time [s] of the last report computed
         self.format.on_update(lambda e: self._update(self._ctx.session.document))
         self.download.on_click(lambda e: self.send(e.client))
+        self.measure.on_click(lambda e: self.measure_now())
+
+    def measure_now(self, delay_s: float = 0.0) -> None:
+        """Measure χ designed and as exported of the document in the background."""
+        doc, fmt = self._ctx.session.document, str(self.format.value)
+        if fmt == "json":
+            return
+        self.chi.content = "*χ as exported: measuring…*"
+        self.measured.request_export(self._ctx.session.version, doc, fmt, delay_s)
 
     def refresh(self, view: View) -> None:
         """Recompute the error report for a changed document, at most every REPORT_PERIOD_S
@@ -146,14 +159,14 @@ class ExportPanel(Panel):
         if doc is None or (self._shown is not None and self._shown == (doc, fmt)):
             return
         self._shown = (doc, fmt)
-        self.chi.content = "" if fmt == "json" else "*χ as exported: measuring…*"
+        self.chi.content = ""
         try:
             self.report.content = error_text(self._ctx.robot, doc, fmt)
         except StudioError as e:
             self.report.content = f"**cannot export:** {e}"
             return
-        if fmt != "json":
-            self.measured.request_export(self._ctx.session.version, doc, fmt, MEASURE_DELAY_S)
+        if fmt != "json" and doc.program is not None and self._ctx.session.program_status().fresh:
+            self.measure_now(MEASURE_DELAY_S)  # a fresh program: measured once it rests
 
     def send(self, client) -> None:
         """Send the exported file to ``client`` as a download (a notice if it cannot be)."""

@@ -26,6 +26,7 @@ CHROMIUM_ARGS = [
     "--no-first-run",
 ]
 M = np.diag([1.0, -1.0, 1.0])
+LOAD_MS = 180_000  # [ms] the first render alone can take ~35 s on a loaded machine
 
 pytestmark = [
     pytest.mark.browser,
@@ -65,9 +66,10 @@ def context(tmp_path_factory):
 
 def _open(context, studio):
     page = context.new_page()
-    page.goto(studio.url)
-    page.get_by_text("Keyframes").first.wait_for(timeout=30_000)
-    slider_input(page, "left_knee").wait_for(timeout=30_000)
+    page.set_default_timeout(LOAD_MS)  # software WebGL on a loaded machine: a busy page
+    page.goto(studio.url, timeout=LOAD_MS)
+    page.get_by_text("Keyframes").first.wait_for(timeout=LOAD_MS)
+    slider_input(page, "left_knee").wait_for(timeout=LOAD_MS)
     return page
 
 
@@ -219,8 +221,8 @@ def test_left_foot_gizmo_drag_then_undo(page, studio):
             break
         version = s.version
         click(page, "Undo")
-        wait_until(lambda v=version: s.version > v, what="undo")
-    wait_until(lambda: s.motion is before, what="undo")
+        wait_until(lambda v=version: s.version > v, timeout_s=60, what="undo")
+    wait_until(lambda: s.motion is before, timeout_s=60, what="undo")
     np.testing.assert_array_equal(s.motion.theta, before.theta)
     np.testing.assert_array_equal(s.segment_pose("left_foot"), T_left)
 
