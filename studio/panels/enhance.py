@@ -113,7 +113,9 @@ class EnhancePanel(Panel):
         try:
             motion = self._ctx.session.motion
             settings = settings_from_form(self._ctx.robot, self.form(), motion.n_phases)
-            job = self._jobs.submit(motion, settings)
+            # the form's parts and export-awareness as shown (1 part means 1, not automatic)
+            board = {"parts": settings["subdivide"], "export_aware": settings["export_aware"]}
+            job = self._jobs.submit(motion, settings, **board)
         except (StudioError, ValueError) as e:
             log.info("job refused: %s", e)
             notify(self._ctx.server, client, "Job not queued", str(e), color="red")
