@@ -105,3 +105,21 @@ def _variant_of(table: Path, name: Any) -> str | None:
 
     variants, _ = list_variants(table)
     return name if isinstance(name, str) and name in variants else None
+
+
+def add_program_options(parser: argparse.ArgumentParser, format_default: str | None) -> None:
+    """The board-program flags of ``enhance`` and ``jobs submit``: ``--format``, ``--profile``,
+    ``--no-export-aware`` (``format_default``: the --format default; None leaves it to later)."""
+    parser.add_argument(
+        "--format",
+        dest="board_format",
+        default=format_default,
+        choices=("hth-csv", "rcb1-upload", "rcb3"),
+        help="the board format the program is for (default hth-csv)",
+    )
+    parser.add_argument("--profile", help="board timing profile: shipped name or TOML file")
+    parser.add_argument(
+        "--no-export-aware",
+        action="store_true",
+        help="simulate the program's keyframes as they are, not as the board plays them",
+    )

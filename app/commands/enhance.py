@@ -11,7 +11,7 @@ from pathlib import Path
 
 from app.inputs import check_writable, load_document_and_robot
 from app.output import print_json
-from app.robot_options import add_robot_options, model_sets
+from app.robot_options import add_program_options, add_robot_options, model_sets
 from engine.budgets import check_enhance_budget
 from engine.enhance.enhance_settings import METHODS, EnhanceSettings
 from engine.enhance.local_backend import LocalBackend
@@ -55,19 +55,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="program parts per drawn phase (default: as many as help and fit the board's "
         "pose limit, up to 4)",
     )
-    p.add_argument(
-        "--format",
-        dest="board_format",
-        default="hth-csv",
-        choices=("hth-csv", "rcb1-upload", "rcb3"),
-        help="the board format the program is for (default hth-csv)",
-    )
-    p.add_argument("--profile", help="board timing profile: shipped name or TOML file")
-    p.add_argument(
-        "--no-export-aware",
-        action="store_true",
-        help="simulate the program's keyframes as they are, not as the board plays them",
-    )
+    add_program_options(p, "hth-csv")
     p.add_argument("--quiet", action="store_true", help="no progress lines")
     p.add_argument(
         "--json",

@@ -11,7 +11,7 @@ from typing import Any
 
 from app.inputs import SQLITE_INT_MAX, check_writable, int_in, robot_by_name, sqlite_int, utf8_text
 from app.output import print_json, print_settings, print_table
-from app.robot_options import add_robot_options, other_sets, robot_from_args
+from app.robot_options import add_program_options, add_robot_options, other_sets, robot_from_args
 from engine.errors import EnhanceError, JobError
 from engine.formats import strict_json
 from engine.formats.document import save_document
@@ -66,19 +66,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         default=None,
         help="program parts per drawn phase (default: as `enhance`, as many as help and fit)",
     )
-    s.add_argument(
-        "--format",
-        dest="board_format",
-        default=None,
-        choices=("hth-csv", "rcb1-upload", "rcb3"),
-        help="the board format the program is for (default hth-csv)",
-    )
-    s.add_argument("--profile", help="board timing profile: shipped name or TOML file")
-    s.add_argument(
-        "--no-export-aware",
-        action="store_true",
-        help="simulate the program's keyframes as they are, not as the board plays them",
-    )
+    add_program_options(s, None)  # None: as `enhance` (hth-csv), after --settings
     add_robot_options(s)
     s.add_argument("--name", type=utf8_text, default="", help="job name (default: the motion's)")
     s.add_argument("--priority", type=sqlite_int, default=0, help="higher runs first")
