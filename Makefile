@@ -9,7 +9,7 @@ STAMP := $(VENV)/.installed
 HOST ?= 127.0.0.1
 PORT ?= 8080
 
-.PHONY: setup cluster studio test lint format bench browser models clean
+.PHONY: setup cluster studio test lint format bench bench-compare browser models clean
 
 $(STAMP): pyproject.toml
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -53,6 +53,13 @@ test: setup cluster browser lint
 
 bench: setup
 	$(BIN)/python -m tests.bench
+
+# Same-run ratios against an older commit: make bench-compare BASE=<rev> BENCH="dynamics studio"
+BASE ?= HEAD~1
+BENCH ?= dynamics studio
+ROUNDS ?= 3
+bench-compare: setup
+	$(BIN)/python -m tests.bench.compare --base $(BASE) --rounds $(ROUNDS) $(BENCH)
 
 models: setup
 	$(BIN)/gaitstudio models generate
