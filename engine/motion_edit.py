@@ -229,6 +229,15 @@ def mirror_motion(motion: Motion, mirror_map: MirrorMap) -> Motion:
     return dataclasses.replace(motion, theta=theta, support=sup)
 
 
+def reverse_motion(motion: Motion) -> Motion:
+    """The whole motion played backwards: keyframes, intervals τ and supports in reverse order.
+
+    Phase i of the result runs between the keyframes of phase K−1−i and keeps its τ and support.
+    """
+    theta = np.array(motion.theta[::-1])
+    return _rebuild(motion, list(theta), list(motion.tau[::-1]), list(motion.support[::-1]))
+
+
 def reset_to_home(motion: Motion, k: int, home: np.ndarray) -> Motion:
     """Set keyframe k to the robot's home pose ``home`` (J,) [rad]."""
     return set_pose(motion, k, home)

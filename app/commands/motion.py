@@ -1,4 +1,4 @@
-"""`gaitstudio motion`: generate the paper's test motions; show and validate motion files."""
+"""`gaitstudio motion`: generate the test step and gaits; show and validate motion files."""
 
 from __future__ import annotations
 
@@ -6,6 +6,7 @@ import argparse
 import math
 import sys
 
+from app.commands.motion_gaits import register_gaits
 from app.inputs import check_writable, load_motion_and_robot, robot_by_name
 from app.output import print_json, print_table
 from app.robot_options import add_robot_options
@@ -15,7 +16,7 @@ from engine.gaits.step import DEFAULT_DURATIONS, DEFAULT_LIFT, forward_step
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    """Add `motion step|show|validate` to the command line."""
+    """Add `motion step|walk|turn|side|mirror|reverse|show|validate` to the command line."""
     p = sub.add_parser("motion", help="generate, show or validate keyframe motions")
     msub = p.add_subparsers(dest="motion_command", metavar="ACTION")
     msub.required = True
@@ -36,6 +37,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     step.add_argument("-o", "--output", required=True, help="motion file to write (JSON)")
     add_robot_options(step, sets=False)
     step.set_defaults(func=cmd_step)
+
+    register_gaits(msub)
 
     show = msub.add_parser("show", help="print a motion file's keyframes")
     show.add_argument("file", help="motion file (JSON)")
