@@ -20,6 +20,7 @@ COMMANDS = [
     "app.commands.enhance",
     "app.commands.models",
     "app.commands.motion",
+    "app.commands.library",
     "app.commands.export",
     "app.commands.import_",
     "app.commands.upload",

@@ -37,3 +37,7 @@ class MeasureError(StudioError):
 
 class CalibrationError(StudioError):
     """Measurements (trials, bench logs) or calibration settings are invalid."""
+
+
+class LibraryError(StudioError):
+    """The motion library refused an operation (a bad or taken name, slot, a missing motion)."""
