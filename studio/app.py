@@ -62,7 +62,9 @@ class Studio:
         self.preview = PreviewService(robot, self.request_redraw)
         self.jobs = JobsView(data_dir)
         self.jobs.robot = robot  # jobs carry the studio's model (overlay, --set values)
-        ctx = PanelContext(server, session, robot, self.request_redraw, self.preview, self.jobs)
+        ctx = PanelContext(
+            server, session, robot, self.request_redraw, self.preview, self.jobs, data_dir
+        )
         self.sidebar = Sidebar(ctx)
         self.ik, self.playback = self.sidebar[IKPanel], self.sidebar[PlaybackPanel]
         session.subscribe(self.request_redraw)

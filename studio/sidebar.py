@@ -22,6 +22,7 @@ from studio.panels.ik import IKPanel
 from studio.panels.jobs import JobsPanel
 from studio.panels.joints import JointPanel
 from studio.panels.keyframes import KeyframePanel
+from studio.panels.library import LibraryPanel
 from studio.panels.playback import PlaybackPanel
 from studio.session import View
 
@@ -31,6 +32,7 @@ P = TypeVar("P", bound=Panel)
 
 PANELS: tuple[type[Panel], ...] = (
     DocumentPanel,
+    LibraryPanel,
     KeyframePanel,
     JointPanel,
     IKPanel,

@@ -19,6 +19,7 @@ import logging
 from abc import ABC, abstractmethod
 from collections.abc import Callable
 from dataclasses import dataclass
+from pathlib import Path
 
 import viser
 
@@ -35,7 +36,8 @@ log = logging.getLogger(__name__)
 class PanelContext:
     """What every panel is built from: the server (shared GUI and scene), the session (the one
     document, commands only), the robot, ``wake`` (ask the redraw loop for a redraw soon), the
-    studio's one dynamics ``preview`` service and its ``jobs`` (the job store view)."""
+    studio's one dynamics ``preview`` service, its ``jobs`` (the job store view) and its
+    ``data_dir`` (None: ``$GAITSTUDIO_DATA``, else the user's; the motion library lives there)."""
 
     server: viser.ViserServer
     session: Session
@@ -43,6 +45,7 @@ class PanelContext:
     wake: Callable[[], None]
     preview: PreviewService
     jobs: JobsView
+    data_dir: str | Path | None = None
 
     def run(self, client: viser.ClientHandle | None, command: Callable, *args) -> None:
         """Run a session command; a StudioError becomes a notice to ``client`` (or everyone)."""

@@ -1,0 +1,150 @@
+"""Library panel: the motion library (list, open, save, new, duplicate, rename, delete and restore,
+board slots) and *New from generator* (walk, turn, side step, forward step; mirror, reverse).
+
+Callbacks only send commands to :class:`studio.library_commands.LibraryCommands` (through
+``PanelContext.run``: a refusal becomes a notice); the panel redraws its list when the library
+changes and its title when the session does.
+"""
+
+from __future__ import annotations
+
+import viser
+
+from engine.errors import LibraryError
+from studio.library_commands import GAITS, GaitRequest, LibraryCommands
+from studio.panels import Panel, PanelContext, notify
+from studio.session import View
+
+NO_MOTION = "(library empty)"
+NO_SLOT = "none"
+SLOTS = (NO_SLOT, *(str(s) for s in range(40)))
+
+
+class LibraryPanel(Panel):
+    """The *Library* folder and its *New from generator* sub-folder."""
+
+    def __init__(self, ctx: PanelContext) -> None:
+        self._ctx = ctx
+        self.commands = LibraryCommands(ctx.session, directory=ctx.data_dir)
+        gui = ctx.server.gui
+        with gui.add_folder("Library", expand_by_default=False):
+            self.status = gui.add_markdown("")
+            self.motion = gui.add_dropdown("Library motion", (NO_MOTION,))
+            self.name = gui.add_text("Motion name", "", hint="for Save, New, Duplicate, Rename")
+            self.open = gui.add_button("Open motion", hint="edit the selected library motion")
+            self.save = gui.add_button("Save to library", hint="save the document as the name")
+            self.new = gui.add_button("New motion", hint="a new library motion of that name")
+            self.duplicate = gui.add_button("Duplicate motion", hint="copy it as the name")
+            self.rename = gui.add_button("Rename motion", hint="rename it to the name")
+            self.delete = gui.add_button("Delete motion", hint="to the trash (Restore deleted)")
+            self.restore = gui.add_button("Restore deleted", hint="the last deleted motion")
+            self.slot = gui.add_dropdown("Board slot", SLOTS, hint="RCB-1 motion slot 0…39")
+            self.set_slot = gui.add_button("Set slot", hint="assign the slot to the motion")
+            with gui.add_folder("New from generator", expand_by_default=True):
+                self.gait = gui.add_dropdown("Gait", GAITS, initial_value="walk")
+                self.steps = gui.add_number("Steps", 4, min=1, max=20, step=1)
+                self.length = gui.add_number("Length (cm)", 3.0, min=0.0, max=10.0, step=0.5)
+                self.width = gui.add_number(
+                    "Width (cm)", 0.0, min=0.0, max=20.0, step=0.5, hint="0: as at home"
+                )
+                self.angle = gui.add_number("Angle (°)", 30.0, min=-180.0, max=180.0, step=5.0,
+                                            hint="turn, counter-clockwise positive")  # fmt: skip
+                self.foot = gui.add_dropdown("Foot", ("left", "right"), initial_value="left")
+                self.phase_time = gui.add_number(
+                    "Phase time (s)", 0.0, min=0.0, max=5.0, step=0.1, hint="0: the defaults"
+                )
+                self.generate = gui.add_button("Generate", hint="replace the document (undoable)")
+                self.mirror = gui.add_button("Mirror motion", hint="whole motion left ↔ right")
+                self.reverse = gui.add_button("Reverse motion", hint="whole motion backwards")
+        self._connect()
+        self.commands.subscribe(self._list_changed)
+        self._list_changed()
+
+    def refresh(self, view: View) -> None:
+        """The status line: which library motion is being edited."""
+        self._status()
+
+    # --- callbacks -------------------------------------------------------------------------------
+
+    def _connect(self) -> None:
+        c, run = self.commands, self._ctx.run
+
+        def act(command):  # the arguments are read inside run: a refusal becomes a notice
+            return lambda e: run(e.client, command)
+
+        self.open.on_click(act(lambda: c.open(self._selected())))
+        self.save.on_click(act(lambda: c.save_as(self._typed())))
+        self.new.on_click(act(lambda: c.new(self._typed())))
+        self.duplicate.on_click(act(lambda: c.duplicate(self._selected(), self._typed())))
+        self.rename.on_click(act(lambda: c.rename(self._selected(), self._typed())))
+        self.delete.on_click(lambda e: self._delete(e.client))
+        self.restore.on_click(act(c.restore_last))
+        self.set_slot.on_click(act(self._assign_slot))
+        self.generate.on_click(act(lambda: c.generate(self._request())))
+        self.mirror.on_click(act(c.mirror))
+        self.reverse.on_click(act(c.reverse))
+        self.motion.on_update(lambda e: self._show_slot())
+
+    def _selected(self) -> str:
+        if self.motion.value == NO_MOTION:
+            raise LibraryError("the library is empty: save a motion to it first")
+        return self.motion.value
+
+    def _typed(self) -> str:
+        return self.name.value.strip()
+
+    def _delete(self, client: viser.ClientHandle | None) -> None:
+        def delete() -> None:
+            entry = self.commands.delete(self._selected())
+            notify(self._ctx.server, client, "Deleted",
+                   f"{entry.name!r} is in the trash: Restore deleted brings it back")  # fmt: skip
+
+        self._ctx.run(client, delete)
+
+    def _assign_slot(self) -> None:
+        value = self.slot.value
+        self.commands.set_slot(self._selected(), None if value == NO_SLOT else int(value))
+
+    def _request(self) -> GaitRequest:
+        width = float(self.width.value)
+        phase = float(self.phase_time.value)
+        return GaitRequest(
+            gait=self.gait.value,
+            steps=int(self.steps.value),
+            length=float(self.length.value) / 100.0,
+            width=width / 100.0 if width > 0 else None,
+            angle_deg=float(self.angle.value),
+            foot=self.foot.value,
+            phase_time=phase if phase > 0 else None,
+        )
+
+    # --- drawing ---------------------------------------------------------------------------------
+
+    def _list_changed(self) -> None:
+        entries = self.commands.entries()
+        names = tuple(e.name for e in entries) or (NO_MOTION,)
+        keep = self.motion.value
+        if tuple(self.motion.options) != names:
+            self.motion.options = names
+        if keep in names:
+            self.motion.value = keep
+        elif self.commands.current in names:
+            self.motion.value = self.commands.current
+        self._entries = {e.name: e for e in entries}
+        self._show_slot()
+        self._status()
+
+    def _show_slot(self) -> None:
+        entry = getattr(self, "_entries", {}).get(self.motion.value)
+        value = NO_SLOT if entry is None or entry.slot is None else str(entry.slot)
+        if self.slot.value != value:
+            self.slot.value = value
+
+    def _status(self) -> None:
+        c = self.commands
+        entries = getattr(self, "_entries", {})
+        slots = sum(1 for e in entries.values() if e.slot is not None)
+        editing = f"editing **{c.current}**" if c.current else "document not in the library"
+        text = f"{editing} · {len(entries)} motion(s), {slots} with a board slot"
+        if self.status.content != text:
+            self.status.content = text
