@@ -82,8 +82,8 @@ class LibraryCommands:
     # --- reading ---------------------------------------------------------------------------------
 
     def entries(self) -> list[Entry]:
-        """The library's motions (name, slot, robot, phases, duration)."""
-        return self.library.list(self.session.robot)
+        """The library's motions (name, slot, robot, phases, duration), of any robot."""
+        return self.library.list()
 
     def trash(self) -> list[TrashEntry]:
         """The deleted motions, newest first."""

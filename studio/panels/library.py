@@ -11,6 +11,7 @@ from __future__ import annotations
 import viser
 
 from engine.errors import LibraryError
+from engine.library import Entry
 from studio.library_commands import GAITS, GaitRequest, LibraryCommands
 from studio.panels import Panel, PanelContext, notify
 from studio.session import View
@@ -25,6 +26,7 @@ class LibraryPanel(Panel):
 
     def __init__(self, ctx: PanelContext) -> None:
         self._ctx = ctx
+        self._entries: dict[str, Entry] = {}
         self.commands = LibraryCommands(ctx.session, directory=ctx.data_dir)
         gui = ctx.server.gui
         with gui.add_folder("Library", expand_by_default=False):
@@ -135,14 +137,14 @@ class LibraryPanel(Panel):
         self._status()
 
     def _show_slot(self) -> None:
-        entry = getattr(self, "_entries", {}).get(self.motion.value)
+        entry = self._entries.get(self.motion.value)
         value = NO_SLOT if entry is None or entry.slot is None else str(entry.slot)
         if self.slot.value != value:
             self.slot.value = value
 
     def _status(self) -> None:
         c = self.commands
-        entries = getattr(self, "_entries", {})
+        entries = self._entries
         slots = sum(1 for e in entries.values() if e.slot is not None)
         editing = f"editing **{c.current}**" if c.current else "document not in the library"
         text = f"{editing} · {len(entries)} motion(s), {slots} with a board slot"
