@@ -23,7 +23,12 @@ from engine.gaits.plan import MAX_TAU_S
 
 def register_gaits(msub: argparse._SubParsersAction) -> None:
     """Add `motion walk|turn|side|mirror|reverse` to the `motion` subcommand's actions."""
-    w = msub.add_parser("walk", help="a walk of N steps (home to home, so it loops), with IK")
+    w = msub.add_parser(
+        "walk",
+        help="a walk of N steps (home to home, so it loops), with IK",
+        description="Measured in the nominal khr1-21 (docs/gaits.md): steps of 0-4.5 cm, widths "
+        "of 6.2-10 cm and phase times >= 0.4 s stand; >= 5.5 cm is refused by the IK.",
+    )
     _robot(w)
     w.add_argument("--steps", type=int, required=True, help=f"steps N (1…{gaits.MAX_STEPS})")
     w.add_argument("--length", type=float, required=True, help="step length [m], e.g. 0.03")
@@ -32,13 +37,23 @@ def register_gaits(msub: argparse._SubParsersAction) -> None:
     _phase_time(w)
     _output(w, cmd_walk)
 
-    t = msub.add_parser("turn", help="turn in place, counter-clockwise positive, with IK")
+    t = msub.add_parser(
+        "turn",
+        help="turn in place, counter-clockwise positive, with IK",
+        description="Turn steps of at most 15 degrees; needs hip yaws (khr1-21). Measured in the "
+        "nominal khr1-21 (docs/gaits.md): +-10 to +-180 degrees and phase times >= 0.4 s stand.",
+    )
     _robot(t)
     t.add_argument("--angle", type=float, required=True, help="turn [degrees], CCW positive")
     _phase_time(t)
     _output(t, cmd_turn)
 
-    s = msub.add_parser("side", help="a side step towards --foot's side, with IK")
+    s = msub.add_parser(
+        "side",
+        help="a side step towards --foot's side, with IK",
+        description="Measured in the nominal khr1-21 (docs/gaits.md): 1-5 cm and phase times "
+        ">= 0.5 s stand; >= 6 cm is refused by the IK.",
+    )
     _robot(s)
     s.add_argument("--length", type=float, required=True, help="side step length [m]")
     _foot(s, "foot stepping out (and the direction)")
