@@ -111,11 +111,6 @@ def test_the_drawn_step_exported_plays_its_designed_duration(step_export, capsys
     assert exp["chi_as_exported"] < 0.05  # was 0.33 with the designed timing lost
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="measured 1.42× (0.0364 vs 0.0255): whole-degree sub-poses of the slow keyframes "
-    "(rounding alone at the 9 keyframes: 1.15×); the program (export-aware) is the remedy",
-)
 def test_the_drawn_step_exported_keeps_chi_within_25_percent(step_export, capsys):
     exp = _json(capsys, *step_export)
     assert exp["chi_as_exported"] <= 1.25 * exp["chi_designed"]

@@ -196,6 +196,14 @@ def to_board_values(theta: np.ndarray, cmap: ChannelMap, prof: TimingProfile) ->
     return _inside_limits(out.astype(np.int64), cmap, prof)
 
 
+def exact_board_values(theta: np.ndarray, cmap: ChannelMap, prof: TimingProfile) -> np.ndarray:
+    """Unrounded board values (N, 24) [units] of joint angles (N, J) [rad] (NaN where unused)."""
+    servo = cmap.to_servo(theta)
+    if prof.board == "rcb1":
+        return servo
+    return RCB3_CENTRE + (servo - 90.0) * np.array(prof.units_per_90deg) / 90.0
+
+
 def _inside_limits(values: np.ndarray, cmap: ChannelMap, prof: TimingProfile) -> np.ndarray:
     """Board values (N, 24) moved one unit inward where rounding crossed a joint limit.
 
@@ -237,9 +245,12 @@ def board_poses(
 ) -> tuple[BoardPoses, Playback]:
     """The board poses of ``motion`` (sub-poses where a phase is too slow for one pose) and how
     they play its keyframes (:mod:`engine.formats.khr1.playback`)."""
-    values = to_board_values(motion_columns(motion, cmap), cmap, prof)
+    theta = motion_columns(motion, cmap)
+    values = to_board_values(theta, cmap, prof)
     limit = pose_limit(prof.board, values.shape[0])
-    pb = plan(values, cmap.used, lambda v: servo_of_values(v, cmap, prof), motion.tau, prof, limit)
+    servo_of = lambda v: servo_of_values(v, cmap, prof)  # noqa: E731 - one use, here
+    exact = exact_board_values(theta, cmap, prof)
+    pb = plan(values, cmap.used, servo_of, motion.tau, prof, limit, exact)
     return BoardPoses(prof.board, pb.values, pb.codes), pb
 
 
