@@ -9,6 +9,11 @@ the played duration and the wall time. Environment: BENCH_PROGRAM_QUICK=1 runs o
 left, khr1-21) with BENCH_PROGRAM_MAX_ITER iterations (default 2 quick, else the default
 settings' 30); BENCH_PROGRAM_LENGTHS (cm), BENCH_PROGRAM_FEET, BENCH_PROGRAM_ROBOTS select cases;
 BENCH_PROGRAM_TIME_LIMIT [s] bounds each enhancement.
+
+The floor whole degrees put under χ: every row also shows the program simulated unquantised
+(its continuous angles at the designed timing), and BENCH_PROGRAM_FLOOR=1 also runs the best
+program *without* quantisation (``export_aware`` off, same settings) and shows its χ unquantised
+and as exported.
 """
 
 from __future__ import annotations
@@ -67,6 +72,8 @@ def run_case(length: float, foot: str, robot_name: str, max_iter: int | None) ->
     exp = check_export(robot, out, "hth-csv")
     played = measure_motion(model, drawn, res.played, spec)
     lead = played.feet[foot]
+    unquantised = measure_motion(model, drawn, out.program.motion, spec).chi
+    floor = _floor(robot, doc, settings, model, drawn, spec) if _want_floor() else {}
     ratio = base.chi / played.chi if played.chi > 0 else float("inf")
     row = {
         "robot": robot_name,
@@ -76,6 +83,8 @@ def run_case(length: float, foot: str, robot_name: str, max_iter: int | None) ->
         "chi_drawn_as_exported": drawn_export.chi_as_exported,
         "chi_program_as_exported": played.chi,
         "ratio": ratio,
+        "chi_program_unquantised": unquantised,
+        **floor,
         "lead_mm": 1000 * lead.position_error,
         "lead_yaw_deg": lead.yaw_error_deg,
         "fell": played.fell,
@@ -96,6 +105,20 @@ def run_case(length: float, foot: str, robot_name: str, max_iter: int | None) ->
     return row
 
 
+def _want_floor() -> bool:
+    return os.environ.get("BENCH_PROGRAM_FLOOR", "") not in ("", "0")
+
+
+def _floor(robot, doc, settings, model, drawn, spec) -> dict:
+    """The best program without quantisation: its χ unquantised and as exported."""
+    out, res = build_program(robot, doc, settings, export_aware=False, iter_callback=_progress)
+    exp = check_export(robot, out, "hth-csv", measure=True)
+    return {
+        "chi_free_unquantised": measure_motion(model, drawn, res.motion, spec).chi,
+        "chi_free_as_exported": exp.chi_as_exported,
+    }
+
+
 def _progress(entry) -> None:
     log.info("iteration %d: chi %.6g, %d simulations, %.0f s", entry.iteration, entry.chi,
              entry.simulations, entry.wall_time)  # fmt: skip
@@ -104,18 +127,26 @@ def _progress(entry) -> None:
 def table(rows: list[dict]) -> str:
     """The Markdown table of the rows."""
     head = "| robot | cm | foot | χ drawn | drawn as exported | program as exported | ratio | "
+    head += "program unquantised | free program unquantised / as exported | "
     head += "lead mm | lead ° | fell | parts | poses | played s | iter | sims | wall s | goal |"
-    lines = [head, "|" + "---|" * 17]
+    lines = [head, "|" + "---|" * 19]
     for r in rows:
         lines.append(
             f"| {r['robot']} | {r['length_cm']:g} | {r['foot']} | {r['chi_drawn']:.5g} | "
             f"{r['chi_drawn_as_exported']:.5g} | {r['chi_program_as_exported']:.5g} | "
-            f"{r['ratio']:.2f} | {r['lead_mm']:.2f} | {r['lead_yaw_deg']:+.2f} | "
+            f"{r['ratio']:.2f} | {r['chi_program_unquantised']:.5g} | {_free(r)} | "
+            f"{r['lead_mm']:.2f} | {r['lead_yaw_deg']:+.2f} | "
             f"{'yes' if r['fell'] else 'no'} | {r['parts']} | {r['poses']} | "
             f"{r['duration_played_s']:.3f} | {r['iterations']} | {r['simulations']} | "
             f"{r['wall_s']:.1f} | {'met' if r['goal_met'] else 'not met'} |"
         )
     return "\n".join(lines)
+
+
+def _free(r: dict) -> str:
+    if "chi_free_unquantised" not in r:
+        return "–"
+    return f"{r['chi_free_unquantised']:.5g} / {r['chi_free_as_exported']:.5g}"
 
 
 def main(results_dir: Path) -> None:
