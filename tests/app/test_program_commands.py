@@ -105,7 +105,7 @@ def test_the_drawn_step_exported_plays_its_designed_duration(step_export, capsys
     assert abs(exp["duration_played_s"] - 4.30) <= 0.02 * 4.30  # was 3.05–3.09 s
     assert exp["keyframes_not_close"] == [] and exp["warnings"] == []
     for k in exp["keyframes"]:
-        assert abs(k["time_error_s"]) <= k["quantum_s"] + 1e-9
+        assert abs(k["time_error_s"]) <= min(k["quantum_s"], 0.001) + 1e-9  # codes summed exactly
     assert exp["poses"] <= 100 and exp["exported"] == "drawn"
     assert exp["chi_designed"] == pytest.approx(0.02553, rel=1e-3)
     assert exp["chi_as_exported"] < 0.05  # was 0.33 with the designed timing lost

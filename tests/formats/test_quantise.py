@@ -7,6 +7,7 @@ import pytest
 
 from engine.errors import FormatError
 from engine.formats.khr1 import channel_map, load_profile, quantise_motion
+from engine.formats.khr1.rounding import round_along
 from engine.motion import CUBIC, Motion
 from tests.formats.conftest import sway_motion, two_pose_motion
 
@@ -114,3 +115,22 @@ def test_nan_and_wrong_variant_are_refused(khr1, khr1_21):
         quantise_motion(m, khr1, "hth-csv", "rcb3")
     with pytest.raises(FormatError, match="unknown KHR-1 format"):
         quantise_motion(m, khr1, "vsq")
+
+
+def _integrated_error(v, exact, h):
+    e = v - exact
+    return float(np.sum(h[:, None] / 3 * (e[:-1] ** 2 + e[:-1] * e[1:] + e[1:] ** 2)))
+
+
+def test_sub_poses_are_rounded_along_the_line_not_each_to_its_nearest():
+    rng = np.random.default_rng(1)
+    exact = np.cumsum(rng.uniform(-1.5, 1.5, (12, 5)), axis=0) + 90.0  # slow ramps [deg]
+    keep = np.zeros(12, dtype=bool)
+    keep[[0, 5, 11]] = True  # keyframes: their nearest whole degree, fixed
+    fixed = np.floor(exact + 0.5)
+    h = rng.uniform(0.03, 0.18, 11)
+    v = round_along(exact, fixed, keep, h, np.ones(5), np.full(11, 2.0))
+    np.testing.assert_array_equal(v[keep], fixed[keep])
+    assert np.all((v == np.floor(exact)) | (v == np.floor(exact) + 1) | keep[:, None])
+    assert np.all(np.abs(np.diff(v, axis=0)) <= 2.0)  # within max_move, as nearest rounding is
+    assert _integrated_error(v, exact, h) < _integrated_error(fixed, exact, h)
