@@ -27,6 +27,7 @@ board's pose limit, is reported as not close.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -123,9 +124,8 @@ def plan(
     for k, n0 in enumerate(base):
         most = n0 + (EXTRA_PARTS if spare is None else min(EXTRA_PARTS, spare))
         span = (coarse[k], n0, most)
-        n, options, picks, frac = _choose(
-            clock, designed[k], float(tau[k]), float(moves[k]), span, prof
-        )
+        lead = round(clock - float(designed[k]), 12)  # played ahead of the design [s]
+        n, options, picks, frac, q = _choose(lead, float(tau[k]), float(moves[k]), span, prof)
         if spare is not None:
             spare -= n - n0
         d = options[picks]
@@ -135,14 +135,13 @@ def plan(
         codes += [prof.codes[i] for i in picks]
         key_pose.append(key_pose[-1] + n)
         parts.append(n)
-        quantum.append(_quantum(options, float(tau[k]) / n))
+        quantum.append(q)
     all_values = _sub_values(
         values, exact, fracs, key_pose, np.array(planned), used, servo_of, prof
     )
     all_servo = servo_of(all_values)[:, used]
     sub_moves = np.max(np.abs(np.diff(all_servo, axis=0)), axis=1)
-    durations = [prof.duration(c, float(m)) for c, m in zip(codes[1:], sub_moves, strict=True)]
-    times = np.concatenate([[0.0], np.cumsum(durations)])
+    times = np.concatenate([[0.0], np.cumsum(prof.durations_of(codes[1:], sub_moves))])
     return Playback(
         values=all_values,
         codes=tuple(codes),
@@ -154,9 +153,12 @@ def plan(
     )
 
 
-def _choose(clock: float, start: float, tau: float, move: float, span, prof: TimingProfile):
-    """(n, options, picks, fractions): how to play one phase that starts at ``start`` [s] when
-    ``clock`` [s] has been played, for ``span`` = (fewest, fewest fine, most) poses.
+@functools.lru_cache(maxsize=4096)
+def _choose(lead: float, tau: float, move: float, span, prof: TimingProfile):
+    """(n, options, picks, fractions, quantum [s]), read-only: how to play one phase of ``tau``
+    [s] and largest move ``move`` [deg] when the played time is ``lead`` [s] ahead of its
+    designed start, for ``span`` = (fewest, fewest fine, most) poses (cached: an enhancer's
+    candidates differ in a few phases only).
 
     Candidates: one pose (or the fewest) played exactly; else the fine codes (sub-poses that
     move less than the profile's min_move_deg, so their time does not depend on the move) whose
@@ -164,6 +166,7 @@ def _choose(clock: float, start: float, tau: float, move: float, span, prof: Tim
     greedily. The cost is the largest time by which the played trajectory leads or lags the
     designed one at a sub-pose [s], plus POSE_COST_S per pose beyond the fewest.
     """
+    clock, start = lead, 0.0
     lo, lo_fine, most = span
     most = max(most, lo)
 
@@ -172,7 +175,10 @@ def _choose(clock: float, start: float, tau: float, move: float, span, prof: Tim
         frac = _fractions(d, move, prof)
         lag = clock + np.cumsum(d) - (start + frac * tau)
         cost = float(np.max(np.abs(lag))) + POSE_COST_S * (n - lo)
-        return cost, float(np.max(np.abs(lag))), (n, options, np.asarray(picks, dtype=int), frac)
+        out = (np.array(options), np.asarray(picks, dtype=int), frac)
+        for a in out:
+            a.setflags(write=False)
+        return cost, float(np.max(np.abs(lag))), (n, *out, _quantum(options, tau / n))
 
     def greedy(n):
         options = prof.durations(move / n)

@@ -32,35 +32,48 @@ def round_along(
 ) -> np.ndarray:
     """Whole board values (P+1, C) of poses whose exact values are ``exact`` (P+1, C) [units].
 
+    The chain splits at the fixed poses (the first and the last must be fixed), so all the
+    stretches between them are solved at once (padded with copies of their end pose).
+
     Args:
         exact: the exact (unrounded) board values on the designed line (P+1, C) [units].
         fixed: the whole values of the poses in ``keep`` (P+1, C) (others ignored).
-        keep: (P+1,) poses whose values are fixed (the keyframes).
+        keep: (P+1,) poses whose values are fixed (the keyframes), the first and last included.
         h: planned duration of each pose's move (P,) [s].
         unit_deg: degrees per board unit of each channel (C,).
         max_move: per move (P,), the largest channel move [deg] to stay within (inf: none).
     """
     exact = np.asarray(exact, dtype=float)
-    n, c = exact.shape
+    keys = np.flatnonzero(keep)
+    n = exact.shape[0]
+    if keys.size < 2 or keys[0] != 0 or keys[-1] != n - 1:
+        raise ValueError("round_along needs the first and the last pose fixed")
     lo = np.floor(exact)
     cand = np.stack([lo, lo + 1.0], axis=-1)  # (P+1, C, 2)
-    fixed_v = np.asarray(fixed, dtype=float)
-    cand[keep] = fixed_v[keep][..., None]
+    cand[keep] = np.asarray(fixed, dtype=float)[keep][..., None]
     err = cand - exact[..., None]
-    cost = np.zeros((c, 2))
-    back = np.zeros((n, c, 2), dtype=np.int8)
-    for j in range(1, n):
-        a, b = err[j - 1][:, :, None], err[j][:, None, :]  # (C, 2 from, 2 to)
-        step = h[j - 1] / 3.0 * (a * a + a * b + b * b)
-        move = np.abs(cand[j][:, None, :] - cand[j - 1][:, :, None]) * unit_deg[:, None, None]
-        step = step + BIG * (move > max_move[j - 1] + 1e-9)
-        total = cost[:, :, None] + step
-        back[j] = np.argmin(total, axis=1)
-        cost = np.min(total, axis=1)
-    state = np.argmin(cost, axis=1)
-    out = np.empty((n, c))
-    rows = np.arange(c)
-    for j in range(n - 1, -1, -1):
-        out[j] = cand[j, rows, state]
-        state = back[j, rows, state]
+    starts, ends = keys[:-1], keys[1:]
+    width = int(np.max(ends - starts))
+    pos = starts[:, None] + np.arange(width + 1)[None, :]  # (S, L+1) pose of each position
+    inside = pos < ends[:, None]  # a move from this position is one of the stretch's
+    pos = np.minimum(pos, ends[:, None])
+    hp = np.where(inside[:, :-1], np.asarray(h, dtype=float)[np.minimum(pos[:, :-1], n - 2)], 0.0)
+    lim = np.where(inside[:, :-1], np.asarray(max_move)[np.minimum(pos[:, :-1], n - 2)], np.inf)
+    c_all, e_all = cand[pos], err[pos]  # (S, L+1, C, 2)
+    unit = np.asarray(unit_deg, dtype=float)[None, :, None, None]
+    cost = np.zeros(c_all.shape[:1] + c_all.shape[2:])  # (S, C, 2)
+    back = np.zeros(c_all.shape, dtype=np.int8)
+    for i in range(1, width + 1):
+        a, b = e_all[:, i - 1, :, :, None], e_all[:, i, :, None, :]  # (S, C, from, to)
+        step = hp[:, i - 1, None, None, None] / 3.0 * (a * a + a * b + b * b)
+        move = np.abs(c_all[:, i, :, None, :] - c_all[:, i - 1, :, :, None]) * unit
+        total = cost[..., None] + step + BIG * (move > lim[:, i - 1, None, None, None] + 1e-9)
+        back[:, i] = np.argmin(total, axis=2)
+        cost = np.min(total, axis=2)
+    state = np.argmin(cost, axis=-1)  # (S, C)
+    out = np.empty(exact.shape)
+    for i in range(width, -1, -1):
+        here = np.take_along_axis(c_all[:, i], state[..., None], axis=-1)[..., 0]  # (S, C)
+        out[pos[:, i]] = here
+        state = np.take_along_axis(back[:, i], state[..., None], axis=-1)[..., 0]
     return out

@@ -78,6 +78,21 @@ class TimingProfile:
             )
         return float(self.durations(move_deg)[self.codes.index(code)])
 
+    def durations_of(self, codes, move_deg: np.ndarray) -> np.ndarray:
+        """Durations (N,) [s] of N poses played with ``codes`` (N,) whose largest moves are
+        ``move_deg`` (N,) [deg] (FormatError for a code the profile cannot play)."""
+        index = {c: i for i, c in enumerate(self.codes)}
+        bad = [c for c in codes if c not in index]
+        if bad:
+            self.duration(bad[0], 0.0)  # raises, naming the code
+        t = np.array(self.table)[[index[c] for c in codes]]
+        m = np.maximum(self.min_move_deg, np.asarray(move_deg, dtype=float))
+        if self.kind == "rate":
+            return m * t
+        if self.kind == "rate_table":
+            return m / t
+        return t
+
     def nearest(self, tau: float, move_deg: float) -> tuple[int, float]:
         """The code whose duration is nearest to ``tau`` [s], and that duration [s]."""
         d = self.durations(move_deg)
