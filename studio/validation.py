@@ -30,7 +30,7 @@ ENHANCE_FIELDS: dict[str, tuple[float, float, bool]] = {
     "feet_weight": (0.0, 1e3, False),
     "head_weight": (0.0, 1e3, False),
     "ftol": (0.0, 1.0, False),
-    "subdivide": (1, 8, True),
+    "subdivide": (0, 8, True),  # 0: automatic parts per interval
 }
 ENHANCE_CHOICES = {"method": ("lm", "nlcg"), "limb": ("all", "legs", "arms", "head")}
 

@@ -1,7 +1,10 @@
 """Compare panel: the shown job's enhanced motion against the document, overlaid, and accept.
 
 The enhanced motion's kinematic reference is drawn as a translucent green robot at the playhead
-over the solid document; a table lists per keyframe the largest angle change and τ before → after;
+over the solid document; *Simulate enhanced* simulates the job's program as ``gaitstudio
+simulate`` does (an export-aware program as its board plays it; with *Enhanced as the board
+plays it*, exactly what its export plays), against the job's drawn motion; a table lists per
+keyframe the largest angle change and τ before → after;
 *Accept* attaches the job's result as the document's board program (the drawn keyframes are not
 changed; one undoable step), *Accept as new document* replaces the document by the job's drawn
 motion with the program attached (also undoable).
@@ -59,6 +62,9 @@ class ComparePanel(Panel):
             self.overlay = gui.add_checkbox("Overlay enhanced", False)
             self.overlay_sim = gui.add_checkbox("Overlay enhanced, simulated", False)
             self.simulate = gui.add_button("Simulate enhanced")
+            self.as_board = gui.add_checkbox(
+                "Enhanced as the board plays it", False, hint="simulate what its export plays"
+            )
             self.sim_status = gui.add_markdown("")
             self.table = gui.add_markdown("*no enhanced motion yet*")
             self.accept = gui.add_button("Accept")
@@ -78,6 +84,7 @@ class ComparePanel(Panel):
         self._parsed: tuple[str, Motion] | None = None
         self._track: tuple[Motion, np.ndarray] | None = None
         self._shown: tuple[Motion, Motion] | None = None
+        self._sim_for: tuple[int, Motion] | None = None  # (job id, its motion) last simulated
         self.accept.on_click(lambda e: self.accept_selected(e.client, False))
         self.accept_new.on_click(lambda e: self.accept_selected(e.client, True))
 
@@ -115,12 +122,15 @@ class ComparePanel(Panel):
         return cand[0], doc
 
     def simulate_candidate(self) -> bool:
-        """Simulate the shown job's motion in the background (False if there is none)."""
-        cand = self.candidate()
-        if cand is None:
+        """Simulate the shown job's program (as its board plays it where asked) against the
+        job's drawn motion, in the background (False if there is none)."""
+        cand, doc = self.candidate(), self.candidate_document()
+        if cand is None or doc is None or doc[1].program is None:
             return False
-        self.sim_status.content = "*simulating the enhanced motion…*"
-        self.preview.request(cand[0], cand[1], drawn=self._ctx.session.motion)
+        fmt = doc[1].program.board_format if self.as_board.value else None
+        self.sim_status.content = "*simulating the enhanced program…*"
+        self._sim_for = cand
+        self.preview.request_document(cand[0], doc[1], fmt)
         return True
 
     def sim_text(self, original) -> str:
@@ -129,8 +139,9 @@ class ComparePanel(Panel):
         r = self.preview.result
         if r is None:
             return ""
-        text = f"enhanced, simulated: {r.measurement.summary()}"
-        if original is not None and original.drawn is r.drawn:
+        how = "as the board plays it" if r.motion.meta.get("as_exported") else "as designed"
+        text = f"enhanced, simulated: {r.measurement.summary()} ({r.simulated}, {how})"
+        if original is not None and original.drawn == r.drawn:
             text += f"  \nas drawn, simulated: {original.measurement.summary()}"
         return text
 
@@ -161,7 +172,8 @@ class ComparePanel(Panel):
             self._root.visible = self._sim_root.visible = False
             return
         r = self.preview.result
-        sim_ok = r is not None and r.motion is cand[1]
+        sim_ok = r is not None and self._sim_for is not None and self._sim_for[1] is cand[1]
+        sim_ok = sim_ok and r is not None and r.version == cand[0]
         self._sim_root.visible = bool(self.overlay_sim.value) and sim_ok
         if sim_ok:
             if self.overlay_sim.value:

@@ -18,6 +18,7 @@ from studio.panels import Panel, PanelContext, notify
 log = logging.getLogger(__name__)
 
 LIMBS = ("all", "legs", "arms", "head")
+AUTO_PARTS = 0  # the form's "Parts per interval" for automatic (as `gaitstudio enhance` chooses)
 
 
 def parse_indices(text: str, what: str, highest: int = 1000) -> tuple[int, ...] | None:
@@ -57,7 +58,7 @@ def settings_from_form(
         "free_intervals": parse_indices(form["free_intervals"], "free intervals", n_phases),
         "export_aware": bool(form["export_aware"]),
         "ftol": float(form["ftol"]),
-        "subdivide": int(form.get("subdivide", 1)),
+        "subdivide": max(1, int(form.get("subdivide", AUTO_PARTS))),
         "weights": {
             "position": 1.0,
             "orientation": 0.1,
@@ -90,10 +91,11 @@ class EnhancePanel(Panel):
             self.free_intervals = gui.add_text("Free intervals", "", hint="'' all, 'none'")
             self.feet_weight = gui.add_number("Feet weight", 1.0, min=0.0, step=0.1)
             self.head_weight = gui.add_number("Head weight", 1.0, min=0.0, step=0.1)
-            self.export_aware = gui.add_checkbox("Export-aware (hth-csv)", False)
+            # the defaults of `gaitstudio enhance` and `jobs submit`: export-aware, automatic parts
+            self.export_aware = gui.add_checkbox("Export-aware (hth-csv)", True)
             self.subdivide = gui.add_number(
-                "Parts per interval", 1, min=1, max=8, step=1,
-                hint="subdivide: >1 splits every interval first (more keyframes, lower χ)",
+                "Parts per interval", AUTO_PARTS, min=0, max=8, step=1,
+                hint="program parts per drawn interval; 0: automatic (as many as help and fit)",
             )  # fmt: skip
             self.ftol = gui.add_number(
                 "Stop below rel. gain", 1e-4, min=0.0, step=1e-4, hint="ftol: 0 uses the budget"
@@ -113,8 +115,9 @@ class EnhancePanel(Panel):
         try:
             motion = self._ctx.session.motion
             settings = settings_from_form(self._ctx.robot, self.form(), motion.n_phases)
-            # the form's parts and export-awareness as shown (1 part means 1, not automatic)
-            board = {"parts": settings["subdivide"], "export_aware": settings["export_aware"]}
+            # the form's parts (0: automatic, as the CLI) and export-awareness as shown
+            parts = int(self.subdivide.value) or None
+            board = {"parts": parts, "export_aware": settings["export_aware"]}
             job = self._jobs.submit(motion, settings, **board)
         except (StudioError, ValueError) as e:
             log.info("job refused: %s", e)

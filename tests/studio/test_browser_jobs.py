@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from engine.enhance.program import playing
 from engine.formats.khr1 import quantise_motion
 from engine.formats.khr1.exchange import import_motion
 from engine.jobs import JobState
@@ -131,6 +132,7 @@ def launch(page, studio, form: dict[str, str]) -> int:
 def _attrs(form: dict[str, str]) -> dict[str, str]:
     names = {"Max iterations": "max_iter", "Free keyframes": "free_keyframes"}
     names |= {"Free intervals": "free_intervals", "Stop below rel. gain": "ftol"}
+    names |= {"Parts per interval": "subdivide"}
     return {names[label]: value for label, value in form.items()}
 
 
@@ -263,7 +265,10 @@ def test_accept_then_export_hth_csv_matches(page, studio, tmp_path):
     click(page, "Simulate enhanced")
     page.get_by_text(re.compile("enhanced, simulated: ")).first.wait_for(timeout=60_000)
     sim = studio.sidebar[ComparePanel].preview.result
-    np.testing.assert_array_equal(sim.motion.theta, job.best_motion.theta)
+    # the program is simulated as `gaitstudio simulate` plays it (export-aware: as the board does)
+    play = playing(studio.robot, studio.sidebar[ComparePanel].candidate_document()[1])
+    assert sim.simulated == play.simulated == "program"
+    np.testing.assert_array_equal(sim.motion.theta, play.motion.theta)
     field(page, "Overlay enhanced, simulated").check()
     wait_until(lambda: studio.sidebar[ComparePanel].sim_overlay_shown, what="the simulated overlay")
     shot(page, "studio-compare.png")
@@ -284,10 +289,11 @@ def test_accept_then_export_hth_csv_matches(page, studio, tmp_path):
     path = tmp_path / "accepted.csv"
     path.write_bytes(Path(download.value.path()).read_bytes())
     back = import_motion(path, studio.robot, "hth-csv")
-    played, _ = quantise_motion(program, studio.robot, "hth-csv")  # the program is exported
+    played, report = quantise_motion(program, studio.robot, "hth-csv")  # the program is exported
     np.testing.assert_allclose(back.theta, played.theta, atol=1e-9)
     np.testing.assert_allclose(back.tau, played.tau, atol=1e-9)
-    assert np.max(np.abs(back.theta - program.theta)) <= np.radians(0.5) + 1e-9
+    keys = list(report.playback.key_pose)  # the program's keyframes among the board's poses
+    assert np.max(np.abs(back.theta[keys] - program.theta)) <= np.radians(0.5) + 1e-9
     click(page, "Undo")  # accepting was one undoable step
     wait_until(lambda: s.document.program is None and s.motion is original, what="undo")
     click(page, "Redo")

@@ -118,7 +118,8 @@ def test_job_accept_program_simulate_matches_cli_then_edit_stales(
     fill(page, "Free joints", FREE_JOINTS)
     enhance = studio.sidebar[EnhancePanel]
     wait_until(lambda: enhance.joints.value == FREE_JOINTS, timeout_s=60, what="free joints")
-    job_id = launch(page, studio, JOB_FORM)
+    # one part per drawn phase (the default is automatic, 4 here): a lean job, 9 program keyframes
+    job_id = launch(page, studio, {**JOB_FORM, "Parts per interval": "1"})
     store = studio.jobs.store
     wait_until(lambda: store.get(job_id).state.terminal, timeout_s=600, what="the job's end")
     job = store.get(job_id)

@@ -11,11 +11,12 @@ import numpy as np
 import pytest
 
 from app.cli import main
+from engine.enhance.program import auto_parts
 from engine.errors import EnhanceError, MotionError
 from engine.formats.khr1 import quantise_motion
 from engine.formats.khr1.exchange import import_motion
 from engine.jobs import JobState
-from engine.jobs.submission import prepare
+from engine.jobs.submission import prepare, prepare_program
 from engine.robot import load_robot
 from studio import documents
 from studio.jobs_view import HistoryPoint, JobsView, history_point
@@ -78,11 +79,14 @@ def test_form_values_become_enhancer_settings(robot):
     assert full["max_iter"] == 2
     aware = settings_from_form(robot, {**FORM, "export_aware": True})
     assert aware["export_format"] == "hth-csv" and aware["fd_step_theta"] >= np.radians(1.0)
-    assert s["subdivide"] == 1  # a form without the field: the paper's keyframes
+    # parts: 0 (the form's default) or no field is automatic, as `gaitstudio enhance` chooses
+    auto = settings_from_form(robot, {**FORM, "subdivide": 0, "free_keyframes": ""})
+    assert s["subdivide"] == auto["subdivide"] == 1
+    assert prepare_program(arm_motion(robot), auto)[1]["subdivide"] == auto_parts(2)
     refined = settings_from_form(robot, {**FORM, "subdivide": 3, "free_keyframes": ""})
     assert prepare(arm_motion(robot), refined)[1]["subdivide"] == 3
     with pytest.raises(EnhanceError, match="subdivide"):
-        prepare(arm_motion(robot), settings_from_form(robot, {**FORM, "subdivide": 0}))
+        settings_from_form(robot, {**FORM, "subdivide": -1})
 
 
 def test_form_parsing_and_refusals(robot):
