@@ -37,3 +37,7 @@ class MeasureError(StudioError):
 
 class CalibrationError(StudioError):
     """Measurements (trials, bench logs) or calibration settings are invalid."""
+
+
+class RobustError(StudioError):
+    """A robustness check or a robust enhancement was asked for with invalid settings."""

@@ -11,6 +11,8 @@ from app.robot_options import add_robot_options, model_sets
 from engine.enhance.program import measure_document, playing
 from engine.formats.khr1.quantise import FORMAT_BOARD
 from engine.measure import MeasureSettings
+from engine.robust import RobustReport, robust_measure
+from engine.robust.ranges import check_count
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -18,6 +20,14 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("simulate", help="simulate a motion in MuJoCo: χ, fall, final foot poses")
     p.add_argument("motion", help="motion file (JSON)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument(
+        "--robust",
+        type=int,
+        metavar="N",
+        help="also play it on N models drawn from the model's uncertainty ranges "
+        "(docs/robot-model.md): fall rate, chi and landing spread",
+    )
+    p.add_argument("--seed", type=int, default=0, help="seed of the --robust draw (default 0)")
     _add_export_options(p)
     add_robot_options(p)
     p.set_defaults(func=cmd_simulate)
@@ -30,13 +40,20 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     play = playing(robot, doc, args.as_exported, args.profile, args.home)
     motion = play.motion
     report = measure_document(robot, doc, play)
+    robust = None
+    if args.robust is not None:
+        robust = robust_measure(
+            robot, doc.drawn, motion, check_count(args.robust, "--robust"), args.seed, play.settings
+        )
     exported = {} if play.exported is None else {"as_exported": play.exported.summary()}
     which = {"simulated": play.simulated, "stale": play.status.stale}
     if play.status.stale:
         which["stale_reasons"] = list(play.status.reasons)
     if args.json:
+        extra = {} if robust is None else {"robust": robust.to_dict()}
         print_json(
-            {**report.to_dict(), **which, **exported, "model_id": robot.model_id}, out=sys.stdout
+            {**report.to_dict(), **which, **exported, "model_id": robot.model_id, **extra},
+            out=sys.stdout,
         )
         return 0
     out = sys.stdout
@@ -87,7 +104,31 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         )
     out.write("\n")
     print_table(["foot", "pose", "x [m]", "y [m]", "z [m]", "yaw [deg]"], rows, out=out)
+    if robust is not None:
+        _robust_table(robust, out)
     return 0
+
+
+def _robust_table(robust: RobustReport, out) -> None:
+    """The robustness check for people: fall rate, χ spread, each foot's landing spread."""
+    d = robust.to_dict()
+    out.write(
+        f"\nrobustness: {d['n']} perturbed models (seed {d['seed']}; docs/robot-model.md "
+        f"'Robustness ranges'): fell in {d['falls']} ({100 * d['fall_rate']:.0f} %)\n"
+        f"chi median {d['chi_median']:.6g}, p90 {d['chi_p90']:.6g}\n"
+    )
+    rows = [
+        [side, f"{f['pos_mm_median']:.2f}", f"{f['pos_mm_p90']:.2f}",
+         f"{f['yaw_deg_median']:.2f}", f"{f['yaw_deg_p90']:.2f}"]
+        for side, f in d["feet"].items()
+    ]  # fmt: skip
+    heads = ["foot", "landing median [mm]", "p90 [mm]", "yaw median [deg]", "p90 [deg]"]
+    print_table(heads, rows, out=out)
+    w = d["worst"]
+    params = ", ".join(f"{k} {v:.3f}" for k, v in w["parameters"].items())
+    out.write(
+        f"worst model #{w['index']} (chi {w['chi']:.6g}{', fell' if w['fell'] else ''}): {params}\n"
+    )
 
 
 # --- export-aware simulation (formats helper): simulate what the board file makes the board play --

@@ -20,6 +20,7 @@ from engine.robot.mjcf import ROOT_JOINT, build_mjcf, mesh_assets
 from engine.robot.options import Override
 from engine.robot.overlay import Overlay, is_overlay, load_overlay, parse_overlay
 from engine.robot.overrides import apply_overrides, identity_hash, overrides_from_sets
+from engine.robot.perturb import Perturbation, perturbed_robot
 from engine.robot.registry import ModelEntry, find_model
 from engine.robot.table import load_description
 
@@ -58,6 +59,7 @@ class Robot:
     pin_model: pin.Model = field(repr=False)
     overlay: Overlay | None = None
     sets: tuple[Override, ...] = ()  # the --set values (after the overlay's)
+    perturbation: Perturbation | None = None  # a robustness draw over the model (perturb.py)
 
     @property
     def name(self) -> str:
@@ -72,9 +74,10 @@ class Robot:
     @property
     def model_id(self) -> str:
         """``khr1-21`` for the table's model, ``khr1-21+<12 hex>`` with an overlay or --set."""
-        if self.overlay is None and not self.sets:
-            return self.name
-        return f"{self.name}+{self.identity_hash()[:12]}"
+        base = self.name
+        if self.overlay is not None or self.sets:
+            base = f"{self.name}+{self.identity_hash()[:12]}"
+        return base if self.perturbation is None else f"{base}~{self.perturbation.digest()}"
 
     @property
     def model_label(self) -> str:
@@ -93,7 +96,7 @@ class Robot:
             "overlay_name": str(self.overlay.path) if self.overlay else None,
             "set": [f"{o.name}={o.value}" for o in self.sets],
             "model_id": self.model_id,
-        }
+        } | ({} if self.perturbation is None else {"perturbation": self.perturbation.to_dict()})
 
     @cached_property
     def mj_ctrl_joint(self) -> np.ndarray:
@@ -306,6 +309,8 @@ def load_robot_spec(spec: dict) -> Robot:
         robot = load_robot(spec["base"], overrides=sets, overlay=overlay)
     else:
         robot = load_robot(spec["base"], overrides=sets)
+    if spec.get("perturbation") is not None:
+        robot = perturbed_robot(robot, Perturbation.from_dict(spec["perturbation"]))
     want = spec.get("model_id")
     if want and robot.model_id != want:
         raise ModelError(f"robot model spec: rebuilt model {robot.model_id}, the spec says {want}")

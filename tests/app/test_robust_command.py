@@ -1,0 +1,42 @@
+"""`gaitstudio simulate FILE --robust N [--seed S] [--json]` as a real process."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from app.cli import main
+from engine.formats.native import save_motion
+from engine.robot import load_robot
+from tests.jobs.procs import arm_motion, gaitstudio
+
+
+@pytest.fixture(scope="module")
+def motion_file(tmp_path_factory):
+    robot = load_robot("khr1-21")
+    path = tmp_path_factory.mktemp("robust") / "arms.json"
+    save_motion(arm_motion(robot), path, robot)
+    return path
+
+
+def test_simulate_robust_json_keys_and_the_seed(motion_file, tmp_path, capsys):
+    run = gaitstudio(tmp_path, "simulate", str(motion_file), "--robust", "3", "--seed", "5",
+                     "--json")  # fmt: skip
+    assert run.returncode == 0, run.stderr
+    out = json.loads(run.stdout)
+    assert {"chi", "fell", "feet", "model_id"} <= set(out)  # the nominal measure stays
+    rob = out["robust"]
+    assert rob["n"] == 3 and rob["seed"] == 5 and 0.0 <= rob["fall_rate"] <= 1.0
+    assert rob["chi_median"] > 0 and rob["chi_p90"] >= rob["chi_median"]
+    for side in ("left", "right"):
+        foot = rob["feet"][side]
+        assert foot["pos_mm_p90"] >= foot["pos_mm_median"] >= 0 and foot["yaw_deg_p90"] >= 0
+        assert len(foot["landings"]) == 3
+    assert set(rob["worst"]["parameters"]) >= {"friction", "kp", "stall", "tilt_deg"}
+    human = gaitstudio(tmp_path, "simulate", str(motion_file), "--robust", "3", "--seed", "5")
+    assert human.returncode == 0, human.stderr
+    assert "robustness: 3 perturbed models (seed 5" in human.stdout
+    assert f"chi median {rob['chi_median']:.6g}" in human.stdout  # the same draw, same numbers
+    assert main(["simulate", str(motion_file), "--robust", "0"]) == 2
+    assert "--robust must be an integer in [1, 512]" in capsys.readouterr().err
