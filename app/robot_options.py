@@ -109,7 +109,8 @@ def _variant_of(table: Path, name: Any) -> str | None:
 
 def add_program_options(parser: argparse.ArgumentParser, format_default: str | None) -> None:
     """The board-program flags of ``enhance`` and ``jobs submit``: ``--format``, ``--profile``,
-    ``--no-export-aware`` (``format_default``: the --format default; None leaves it to later)."""
+    ``--no-export-aware``, ``--robust N``, ``--robust-seed S`` (``format_default``: the --format
+    default; None leaves it to later)."""
     parser.add_argument(
         "--format",
         dest="board_format",
@@ -122,4 +123,15 @@ def add_program_options(parser: argparse.ArgumentParser, format_default: str | N
         "--no-export-aware",
         action="store_true",
         help="simulate the program's keyframes as they are, not as the board plays them",
+    )
+    parser.add_argument(
+        "--robust",
+        type=int,
+        default=None,
+        metavar="N",
+        help="robust enhancement: minimise the mean chi over N perturbed models drawn once "
+        "(docs/robot-model.md 'Robustness ranges'); a fall in any model is a fall; costs N x",
+    )
+    parser.add_argument(
+        "--robust-seed", type=int, default=None, metavar="S", help="seed of the --robust draw"
     )

@@ -78,7 +78,15 @@ def settings_from_args(args: argparse.Namespace) -> EnhanceSettings:
     base = EnhanceSettings.from_dict(data) if data or args.settings else EnhanceSettings()
     changes = {
         key: getattr(args, key)
-        for key in ("method", "max_iter", "time_limit", "threads", "subdivide")
+        for key in (
+            "method",
+            "max_iter",
+            "time_limit",
+            "threads",
+            "subdivide",
+            "robust",
+            "robust_seed",
+        )
         if getattr(args, key, None) is not None
     }
     return base.replace(**changes).validate()

@@ -143,8 +143,8 @@ def _settings_from_args(args: argparse.Namespace) -> dict[str, Any]:
             values[key] = strict_json.loads(raw, f"--set {key}", EnhanceError)
         except EnhanceError:
             values[key] = utf8_or_refuse(raw, f"--set {key}")
-    for key in ("method", "max_iter", "time_limit"):
-        if getattr(args, key) is not None:
+    for key in ("method", "max_iter", "time_limit", "robust", "robust_seed"):
+        if getattr(args, key, None) is not None:
             values[key] = getattr(args, key)
     return values
 

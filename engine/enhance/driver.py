@@ -23,6 +23,7 @@ from engine.kinematics.reference import Reference, kinematic_reference
 from engine.measure import grid_times, measure_sim_settings, norm_weights
 from engine.motion import Motion
 from engine.norm import Weights
+from engine.robust import objective as robust_objective
 
 if TYPE_CHECKING:  # engine.robot loads pinocchio: only the type is needed here
     from engine.robot import Robot
@@ -75,6 +76,8 @@ def enhance(
     weights = make_weights(robot, settings)
     transform = make_transform(robot, settings)
     evaluator = SimulationEvaluator(robot, space, backend, reference, weights, sim, True, transform)
+    if settings.robust:  # N perturbed models, each its own evaluator (engine/robust/objective.py)
+        evaluator = robust_objective.robust_evaluator(robot, evaluator, settings)
     out = optimise(
         evaluator,
         space,

@@ -9,8 +9,9 @@ from dataclasses import dataclass, fields
 from typing import Any
 
 from engine.budgets import check_enhance_settings, is_finite, shown
-from engine.errors import EnhanceError
+from engine.errors import EnhanceError, RobustError
 from engine.measure.grid import MeasureSettings
+from engine.robust.ranges import ROBUST_MAX, RobustRanges
 
 METHODS = ("lm", "nlcg")
 
@@ -44,6 +45,12 @@ class EnhanceSettings:
     ``fd_step_theta`` of at least one degree. ``check_derivatives``: compare forward with central
     differences at the start (reported as EnhanceResult.derivative_error). ``seed`` is recorded
     for reproducibility; both methods are deterministic for a fixed machine.
+
+    ``robust`` N ≥ 1: minimise f = mean χ + ``robust_lambda``·(standard deviation of χ) over N
+    models drawn once per run with ``robust_seed`` from ``robust_ranges`` ({"friction": [lo, hi],
+    "mass", "kp", "stall": factor spans, "tilt_deg": the largest floor tilt}; None: the defaults,
+    narrowed by a calibration overlay's fitted uncertainty); a fall in any model is a fall
+    (engine/robust/objective.py; χ in the trace and the result is then f). 0: the nominal model.
     """
 
     method: str = "lm"
@@ -74,6 +81,10 @@ class EnhanceSettings:
     settle_time: float = MeasureSettings.settle_time
     sample_dt: float = MeasureSettings.sample_dt
     subdivide: int = 1
+    robust: int = 0
+    robust_seed: int = 0
+    robust_lambda: float = 0.0
+    robust_ranges: dict | None = None
 
     def __post_init__(self) -> None:
         for name in ("free_keyframes", "free_joints", "free_intervals"):
@@ -132,6 +143,16 @@ class EnhanceSettings:
             raise EnhanceError(
                 f"free_intervals {list(self.free_intervals)}: intervals are numbered 1…K"
             )
+        if isinstance(self.robust, bool) or not 0 <= self.robust <= ROBUST_MAX:
+            raise EnhanceError(
+                f"robust must be an integer in [0, {ROBUST_MAX}] models, got {self.robust!r}"
+            )
+        _non_negative("robust_lambda", self.robust_lambda)
+        if self.robust_ranges is not None:
+            try:
+                RobustRanges.from_dict(self.robust_ranges)
+            except RobustError as e:
+                raise EnhanceError(f"robust_ranges: {e}") from e
         check_enhance_settings(self)  # the ranges that size a run (engine/budgets.py)
         return self
 
@@ -170,7 +191,7 @@ def _non_negative(name: str, v) -> None:
         raise EnhanceError(f"{name} must be a finite number >= 0, got {shown(v)}")
 
 
-_INTS = ("max_iter", "line_search_points", "seed", "subdivide")
+_INTS = ("max_iter", "line_search_points", "seed", "subdivide", "robust", "robust_seed")
 _BOOLS = ("fixed_duration", "export_aware", "check_derivatives")
 
 

@@ -121,6 +121,11 @@ def build_program(
         backend=backend,
         start=start,
     )
+    chi = res.chi_final
+    if settings.robust:  # the result's χ is the robust objective; the program's is the model's
+        played = res.played or res.motion
+        m = measure_motion(measure_model(robot, settings), doc.drawn, played, settings)
+        chi = math.inf if m.fell else m.chi
     program = make_program(
         robot,
         doc.drawn,
@@ -129,7 +134,7 @@ def build_program(
         board_format,
         profile,
         export_aware,
-        res.chi_final,
+        chi,
         settings.to_dict(),
     )
     return doc.with_program(program), res

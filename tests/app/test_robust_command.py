@@ -7,6 +7,7 @@ import json
 import pytest
 
 from app.cli import main
+from engine.formats.document import load_document
 from engine.formats.native import save_motion
 from engine.robot import load_robot
 from tests.jobs.procs import arm_motion, gaitstudio
@@ -40,3 +41,24 @@ def test_simulate_robust_json_keys_and_the_seed(motion_file, tmp_path, capsys):
     assert f"chi median {rob['chi_median']:.6g}" in human.stdout  # the same draw, same numbers
     assert main(["simulate", str(motion_file), "--robust", "0"]) == 2
     assert "--robust must be an integer in [1, 512]" in capsys.readouterr().err
+
+
+def test_enhance_and_jobs_submit_take_robust(motion_file, tmp_path, capsys):
+    """`enhance --robust 2` runs on two models and records it; `jobs submit` carries it."""
+    small = {"max_iter": 1, "free_keyframes": [1], "free_intervals": [], "threads": 2,
+             "free_joints": ["left_shoulder_roll", "right_shoulder_roll"]}  # fmt: skip
+    settings = tmp_path / "small.json"
+    settings.write_text(json.dumps(small))
+    out = tmp_path / "out.json"
+    args = ["--settings", str(settings), "--subdivide", "1", "--no-export-aware"]
+    code = main(["enhance", str(motion_file), "-o", str(out), *args, "--robust", "2",
+                 "--robust-seed", "4", "--json"])  # fmt: skip
+    summary = json.loads(capsys.readouterr().out)
+    assert code == 0 and summary["simulations"] % 2 == 0 and summary["simulations"] >= 6
+    program = load_document(out).program
+    assert program.settings["robust"] == 2 and program.settings["robust_seed"] == 4
+    data = tmp_path / "store"
+    code = main(["--data-dir", str(data), "jobs", "submit", str(motion_file), *args,
+                 "--robust", "3", "--json"])  # fmt: skip
+    job = json.loads(capsys.readouterr().out)
+    assert code == 0 and job["settings"]["robust"] == 3 and job["settings"]["robust_seed"] == 0
