@@ -1,7 +1,8 @@
 """A job's report as one self-contained HTML page: χ per iteration (log axis), the measure of the
 drawn and the enhanced motion (χ against the drawn motion, each foot's final position and yaw
-error, the fall — ``engine.measure``, as the CLI and the studio show it), the feet's reference and
-simulated trajectories, the settings and the outcome.
+error, the fall — ``engine.measure``, as the CLI and the studio show it), the landing spread of
+each foot on perturbed models (``engine.robust``, as ``simulate --robust``), the feet's
+reference and simulated trajectories, the settings and the outcome.
 
 Plots are inline SVG (no scripts, no external files). Used by the studio's *Download report* and
 by `gaitstudio jobs report ID -o report.html`. The measure table carries every number in full
@@ -17,12 +18,14 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from engine.enhance import EnhanceSettings
-from engine.enhance.program import measure_document
+from engine.enhance.program import measure_document, playing
 from engine.errors import JobError
 from engine.fileio import write_atomic
 from engine.measure import Measurement, measure_model, measure_motion
+from engine.reporting.landing import landing_svg
 from engine.reporting.svg import svg_plot
 from engine.robot import cached_robot
+from engine.robust import robust_measure
 
 if TYPE_CHECKING:
     from os import PathLike
@@ -32,6 +35,7 @@ if TYPE_CHECKING:
 
 FEET = ("left_foot", "right_foot")
 COLORS = {"left_foot": "#1f6fd0", "right_foot": "#d07a1f"}
+REPORT_MODELS, REPORT_SEED = 16, 1001  # the landing figure's fresh models (not a job's seed 0)
 
 
 def feet_plots(robot: Robot, m: Measurement, when: str) -> str:
@@ -85,6 +89,20 @@ def _g(x: float | None) -> str:
     return "-" if x is None else f"{x:.4g}"
 
 
+def landing_section(robot: Robot, job, settings: EnhanceSettings) -> str:
+    """The landing-spread figure of what the job's document plays (its program, else the drawn
+    motion) on REPORT_MODELS fresh models (seed REPORT_SEED; at least the job's ``robust`` N)."""
+    doc = job.document(robot) if job.best_motion is not None else None
+    drawn = job.motion
+    motion, spec, what = drawn, settings, "as drawn"
+    if doc is not None:
+        play = playing(robot, doc)
+        motion, spec, what = play.motion, play.settings, f"{play.simulated} as it plays"
+    n = max(REPORT_MODELS, settings.robust)
+    report = robust_measure(robot, drawn, motion, n, REPORT_SEED, spec)
+    return landing_svg(report, f"the {what}")
+
+
 def job_report_html(store: JobStore, job_id: int) -> str:
     """The report of job ``job_id`` in ``store`` as an HTML document (str)."""
     job = store.get(job_id)
@@ -104,6 +122,7 @@ def job_report_html(store: JobStore, job_id: int) -> str:
     if best is not None:  # the program as it plays (as the board plays it if export-aware)
         after = measure_document(robot, job.document(robot))
         measured.append(("enhanced", "enhanced (against the drawn motion)", after))
+    landing = landing_section(robot, job, settings)
     before = feet_plots(robot, measured[0][2], "before (as authored)")
     after_plots = feet_plots(robot, measured[1][2], "after (enhanced)") if best is not None else ""
     rows = "\n".join(
@@ -120,6 +139,7 @@ table{{border-collapse:collapse}}td,th{{border:1px solid #ccc;padding:2px 6px}}<
 <p>robot {esc(job.robot)} · state <b>{esc(str(job.state))}</b> · attempts {job.attempts}
 · best χ {job.best_chi}{(" · " + esc(job.error)) if job.error else ""}</p>
 <h2>Measure (χ against the drawn motion, feet at the end)</h2>{measure_table(measured)}
+<h2>Landing spread on perturbed models</h2>{landing}
 <h2>χ per iteration</h2>{chi_plot}
 <table id="history"><tr><th>iteration</th><th>attempt</th><th>χ</th><th>‖∇χ‖</th>
 <th>simulations</th><th>wall time [s]</th></tr>{rows}</table>

@@ -62,3 +62,12 @@ def test_enhance_and_jobs_submit_take_robust(motion_file, tmp_path, capsys):
                  "--robust", "3", "--json"])  # fmt: skip
     job = json.loads(capsys.readouterr().out)
     assert code == 0 and job["settings"]["robust"] == 3 and job["settings"]["robust_seed"] == 0
+    page = tmp_path / "report.html"
+    assert main(["--data-dir", str(data), "jobs", "report", str(job["id"]), "-o", str(page)]) == 0
+    text = page.read_text(encoding="utf-8")
+    figure = text[text.index('<div class="landing"') :]
+    assert "16 perturbed models (seed 1001)" in figure  # at least the job's N, fresh models
+    for side in ("left", "right"):
+        panel = figure[figure.index(f'data-foot="{side}"') :].split("</svg>")[0]
+        assert panel.count('class="model"') == 16 and 'class="p90"' in panel
+        assert 'class="drawn"' in panel
