@@ -12,7 +12,8 @@ A channel may also ask for a whole document (``request_document``): the service 
 what the CLI's ``gaitstudio simulate`` plays (engine/enhance/program.py ``playing``: the program
 when present and fresh, else the drawn motion; optionally as a board export plays it) on the
 program's grid and weights, so the studio's χ is the CLI's. ``request_export`` measures what an
-export plays (``check_export``: χ as designed and as exported, both against the drawn motion).
+export plays (``check_export``: χ as designed and as exported, both against the drawn motion);
+``request_robust`` plays it on N perturbed models (``engine.robust``, as ``simulate --robust``).
 """
 
 from __future__ import annotations
@@ -32,6 +33,7 @@ from engine.measure import measure_model
 from engine.motion import Motion
 from engine.program import MotionDocument
 from engine.robot import Robot
+from engine.robust import robust_measure
 from studio.preview import Simulated, simulate_motion
 
 log = logging.getLogger(__name__)
@@ -40,6 +42,7 @@ THREAD_NAME = "studio-dynamics"
 DOCUMENT = "document"  # the channel of the session's document (Dynamics panel)
 ENHANCED = "enhanced"  # the channel of the shown job's enhanced motion (Compare panel)
 EXPORT = "export"  # the channel of the document as exported (Export panel: ExportCheck results)
+ROBUST = "robust"  # the channel of the document's robustness check (Dynamics panel: Checked)
 
 
 @dataclass(frozen=True, eq=False)
@@ -51,6 +54,8 @@ class _Request:
     document: MotionDocument | None = None  # a whole document: what it plays is simulated
     as_exported: str | None = None  # the export format it is played as (None: as designed)
     export: bool = False  # measure the export (an ExportCheck) rather than one simulation
+    robust: int = 0  # > 0: a robustness check of the document on that many perturbed models
+    seed: int = 0  # the robustness check's draw
 
 
 @dataclass(eq=False)
@@ -108,6 +113,12 @@ class PreviewChannel:
         """Measure what exporting ``doc`` to ``board_format`` plays: χ designed and as exported."""
         when = time.monotonic() + delay_s
         self._put(_Request(version, doc.drawn, doc.drawn, when, doc, board_format, True))
+
+    def request_robust(self, version: int, doc: MotionDocument, n: int, seed: int = 0) -> None:
+        """Check what ``doc`` plays on ``n`` perturbed models drawn with ``seed`` (a Checked)."""
+        self._put(
+            _Request(version, doc.drawn, doc.drawn, time.monotonic(), doc, robust=n, seed=seed)
+        )
 
     def _put(self, req: _Request) -> None:
         with self._cond:
@@ -205,6 +216,13 @@ class PreviewService:
 
         doc = req.document
         assert doc is not None and self._model is not None
+        if req.robust:
+            play = playing(self.robot, doc)
+            t0 = time.perf_counter()
+            report = robust_measure(
+                self.robot, doc.drawn, play.motion, req.robust, req.seed, play.settings
+            )
+            return Checked(req.version, doc, play.simulated, report, time.perf_counter() - t0)
         if req.export:
             assert req.as_exported is not None
             check = check_export(self.robot, doc, req.as_exported, measure=True)
@@ -226,3 +244,15 @@ class Exported:
     document: MotionDocument
     board_format: str
     check: Any
+
+
+@dataclass(frozen=True, eq=False)
+class Checked:
+    """A robustness check of one document version: what it plays (``simulated``: program or
+    drawn) on N perturbed models (``report``: engine.robust's RobustReport), wall time [s]."""
+
+    version: int
+    document: MotionDocument
+    simulated: str
+    report: Any
+    wall_s: float

@@ -7,7 +7,8 @@ stale program was not used); *As the board plays it* simulates what the export w
 
 The ghost (translucent) is the MuJoCo simulation, the solid robot the kinematic reference; the
 feet's simulated paths are drawn beside the reference ones; a fall is marked on a timeline strip
-and in the scene; the per-segment error at the playhead is listed.
+and in the scene; the per-segment error at the playhead is listed. *Check robustness* plays it
+on N perturbed models (fall rate, each foot's landing spread on the floor: studio/robustness.py).
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ from studio.overlays import PATH_COLORS
 from studio.panels import Panel, PanelContext
 from studio.preview import DEBOUNCE_S, Simulated
 from studio.preview_service import DOCUMENT
+from studio.robustness import RobustnessView
 from studio.scene import RobotView
 from studio.session import View
 
@@ -59,6 +61,7 @@ class DynamicsPanel(Panel):
             self.status = gui.add_markdown("*not simulated yet*")
             self.timeline = gui.add_markdown("")
             self.errors = gui.add_markdown("")
+            self.robustness = RobustnessView(ctx)  # Check robustness (studio/robustness.py)
         self._ghost_root = scene.add_frame("/ghost", show_axes=False)
         self.ghost = RobotView(
             ctx.server, ctx.robot, root="/ghost", color=GHOST_COLOR, opacity=GHOST_OPACITY
@@ -108,6 +111,7 @@ class DynamicsPanel(Panel):
 
     def draw(self, t: float, view: View) -> None:
         """Pose the ghost at time t [s] and refresh the panel for the latest simulation."""
+        self.robustness.draw(view)
         r = self.preview.result
         if r is None:
             if self.preview.error:

@@ -37,9 +37,11 @@ from engine.robust import robust_measure
 log = logging.getLogger(__name__)
 
 TRAIN_SEED, EVAL_SEED = 1, 1001
-# The hard case: the 3 cm step played twice as fast (every interval × 0.5). Drawn, it stands on
-# every perturbed model; enhanced on the nominal model, it leans on that model's exact servos.
-HARD = {"name": "hard: 3 cm step at 2x speed", "length": 0.03, "speed": 2.0}
+# The hard case: the 3 cm step played 2.5 times as fast (every interval × 0.4): on the nominal
+# model it stands, on perturbed models it falls now and then (10 % of 20 models as drawn and as
+# nominally enhanced, seed 11); at 2× it never fell, and with 1° backlash at 2× the drawn motion
+# already falls in 40 %, so a robust run could not start (a fall in any model is a fall).
+HARD = {"name": "hard: 3 cm step at 2.5x speed", "length": 0.03, "speed": 2.5}
 CASES = {
     "step3": {"name": "3 cm step", "length": 0.03, "speed": 1.0},
     "hard": HARD,
