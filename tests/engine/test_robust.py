@@ -13,7 +13,7 @@ from engine.measure import measure_model, measure_motion
 from engine.robot import load_robot
 from engine.robot.perturb import Perturbation, perturb_model, perturbed_robot
 from engine.robot.robot import load_robot_spec
-from engine.robust import RobustRanges, draw, robust_measure
+from engine.robust import RobustRanges, draw, ranges_for, robust_measure
 from tests.jobs.procs import arm_motion
 
 
@@ -95,3 +95,17 @@ def test_bad_ranges_and_counts_are_refused(robot):
         RobustRanges.from_dict({"gravity": [1, 2]})
     with pytest.raises(RobustError, match=r"robust must be an integer in \[1, 512\]"):
         draw(robot, 0, 1)
+
+
+def test_an_overlays_fitted_uncertainty_narrows_its_range(tmp_path):
+    overlay = tmp_path / "mine.toml"
+    overlay.write_text(
+        'base = "khr1-21"\n[servo]\nkp = { value = 10.0, uncertainty = 1.0 }\n'
+        "[floor]\nfriction = { value = 0.5, uncertainty = 0.05 }\n",
+        encoding="utf-8",
+    )
+    fitted = load_robot(overlay)
+    r = ranges_for(fitted)
+    assert r.kp == pytest.approx((0.9, 1.1)) and r.friction == pytest.approx((0.9, 1.1))
+    assert r.stall == RobustRanges().stall and r.tilt_deg == 2.0  # the rest: the defaults
+    assert all(0.9 <= p.kp <= 1.1 for p in draw(fitted, 4, seed=2))
