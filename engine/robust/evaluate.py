@@ -154,10 +154,15 @@ def perturbed_models(
 
 
 def simulate_on_models(
-    robots: Sequence[Robot], motion: Motion, times: np.ndarray, threads: int | None = None
+    robots: Sequence[Robot],
+    motion: Motion,
+    times: np.ndarray,
+    threads: int | None = None,
+    spec: MeasureSpec = MeasureSettings(),  # noqa: B008 - frozen, immutable default
 ) -> list[Rollout]:
-    """Simulate ``motion`` on each robot's model on ``times`` (N,) [s], side by side."""
-    models = [DynamicModel(r, measure_sim_settings(MeasureSettings(), 1)) for r in robots]
+    """Simulate ``motion`` on each robot's model on ``times`` (N,) [s], side by side (one
+    MuJoCo thread per model, ``threads`` models at a time; None: every usable core)."""
+    models = [DynamicModel(r, measure_sim_settings(spec, 1)) for r in robots]
     for m in models:  # the start states (forward kinematics) are made here, one at a time
         m.cached_initial_state(motion)
         _ = m.geometry, m.robot.mj_body_ids, m.robot.mj_ctrl_joint
@@ -194,7 +199,7 @@ def robust_measure(
     pq = PQReference.of(ref, norm_weights(robot, settings))
     perturbations = draw(robot, n, seed, ranges)
     robots = [perturbed_robot(robot, p) for p in perturbations]
-    rollouts = simulate_on_models(robots, played, ref.times, threads)
+    rollouts = simulate_on_models(robots, played, ref.times, threads, settings)
     chi = np.array([float(score(pq, r.positions, r.quaternions)[0]) for r in rollouts])
     fell = np.array([bool(r.fell[0]) for r in rollouts])
     kin = sole_poses(robot, np.asarray(ref.Ts_world_segment)[-1])
