@@ -145,9 +145,13 @@ class EnhanceSettings:
             )
         if isinstance(self.robust, bool) or not 0 <= self.robust <= ROBUST_MAX:
             raise EnhanceError(
-                f"robust must be an integer in [0, {ROBUST_MAX}] models, got {self.robust!r}"
+                f"robust must be an integer in [0, {ROBUST_MAX}] models, got {shown(self.robust)}"
             )
         _non_negative("robust_lambda", self.robust_lambda)
+        if not -(2**63) <= self.robust_seed <= 2**63 - 1:
+            raise EnhanceError(
+                f"robust_seed must be a 64-bit integer, got {shown(self.robust_seed)}"
+            )
         if self.robust_ranges is not None:
             try:
                 RobustRanges.from_dict(self.robust_ranges)

@@ -14,6 +14,7 @@ a larger N are the models of a smaller one (common random numbers).
 from __future__ import annotations
 
 import math
+import reprlib
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -44,7 +45,14 @@ class RobustRanges:
             span = getattr(self, name)
             if not (isinstance(span, tuple | list) and len(span) == 2):
                 raise RobustError(f"robust range {name}: expected [lo, hi], got {span!r}")
-            lo, hi = (float(v) for v in span)
+            try:
+                if any(isinstance(v, bool) for v in span):
+                    raise TypeError
+                lo, hi = (float(v) for v in span)
+            except (TypeError, ValueError, OverflowError):
+                raise RobustError(
+                    f"robust range {name}: expected two numbers, got {reprlib.repr(span)}"
+                ) from None
             if not (math.isfinite(lo) and math.isfinite(hi) and 0 < lo <= hi):
                 raise RobustError(f"robust range {name}: need 0 < lo <= hi, got {list(span)}")
             object.__setattr__(self, name, (lo, hi))

@@ -65,3 +65,14 @@ def test_a_tiny_robust_enhancement_lowers_the_mean_chi(robot):
         EnhanceSettings(robust=-1).validate()
     with pytest.raises(EnhanceError, match="robust_ranges"):
         EnhanceSettings(robust=2, robust_ranges={"kp": [2, 1]}).validate()
+
+
+def test_bad_robust_settings_are_named_not_crashing():
+    for kw, what in (
+        ({"robust_seed": 10**5000}, "robust_seed must be a 64-bit integer"),
+        ({"robust": 2, "robust_ranges": {"friction": [1, "a"]}}, "expected two numbers"),
+        ({"robust_lambda": float("nan")}, "robust_lambda"),
+        ({"robust": True}, "robust must be an integer"),
+    ):
+        with pytest.raises(EnhanceError, match=what):
+            EnhanceSettings(**kw).validate()
