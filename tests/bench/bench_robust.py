@@ -37,11 +37,11 @@ from engine.robust import robust_measure
 log = logging.getLogger(__name__)
 
 TRAIN_SEED, EVAL_SEED = 1, 1001
-# The hard case: the 3 cm step played 2.65 times as fast (every interval / 2.65). On the nominal
-# model it stands; drawn, it falls in 30 % of 20 fresh models (seed 1001) but in none of the 8
-# training models (seed 1), so a robust run can start (a fall in any model is a fall). At 2.5×
-# it fell in 5–10 %, at 2.75× in 70 % (and in 5 of the 8 training models).
-HARD = {"name": "hard: 3 cm step at 2.65x speed", "length": 0.03, "speed": 2.65}
+# The hard case: the 3 cm step played 2.6 times as fast (every interval / 2.6). On the nominal
+# model it stands (χ 0.068); drawn, it falls in 20 % of 20 fresh models (seed 1001) but in none
+# of the 8 training models (seed 1), so a robust run can start (a fall in any model is a fall).
+# At 2.5× it fell in 5–10 %; at 2.65× it falls on the nominal model itself.
+HARD = {"name": "hard: 3 cm step at 2.6x speed", "length": 0.03, "speed": 2.6}
 CASES = {
     "step3": {"name": "3 cm step", "length": 0.03, "speed": 1.0},
     "hard": HARD,
