@@ -41,3 +41,7 @@ class CalibrationError(StudioError):
 
 class LibraryError(StudioError):
     """The motion library refused an operation (a bad or taken name, slot, a missing motion)."""
+
+
+class RobustError(StudioError):
+    """A robustness check or a robust enhancement was asked for with invalid settings."""
