@@ -12,6 +12,7 @@ from collections.abc import Sequence
 
 from app.inputs import utf8_text
 from engine.errors import StudioError
+from engine.paths import ENV_VAR
 
 log = logging.getLogger("gaitstudio")
 
@@ -62,6 +63,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     configure_logging(args.verbose)
+    if getattr(args, "data_dir", None):  # imported robots (<data dir>/robots) are found there
+        os.environ[ENV_VAR] = args.data_dir
     command = getattr(args, "command", "?")
     try:
         status = int(args.func(args) or 0)

@@ -57,6 +57,7 @@ class Box:
     pos: tuple[float, float, float]
     source: str
     offset: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    mesh: Path | None = None  # a visual mesh (STL, segment frame [m]) in place of the box's own
 
     @property
     def centre(self) -> tuple[float, float, float]:
@@ -84,7 +85,7 @@ class JointSpec:
     child: str
     pos: tuple[float, float, float]
     axis: tuple[float, float, float]
-    channel: int
+    channel: int  # 1…24 on the board; 0: the table has no channel map (an imported robot)
     sign: int
     offset_deg: float
     home_deg: float
@@ -187,6 +188,11 @@ class RobotDescription:
     def joint_names(self) -> list[str]:
         """Joint names in the fixed order."""
         return [j.name for j in self.joints]
+
+    @property
+    def has_channel_map(self) -> bool:
+        """Whether every joint has a board channel (board formats need it)."""
+        return all(j.channel > 0 for j in self.joints)
 
 
 def _shift(v: tuple[float, ...], d: tuple[float, ...]) -> tuple[float, float, float]:

@@ -17,9 +17,10 @@ def box_mesh_stl(size: tuple[float, ...], pos: tuple[float, ...]) -> bytes:
 
 
 def mesh_files(desc: RobotDescription) -> dict[str, bytes]:
-    """Every visual mesh of ``desc`` by file name: one per table segment, in its own frame."""
+    """Every visual mesh of ``desc`` by file name: one per table segment, in its own frame (the
+    table's ``visual`` mesh where it names one, else its box)."""
     return {
-        f"{box.source}.stl": box_mesh_stl(box.size, box.pos)
+        f"{box.source}.stl": box.mesh.read_bytes() if box.mesh else box_mesh_stl(box.size, box.pos)
         for seg in desc.segments
         for box in seg.boxes
     }

@@ -1,4 +1,5 @@
-"""Finds robot descriptions: by variant name among the shipped models, or by file path."""
+"""Finds robot descriptions: by variant name among the shipped models and the imported ones
+(``<data dir>/robots/NAME/NAME.toml``, written by ``gaitstudio models import``), or by file path."""
 
 from __future__ import annotations
 
@@ -6,9 +7,11 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from engine.errors import ModelError
+from engine.paths import data_dir
 from engine.robot.table import list_variants
 
 MODELS_DIR = Path(__file__).resolve().parents[2] / "models"
+ROBOTS_SUBDIR = "robots"  # imported robots: <data dir>/robots/NAME/NAME.toml
 
 
 @dataclass(frozen=True)
@@ -38,9 +41,27 @@ def shipped_models(models_dir: Path = MODELS_DIR) -> list[ModelEntry]:
     return sorted(out, key=lambda e: e.name)
 
 
+def imported_dir(directory: str | Path | None = None) -> Path:
+    """Where imported robots live: ``<data dir>/robots`` (not created here)."""
+    return data_dir(directory, create=False) / ROBOTS_SUBDIR
+
+
+def imported_models(directory: str | Path | None = None) -> list[ModelEntry]:
+    """The imported robots (``<data dir>/robots/NAME/NAME.toml``), sorted by name; a shipped
+    name never comes from the data directory."""
+    root = imported_dir(directory)
+    shipped = {e.name for e in shipped_models()}
+    out = []
+    for table in sorted(root.glob("*/*.toml")) if root.is_dir() else ():
+        if table.stem == table.parent.name and table.stem not in shipped:
+            out.append(ModelEntry(table.stem, table))
+    return out
+
+
 def shipped_names() -> list[str]:
-    """The registered robot names (the shipped variants), sorted."""
-    return [e.name for e in shipped_models()]
+    """The registered robot names, sorted: the shipped variants and the imported robots (every
+    ``--robot NAME`` and a motion's ``robot`` resolve both)."""
+    return sorted([e.name for e in shipped_models()] + [e.name for e in imported_models()])
 
 
 def find_model(name_or_path: str | Path, variant: str | None = None) -> ModelEntry:
@@ -57,7 +78,7 @@ def find_model(name_or_path: str | Path, variant: str | None = None) -> ModelEnt
                 f"{table}: robot.variants: unknown variant {name!r}; variants: {variants}"
             )
         return ModelEntry(name, table)
-    entries = {e.name: e for e in shipped_models()}
+    entries = {e.name: e for e in imported_models()} | {e.name: e for e in shipped_models()}
     if text not in entries:
         raise ModelError(f"unknown robot {text!r}; known robots: {sorted(entries)}")
     return entries[text]

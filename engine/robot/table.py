@@ -219,7 +219,18 @@ def _parse_segments(ctx: _Ctx, table: dict) -> list[SegmentSpec]:
         if any(o.name == name for o in out):
             ctx.fail(f + ".name", f"duplicate segment name {name!r}")
         inertia = _box_inertia(mass, size)
-        out.append(SegmentSpec(name, mass, com, _tup33(inertia), (Box(size, pos, source=name),)))
+        if "inertia" in s:  # [ixx, iyy, izz, ixy, ixz, iyz] about the CoM [kg·m²]
+            xx, yy, zz, xy, xz, yz = ctx.vec(s, "inertia", 6, f + ".inertia")
+            inertia = np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]])
+            if np.linalg.eigvalsh(inertia).min() <= 0:
+                ctx.fail(f + ".inertia", "must be positive definite")
+        mesh = None
+        if "visual" in s:  # a visual mesh (STL, segment frame) relative to the table
+            mesh = ctx.path.parent / ctx.get(s, "visual", str, f + ".visual")
+            if not mesh.is_file():
+                ctx.fail(f + ".visual", f"mesh file {mesh} not found")
+        box = Box(size, pos, source=name, mesh=mesh)
+        out.append(SegmentSpec(name, mass, com, _tup33(inertia), (box,)))
     return out
 
 
@@ -252,8 +263,8 @@ def _parse_joints(
         axis = np.array(ctx.vec(j, "axis", 3, f + ".axis"))
         if abs(np.linalg.norm(axis) - 1.0) > 1e-9:
             ctx.fail(f + ".axis", f"must be a unit vector, got {tuple(axis)}")
-        channel = ctx.get(j, "channel", int, f + ".channel")
-        if not 1 <= channel <= N_CHANNELS:
+        channel = ctx.get(j, "channel", int, f + ".channel", 0)  # 0: no channel map
+        if channel != 0 and not 1 <= channel <= N_CHANNELS:
             ctx.fail(f + ".channel", f"must be 1…{N_CHANNELS}, got {channel}")
         sign = ctx.get(j, "sign", int, f + ".sign")
         if sign not in (-1, 1):
@@ -281,7 +292,7 @@ def _parse_joints(
         for other, ovs in out:
             if other.name == name:
                 ctx.fail(f + ".name", f"duplicate joint name {name!r}")
-            if other.channel == channel and set(vs) & set(ovs):
+            if channel and other.channel == channel and set(vs) & set(ovs):
                 ctx.fail(f + ".channel", f"channel {channel} is already used by {other.name}")
             if other.child == child:
                 ctx.fail(f + ".child", f"segment {child!r} already has parent joint {other.name}")

@@ -150,6 +150,11 @@ def channel_map(robot: RobotLike, home: str | Path | None = None) -> ChannelMap:
     """The channel map of ``robot`` (a Robot or RobotDescription), with an optional home file."""
     desc = cast("RobotDescription", getattr(robot, "description", robot))
     joints = desc.joints
+    if not desc.has_channel_map:
+        raise FormatError(
+            f"{desc.name}: the robot has no channel map ({desc.source} gives its joints no "
+            "`channel`): board formats need one; add `channel = 1…24` to every joint there"
+        )
     home_servo = [math.nan] * N_CHANNELS
     for j in joints:
         home_servo[j.channel - 1] = float(j.home_servo_deg)
