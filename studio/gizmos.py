@@ -30,13 +30,15 @@ class Gizmos:
         self.scale = GIZMO_SCALE
         self._gesture = 0
         self.handles: dict[str, viser.TransformControlsHandle] = {}
-        for name in POSE_TARGETS:
+        names = session.robot.segment_names  # an imported robot may lack some (forearms)
+        self._targets = [n for n in POSE_TARGETS if n in names]
+        for name in self._targets:
             h = server.scene.add_transform_controls(
                 f"/gizmo/{name}", scale=GIZMO_SCALE, depth_test=False, opacity=0.8
             )
             h.on_update(self._callback(name))
             self.handles[name] = h
-        self._segments = [session.robot.segment_index(n) for n in POSE_TARGETS]
+        self._segments = [session.robot.segment_index(n) for n in self._targets]
         self._poses = PoseSender(list(self.handles.values()))
 
     @property
@@ -53,7 +55,7 @@ class Gizmos:
     def show(self, view: View) -> None:
         """Put every gizmo (except the one being dragged) on its segment in the selected key."""
         Ts = view.Ts_world_key[view.selected][self._segments]
-        skip = POSE_TARGETS.index(self._dragging) if self._dragging in POSE_TARGETS else None
+        skip = self._targets.index(self._dragging) if self._dragging in self._targets else None
         self._poses.send(Ts, skip)
 
     def _callback(self, name: str):

@@ -8,20 +8,21 @@ import math
 import mujoco
 import numpy as np
 
+from app.commands.models_import import register_import
 from app.output import print_json, print_table
 from app.robot_options import add_robot_options, robot_from_args
 from engine.robot import Robot, load_robot, shipped_models
 from engine.robot.generate import write_generated
 from engine.robot.overrides import effective_options
-from engine.robot.registry import MODELS_DIR
+from engine.robot.registry import MODELS_DIR, imported_models
 
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add `models` and its actions to the command line."""
-    p = sub.add_parser("models", help="robot models: list, show, generate")
+    p = sub.add_parser("models", help="robot models: list, show, generate, import")
     actions = p.add_subparsers(dest="action", metavar="ACTION")
     actions.required = True
-    lst = actions.add_parser("list", help="list the shipped robot variants")
+    lst = actions.add_parser("list", help="list the shipped and the imported robots")
     lst.add_argument("--json", action="store_true", help="print JSON")
     lst.set_defaults(func=cmd_list)
     show = actions.add_parser("show", help="joints, channels, limits, masses, mass and height")
@@ -31,18 +32,27 @@ def register(sub: argparse._SubParsersAction) -> None:
     show.set_defaults(func=cmd_show)
     gen = actions.add_parser("generate", help="regenerate MJCF, URDF and meshes from the tables")
     gen.set_defaults(func=cmd_generate)
+    register_import(actions)
 
 
 def cmd_list(args: argparse.Namespace) -> int:
-    """Print the shipped variants."""
+    """Print the shipped variants and the imported robots (source, joints, channel map)."""
     rows = []
-    for e in shipped_models():
-        r = load_robot(e.name)
-        rows.append({"name": e.name, "joints": r.n_joints, "table": str(e.table)})
+    for origin, entries in (("shipped", shipped_models()), ("imported", imported_models())):
+        for e in entries:
+            r = load_robot(e.name)
+            rows.append(
+                {"name": e.name, "joints": r.n_joints, "table": str(e.table), "source": origin,
+                 "board_formats": r.description.has_channel_map}
+            )  # fmt: skip
     if args.json:
         print_json(rows)
     else:
-        print_table(["name", "joints", "table"], [list(r.values()) for r in rows])
+        print_table(
+            ["name", "joints", "source", "board formats", "table"],
+            [[r["name"], r["joints"], r["source"], "yes" if r["board_formats"] else "no (no "
+              "channel map)", r["table"]] for r in rows],
+        )  # fmt: skip
     return 0
 
 
@@ -150,9 +160,9 @@ def _span(span: list | None) -> str:
 
 
 def cmd_generate(args: argparse.Namespace) -> int:
-    """Regenerate every model's files; report which changed."""
+    """Regenerate every model's files (shipped and imported); report which changed."""
     changed = []
-    for table in sorted(MODELS_DIR.glob("*/*.toml")):
+    for table in sorted(MODELS_DIR.glob("*/*.toml")) + [e.table for e in imported_models()]:
         changed += write_generated(table)
     print(f"{len(changed)} file(s) changed" + "".join(f"\n  {p}" for p in changed))
     return 0
