@@ -11,6 +11,7 @@ import mujoco
 import numpy as np
 import pinocchio as pin
 import pytest
+import trimesh
 
 from engine.dynamics import DynamicModel, SimSettings, simulate
 from engine.enhance import EnhanceSettings, enhance
@@ -24,6 +25,7 @@ from engine.robot.registry import MODELS_DIR, imported_models, shipped_names
 
 STRIDER = MODELS_DIR / "examples" / "strider.xml"
 KHR1_URDF = MODELS_DIR / "khr1" / "khr1-21.urdf"
+KHR1_MJCF = MODELS_DIR / "khr1" / "khr1-21.xml"
 N_RANDOM = 12
 
 
@@ -35,6 +37,7 @@ def data(tmp_path_factory):
         mp.setenv("GAITSTUDIO_DATA", str(d))
         import_robot(STRIDER, "strider")
         import_robot(KHR1_URDF, "khr1-urdf")
+        import_robot(KHR1_MJCF, "khr1-mjcf")
         yield d
 
 
@@ -71,11 +74,14 @@ def _source_root(T_trunk: np.ndarray, offs, root: str) -> np.ndarray:
     return np.concatenate([T[:3, 3], quat])
 
 
-def test_mjcf_round_trip_fk_agrees_with_the_source(data):
-    robot = load_robot("strider")
-    table = _table(data, "strider")
+@pytest.mark.parametrize(
+    ("name", "source", "root"), [("strider", STRIDER, "torso"), ("khr1-mjcf", KHR1_MJCF, "trunk")]
+)
+def test_mjcf_round_trip_fk_agrees_with_the_source(data, name, source, root):
+    robot = load_robot(name)
+    table = _table(data, name)
     offs = _offsets(table)
-    src = mujoco.MjModel.from_xml_path(str(STRIDER))
+    src = mujoco.MjModel.from_xml_path(str(source))
     sd = mujoco.MjData(src)
     source_of = table["import"]["joints"]
     rng = np.random.default_rng(18)
@@ -84,9 +90,9 @@ def test_mjcf_round_trip_fk_agrees_with_the_source(data):
         T_mj = robot.fk_mujoco(q)
         T_pin = robot.fk_pinocchio(q)
         np.testing.assert_allclose(T_pin, T_mj, atol=1e-9)
-        sd.qpos[:7] = _source_root(T_mj[0], offs, "torso")
-        for j, name in enumerate(robot.joints.names):
-            sd.qpos[src.joint(source_of[name]).qposadr[0]] = q[7 + j]
+        sd.qpos[:7] = _source_root(T_mj[0], offs, root)
+        for j, joint in enumerate(robot.joints.names):
+            sd.qpos[src.joint(source_of[joint]).qposadr[0]] = q[7 + j]
         mujoco.mj_kinematics(src, sd)
         for body, seg, T_off in offs:
             T_src = np.eye(4)
@@ -120,6 +126,12 @@ def test_urdf_round_trip_fk_agrees_with_pinocchio_on_the_source(data):
     khr1 = load_robot("khr1-21")  # same names (left_/right_ kept), same soles
     assert robot.joints.names == khr1.joints.names
     np.testing.assert_allclose(robot.sole_frames["left_sole"][1], khr1.sole_frames["left_sole"][1])
+    box = khr1.description.segment("left_foot").boxes[0]  # its visual mesh kept: the same box
+    mesh = trimesh.load(robot.description.segment("left_foot").boxes[0].mesh)
+    want = np.array(
+        [np.array(box.pos) - np.array(box.size) / 2, np.array(box.pos) + np.array(box.size) / 2]
+    )
+    np.testing.assert_allclose(mesh.bounds, want, atol=1e-6)
 
 
 def test_mirror_map_reflects_a_random_pose(data):
@@ -140,8 +152,8 @@ def test_mirror_map_reflects_a_random_pose(data):
 
 
 def test_imported_robots_are_registered_and_refuse_board_formats(data):
-    assert {"strider", "khr1-urdf"} <= set(shipped_names())
-    assert [e.name for e in imported_models()] == ["khr1-urdf", "strider"]
+    assert {"strider", "khr1-urdf", "khr1-mjcf"} <= set(shipped_names())
+    assert [e.name for e in imported_models()] == ["khr1-mjcf", "khr1-urdf", "strider"]
     robot = load_robot("strider")
     desc = robot.description
     assert desc.servo.value("kp") == 60.0 and not desc.servo.params["kp"].assumed

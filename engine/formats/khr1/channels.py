@@ -153,7 +153,8 @@ def channel_map(robot: RobotLike, home: str | Path | None = None) -> ChannelMap:
     if not desc.has_channel_map:
         raise FormatError(
             f"{desc.name}: the robot has no channel map ({desc.source} gives its joints no "
-            "`channel`): board formats need one; add `channel = 1…24` to every joint there"
+            "`channel`): board formats need one; add `channel = 1…24` to every joint there "
+            "(`enhance` and `jobs submit` run without one with --no-export-aware)"
         )
     home_servo = [math.nan] * N_CHANNELS
     for j in joints:

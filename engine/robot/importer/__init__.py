@@ -41,6 +41,7 @@ from engine.robot.importer.table_writer import (
 )
 from engine.robot.importer.urdf_reader import read_urdf
 from engine.robot.registry import imported_dir, shipped_models
+from engine.robot.robot import load_robot
 
 log = logging.getLogger(__name__)
 
@@ -136,8 +137,6 @@ def import_robot(
 
 def _check_loads(table: Path, src: SourceModel) -> tuple[str, ...]:
     """Load the new table's generated models once (MuJoCo, Pinocchio): refuse what fails."""
-    from engine.robot.robot import load_robot  # noqa: PLC0415 - robot imports the registry
-
     try:
         robot = load_robot(table)
     except ModelError as e:
