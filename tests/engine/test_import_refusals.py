@@ -121,3 +121,5 @@ def test_cli_imports_lists_and_refuses(tmp_path, data, capsys):
     assert main(["models", "import", str(STRIDER), "--name", "khr1"]) == 2
     assert "is a shipped robot" in capsys.readouterr().err
     assert (data / "robots" / "strider" / "strider.toml").read_bytes() == before
+    assert main(["serve", "--robot", "nosuch"]) == 2  # serve knows the imported robots too
+    assert "'strider'" in capsys.readouterr().err
