@@ -172,8 +172,13 @@ def test_forward_step_simulated_and_enhanced_on_the_imported_robot(data):
     roll = simulate(model, step)
     assert not roll.fell[0], "the imported robot falls over during its own forward step"
     settings = EnhanceSettings(
-        max_iter=1, free_keyframes=(2,), free_joints=("left_hip_pitch", "left_knee"), threads=2
+        max_iter=1,
+        free_keyframes=(2,),
+        free_joints=("left_hip_pitch", "left_knee"),
+        free_intervals=(),
+        threads=2,
     )
     res = enhance(robot, step, settings)
     assert res.motion.robot == "strider" and np.isfinite(res.chi_final)
+    assert res.iterations == 1 and res.simulations > 1  # enhanced, not refused as a fall
     assert res.chi_final <= res.chi_initial
