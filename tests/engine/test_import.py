@@ -102,11 +102,67 @@ def test_mjcf_round_trip_fk_agrees_with_the_source(data, name, source, root):
             np.testing.assert_allclose(T_imp, T_src, atol=1e-9, err_msg=body)
 
 
+def _urdf_biped() -> str:
+    """A URDF biped whose link frames are turned (rpy) and whose feet hang on fixed joints."""
+    turn = "0 0 1.5707963267948966"
+    parts = [
+        '<robot name="turned"><link name="pelvis"><inertial><origin xyz="0 0 0.05" rpy="0.1 0 0"/>'
+        '<mass value="1"/><inertia ixx="0.003" iyy="0.002" izz="0.001" ixy="0" ixz="0" iyz="0"/>'
+        '</inertial><collision><geometry><box size="0.1 0.12 0.1"/></geometry></collision></link>'
+    ]
+    for s, y in (("l", 0.04), ("r", -0.04)):
+        inertial = (
+            '<inertial><origin xyz="0 0 -0.05" rpy="0 0.2 0.3"/><mass value="0.2"/><inertia '
+            'ixx="2e-4" iyy="2e-4" izz="5e-5" ixy="0" ixz="0" iyz="0"/></inertial>'
+        )
+        parts.append(
+            f'<link name="{s}_thigh">{inertial}<visual><origin xyz="0 0 -0.05"/><geometry>'
+            f'<cylinder radius="0.02" length="0.1"/></geometry></visual></link>'
+            f'<joint name="{s}_hip_pitch" type="revolute"><parent link="pelvis"/>'
+            f'<child link="{s}_thigh"/><origin xyz="0 {y} -0.02" rpy="{turn}"/><axis xyz="1 0 0"/>'
+            f'<limit lower="-1.5" upper="1" effort="2" velocity="5"/></joint>'
+            f'<link name="{s}_shank">{inertial}</link>'
+            f'<joint name="{s}_knee" type="revolute"><parent link="{s}_thigh"/>'
+            f'<child link="{s}_shank"/><origin xyz="0 0 -0.1" rpy="0 0 0"/><axis xyz="1 0 0"/>'
+            f'<limit lower="0" upper="2" effort="2" velocity="5"/></joint>'
+            f'<link name="{s}_foot"><inertial><mass value="0.1"/><inertia ixx="1e-4" iyy="1e-4" '
+            f'izz="1e-4" ixy="0" ixz="0" iyz="0"/></inertial><collision>'
+            f'<origin xyz="0.01 0 -0.01"/>'
+            f'<geometry><box size="0.06 0.1 0.01"/></geometry></collision></link>'
+            f'<joint name="{s}_ankle_fixed" type="fixed"><parent link="{s}_shank"/>'
+            f'<child link="{s}_foot"/><origin xyz="0 0 -0.1" rpy="0 0 -1.5707963267948966"/>'
+            "</joint>"
+        )
+    return "".join(parts) + "</robot>"
+
+
+def test_urdf_with_turned_frames_round_trips(tmp_path, data):
+    path = tmp_path / "turned.urdf"
+    path.write_text(_urdf_biped())
+    import_robot(path, "turned")
+    _check_urdf_fk(data, "turned", path, "pelvis")
+    robot = load_robot("turned")
+    assert robot.joints.names == ("left_hip_pitch", "left_knee", "right_hip_pitch", "right_knee")
+    np.testing.assert_allclose(robot.description.joints[0].axis, [0.0, 1.0, 0.0], atol=1e-12)
+
+
 def test_urdf_round_trip_fk_agrees_with_pinocchio_on_the_source(data):
-    robot = load_robot("khr1-urdf")
-    table = _table(data, "khr1-urdf")
+    robot = _check_urdf_fk(data, "khr1-urdf", KHR1_URDF, "trunk")
+    khr1 = load_robot("khr1-21")  # same names (left_/right_ kept), same soles
+    assert robot.joints.names == khr1.joints.names
+    np.testing.assert_allclose(robot.sole_frames["left_sole"][1], khr1.sole_frames["left_sole"][1])
+    box = khr1.description.segment("left_foot").boxes[0]  # its visual mesh kept: the same box
+    mesh = trimesh.load(robot.description.segment("left_foot").boxes[0].mesh)
+    half = np.array(box.size) / 2
+    np.testing.assert_allclose(mesh.bounds, [box.pos - half, box.pos + half], atol=1e-6)
+
+
+def _check_urdf_fk(data, name: str, path: Path, root: str):
+    """FK of the imported robot (Pinocchio) = FK of the source URDF (Pinocchio, free flyer)."""
+    robot = load_robot(name)
+    table = _table(data, name)
     offs = _offsets(table)
-    src = pin.buildModelFromUrdf(str(KHR1_URDF), pin.JointModelFreeFlyer())
+    src = pin.buildModelFromUrdf(str(path), pin.JointModelFreeFlyer())
     sd = src.createData()
     source_of = table["import"]["joints"]
     rng = np.random.default_rng(1)
@@ -114,24 +170,16 @@ def test_urdf_round_trip_fk_agrees_with_pinocchio_on_the_source(data):
         q = _random_qpos(robot, rng)
         T_pin = robot.fk_pinocchio(q)
         qs = pin.neutral(src)
-        root = _source_root(T_pin[0], offs, "trunk")
-        qs[:3], qs[3:6], qs[6] = root[:3], root[4:7], root[3]  # Pinocchio's quaternion: x y z w
-        for j, name in enumerate(robot.joints.names):
-            qs[src.joints[src.getJointId(source_of[name])].idx_q] = q[7 + j]
+        base = _source_root(T_pin[0], offs, root)
+        qs[:3], qs[3:6], qs[6] = base[:3], base[4:7], base[3]  # Pinocchio's quaternion: x y z w
+        for j, joint in enumerate(robot.joints.names):
+            qs[src.joints[src.getJointId(source_of[joint])].idx_q] = q[7 + j]
         pin.framesForwardKinematics(src, sd, qs)
         for body, seg, T_off in offs:
             T_src = sd.oMf[src.getFrameId(body, pin.BODY)].homogeneous
             T_imp = T_pin[robot.segment_index(seg)] @ T_off
             np.testing.assert_allclose(T_imp, T_src, atol=1e-9, err_msg=body)
-    khr1 = load_robot("khr1-21")  # same names (left_/right_ kept), same soles
-    assert robot.joints.names == khr1.joints.names
-    np.testing.assert_allclose(robot.sole_frames["left_sole"][1], khr1.sole_frames["left_sole"][1])
-    box = khr1.description.segment("left_foot").boxes[0]  # its visual mesh kept: the same box
-    mesh = trimesh.load(robot.description.segment("left_foot").boxes[0].mesh)
-    want = np.array(
-        [np.array(box.pos) - np.array(box.size) / 2, np.array(box.pos) + np.array(box.size) / 2]
-    )
-    np.testing.assert_allclose(mesh.bounds, want, atol=1e-6)
+    return robot
 
 
 def test_mirror_map_reflects_a_random_pose(data):
