@@ -63,8 +63,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     configure_logging(args.verbose)
-    if getattr(args, "data_dir", None):  # imported robots (<data dir>/robots) are found there
-        os.environ[ENV_VAR] = args.data_dir
+    previous = os.environ.get(ENV_VAR)
+    if getattr(args, "data_dir", None):  # imported robots (<data dir>/robots) are found there,
+        os.environ[ENV_VAR] = args.data_dir  # also by the workers this command starts
     command = getattr(args, "command", "?")
     try:
         status = int(args.func(args) or 0)
@@ -83,6 +84,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         return _unexpected(command, e, args.verbose)
     except Exception as e:  # noqa: BLE001 - the one place every unexpected error ends
         return _unexpected(command, e, args.verbose)
+    finally:  # main() called in process (tests) leaves the environment as it was
+        if previous is None:
+            os.environ.pop(ENV_VAR, None)
+        else:
+            os.environ[ENV_VAR] = previous
 
 
 def configure_logging(verbose: int) -> None:

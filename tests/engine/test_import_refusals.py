@@ -4,6 +4,7 @@ imports, lists and shows an imported robot and exits 2 on a refusal, writing not
 from __future__ import annotations
 
 import json
+import os
 import re
 
 import pytest
@@ -123,3 +124,10 @@ def test_cli_imports_lists_and_refuses(tmp_path, data, capsys):
     assert (data / "robots" / "strider" / "strider.toml").read_bytes() == before
     assert main(["serve", "--robot", "nosuch"]) == 2  # serve knows the imported robots too
     assert "'strider'" in capsys.readouterr().err
+    other = tmp_path / "other"  # --data-dir: imported there, found there, env left as it was
+    assert main(["--data-dir", str(other), "models", "import", str(STRIDER), "--name", "s2"]) == 0
+    capsys.readouterr()
+    assert main(["--data-dir", str(other), "models", "list", "--json"]) == 0
+    names = [r["name"] for r in json.loads(capsys.readouterr().out)]
+    assert "s2" in names and "strider" not in names
+    assert os.environ["GAITSTUDIO_DATA"] == str(data)
