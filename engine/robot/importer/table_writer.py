@@ -198,10 +198,10 @@ def table_text(
         lo, hi, assumed_box = fitted[k]
         mass = sum(src.bodies[b].mass for b in s.bodies)
         L += ["[[segments]]", f"name = {_q(s.name)}"]
-        com, inertia = _mass_properties(src, s)
         if mass < MIN_MASS_KG:
             L.append(f"mass = {_q(MIN_MASS_KG)}  # assumed: the source gives it no mass")
         else:
+            com, inertia = _mass_properties(src, s)
             L += [f"mass = {_q(mass)}", f"com = {_q(_r(com))}"]
             if inertia is not None:
                 L.append(f"inertia = {_q(inertia)}  # ixx iyy izz ixy ixz iyz about the CoM")
