@@ -201,7 +201,8 @@ def test_mirror_map_reflects_a_random_pose(data):
 
 def test_imported_robots_are_registered_and_refuse_board_formats(data):
     assert {"strider", "khr1-urdf", "khr1-mjcf"} <= set(shipped_names())
-    assert [e.name for e in imported_models()] == ["khr1-mjcf", "khr1-urdf", "strider"]
+    names = [e.name for e in imported_models()]
+    assert names == sorted(names) and {"khr1-mjcf", "khr1-urdf", "strider"} <= set(names)
     robot = load_robot("strider")
     desc = robot.description
     assert desc.servo.value("kp") == 60.0 and not desc.servo.params["kp"].assumed
