@@ -5,7 +5,9 @@ quadratic program per iteration (placo's ``KinematicsSolver``) with
 
 - the support segment held where it is: a **hard** frame task (it does not move at all),
 - every target segment or frame pulled to its target pose: **soft** frame tasks,
-- the centre of mass xy over the support foot's sole: soft (optional),
+- the centre of mass xy over the support foot's sole: soft (optional), and then guaranteed: a
+  pose whose CoM left the sole goes back towards the start pose until it is over it again
+  (engine/ik/balance.py; ``reached`` is then False and the message says so),
 - the trunk upright (its world rotation's roll and pitch → 0, yaw kept): soft (optional),
 - posture regularisation towards the starting angles: soft, tiny,
 - the URDF's joint limits as hard inequalities.
@@ -41,6 +43,7 @@ import numpy as np
 import pinocchio as pin
 
 from engine.errors import ModelError
+from engine.ik.balance import keep_com_over_sole
 from engine.ik.placo_robot import quiet_placo_robot
 from engine.ik.result import IKResult, IKWeights
 from engine.robot import Robot
@@ -151,6 +154,10 @@ class PoseSolver:
             saved = self._probot.state.q.copy()
             if not self._iterate(prob, 5, hard_targets=True):
                 self._restore(saved)
+        if prob.balance is not None and prob.T_support is not None:  # the balance task is soft
+            note = keep_com_over_sole(self._probot, self.robot, self._names, q_in, prob.support,
+                                      prob.T_support)  # fmt: skip
+            notes += [note] if note else []
         return self._result(prob, notes)
 
     # --- internals -------------------------------------------------------------------------
