@@ -17,21 +17,23 @@ from engine.motion import Motion, phase_of
 from engine.paths import data_dir as resolve_data_dir
 from engine.program import MotionDocument
 from engine.robot import Robot, load_robot
-from studio import documents, guards, security
+from studio import browser_hooks, documents, guards, security
+from studio.camera import ViewControls, studio_legend
 from studio.gizmos import Gizmos
 from studio.jobs_view import JobsView
 from studio.overlays import PATH_PERIOD_S, Overlays
 from studio.panels import PanelContext
+from studio.panels.compare import ComparePanel
+from studio.panels.dynamics import DynamicsPanel
 from studio.panels.ik import IKPanel
 from studio.panels.playback import PlaybackPanel
 from studio.preview_service import PreviewService
-from studio.scene import RobotView
+from studio.scene import SUPPORT_COLOR, RobotView
 from studio.session import Session
 from studio.sidebar import Sidebar
 
 log = logging.getLogger(__name__)
 
-SUPPORT_COLOR = (60, 170, 90)
 PLAYBACK_FPS = 30.0
 TRACK_RATE_HZ = 60.0  # playback samples the kinematic reference at this rate
 
@@ -53,7 +55,7 @@ class Studio:
         self._stop = False
         self.url = f"http://127.0.0.1:{server.get_port()}/"  # start_studio sets it, token included
         server.scene.add_grid("/floor", width=1.0, height=1.0, cell_size=0.05)
-        self.robot_view = RobotView(server, robot)
+        self.robot_view = RobotView(server, robot, forward_arrow=True)
         self.overlays = Overlays(server, robot)
         self._gizmos_stale = False
         self.gizmos = Gizmos(server, session, self._gizmo_released)
@@ -64,6 +66,11 @@ class Studio:
         self.jobs.robot = robot  # jobs carry the studio's model (overlay, --set values)
         ctx = PanelContext(server, session, robot, self.request_redraw, self.preview, self.jobs)
         self.sidebar = Sidebar(ctx)
+        browser_hooks.install(server, session.end_gesture)  # Ctrl+Z anywhere, gesture ends
+        self.view = ViewControls(
+            server, robot, resolve_data_dir(data_dir), studio_legend(), self.request_redraw
+        )
+        self._epoch = session.epoch
         self.ik, self.playback = self.sidebar[IKPanel], self.sidebar[PlaybackPanel]
         session.subscribe(self.request_redraw)
         self.draw()
@@ -89,6 +96,11 @@ class Studio:
         """The one redraw path: GUI and scene from one consistent view, grouped atomically."""
         v = self.session.view()
         with self.server.atomic():
+            if v.epoch != self._epoch:  # New, Open, Accept: the old overlays go
+                self._epoch = v.epoch
+                self.sidebar[DynamicsPanel].clear()
+                self.sidebar[ComparePanel].clear()
+            self.overlays.root.visible = self.view.overlays_shown
             if v.version != self._drawn_version or self._gizmos_stale:
                 self._gizmos_stale = False
                 self.gizmos.show(v)
@@ -101,9 +113,10 @@ class Studio:
             else:
                 Ts, support = self._pose_at(v, t)
                 self.playback.show_time(t)
-            self.gizmos.set_visible(self.ik.gizmos_shown and t is None)
+            self.gizmos.set_visible(self.ik.gizmos_shown and t is None, self.ik.gizmo_target)
             self.sidebar.draw(v.motion.times[v.selected] if t is None else t, v)
             self.robot_view.show(Ts)
+            self.view.camera.follow(Ts[0, :3, 3])
             self.robot_view.highlight((support,), SUPPORT_COLOR)
             self.overlays.show(Ts, support)
         self.server.flush()

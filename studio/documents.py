@@ -76,8 +76,16 @@ def check_for_robot(motion: Motion, robot: Robot) -> Motion:
             f"motion joints {list(motion.joints)} differ from "
             f"{robot.name}'s {list(robot.joints.names)}"
         )
-    if not (np.all(np.isfinite(motion.theta)) and np.all(np.isfinite(motion.tau))):
-        raise MotionError("motion contains NaN or infinite values")
+    bad = np.argwhere(~np.isfinite(motion.theta))
+    if bad.size:  # say where, as the CLI's file reader does
+        k, j = (int(v) for v in bad[0])
+        raise MotionError(
+            f"keyframe {k}, joint {motion.joints[j]}: {motion.theta[k, j]} is not finite"
+        )
+    bad = np.flatnonzero(~np.isfinite(motion.tau))
+    if bad.size:
+        k = int(bad[0]) + 1
+        raise MotionError(f"keyframe {k}: tau {motion.tau[k - 1]} is not finite")
     if motion.n_phases < 1 or np.any(motion.tau <= 0):
         raise MotionError(f"a motion needs ≥ 1 phase with every τ > 0 s, got τ = {motion.tau}")
     lo, hi = robot.joints.lower - 1e-6, robot.joints.upper + 1e-6

@@ -1,4 +1,8 @@
-"""IK gizmos on both feet, both hands and the torso: a drag sends pose_segment to the Session."""
+"""IK gizmos on both feet, both hands and the torso: a drag sends pose_segment to the Session.
+
+The gizmos are sized to the robot (``GIZMO_SCALE`` of its height) and only the selected limb's
+is shown (or all of them, spread apart by their size), so they do not stack on a small robot.
+"""
 
 from __future__ import annotations
 
@@ -9,12 +13,14 @@ import numpy as np
 import viser
 
 from engine.errors import StudioError
+from studio.camera import robot_height
 from studio.panels import notify
 from studio.scene import PoseSender
 from studio.session import POSE_TARGETS, Session, View
 
 log = logging.getLogger(__name__)
-GIZMO_SCALE = 0.06
+GIZMO_SCALE = 0.18  # of the robot's height: 0.05 m on a 27 cm KHR-1
+ALL = "all"
 
 
 class Gizmos:
@@ -27,12 +33,12 @@ class Gizmos:
         self._session = session
         self._on_release = on_release
         self._dragging: str | None = None
-        self.scale = GIZMO_SCALE
+        self.scale = GIZMO_SCALE * robot_height(session.robot)  # [m]
         self._gesture = 0
         self.handles: dict[str, viser.TransformControlsHandle] = {}
         for name in POSE_TARGETS:
             h = server.scene.add_transform_controls(
-                f"/gizmo/{name}", scale=GIZMO_SCALE, depth_test=False, opacity=0.8
+                f"/gizmo/{name}", scale=self.scale, depth_test=False, opacity=0.8
             )
             h.on_update(self._callback(name))
             self.handles[name] = h
@@ -44,11 +50,13 @@ class Gizmos:
         """The segment whose gizmo is being dragged, if any."""
         return self._dragging
 
-    def set_visible(self, visible: bool) -> None:
-        """Show or hide every gizmo (hidden while the playhead, not a keyframe, is drawn)."""
-        for h in self.handles.values():
-            if h.visible != visible:
-                h.visible = visible
+    def set_visible(self, visible: bool, target: str = ALL) -> None:
+        """Show the ``target`` limb's gizmo (``ALL``: every one) or none (``visible`` False: while
+        the playhead, not a keyframe, is drawn)."""
+        for name, h in self.handles.items():
+            shown = visible and target in (ALL, name)
+            if h.visible != shown:
+                h.visible = shown
 
     def show(self, view: View) -> None:
         """Put every gizmo (except the one being dragged) on its segment in the selected key."""
@@ -67,12 +75,16 @@ class Gizmos:
             T[:3, :3] = viser.transforms.SO3(np.asarray(event.target.wxyz)).as_matrix()
             T[:3, 3] = event.target.position
             try:
-                self._session.pose_segment(name, T, group=("drag", name, self._gesture))
+                group = ("drag", name, self._gesture)  # one drag: one undo step, however long
+                self._session.pose_segment(name, T, group=group, held=True)
             except StudioError as e:
                 notify(self._server, event.client, "IK", str(e), color="red")
             if event.phase == "end":
                 self._dragging = None
                 self._session.end_gesture()
+                notice = self._session.view().ik_notice  # e.g. stopped for CoM over support
+                if notice:
+                    notify(self._server, event.client, "IK stopped short", notice, color="yellow")
                 self._on_release()
 
         return callback

@@ -18,6 +18,7 @@ PATH_COLORS = {"left_foot": (40, 110, 230), "right_foot": (230, 150, 30)}
 PATH_RATE_HZ = 25.0
 PATH_PERIOD_S = 0.25  # s: during a drag the feet paths refresh at most this often
 _NO_LINE = np.zeros((1, 2, 3), dtype=np.float32)
+OVERLAY_ROOT = "/overlays"  # every overlay (analysis, ghost, enhanced) is a node under it
 
 
 class Overlays:
@@ -26,18 +27,21 @@ class Overlays:
     def __init__(self, server: viser.ViserServer, robot: Robot) -> None:
         self._robot = robot
         scene = server.scene
-        self._com = scene.add_icosphere("/overlay/com", radius=0.008, color=COM_COLOR)
+        self.root = scene.add_frame(OVERLAY_ROOT, show_axes=False)  # hides every overlay at once
+        self._com = scene.add_icosphere(f"{OVERLAY_ROOT}/com", radius=0.008, color=COM_COLOR)
         self._com_floor = scene.add_icosphere(
-            "/overlay/com_floor", radius=0.005, color=COM_COLOR, opacity=0.6
+            f"{OVERLAY_ROOT}/com_floor", radius=0.005, color=COM_COLOR, opacity=0.6
         )
         self._com_line = scene.add_line_segments(
-            "/overlay/com_drop", _NO_LINE, COM_COLOR, thickness=0.001
+            f"{OVERLAY_ROOT}/com_drop", _NO_LINE, COM_COLOR, thickness=0.001
         )
         self._polygon = scene.add_line_segments(
-            "/overlay/support_polygon", _NO_LINE, POLYGON_COLOR, thickness=0.002
+            f"{OVERLAY_ROOT}/support_polygon", _NO_LINE, POLYGON_COLOR, thickness=0.002
         )
         self._paths = {
-            foot: scene.add_line_segments(f"/overlay/path_{foot}", _NO_LINE, c, thickness=0.0015)
+            foot: scene.add_line_segments(
+                f"{OVERLAY_ROOT}/path_{foot}", _NO_LINE, c, thickness=0.0015
+            )
             for foot, c in PATH_COLORS.items()
         }
         self._paths_version = -1
@@ -96,3 +100,14 @@ def _sole_corners(robot: Robot) -> dict[str, np.ndarray]:
             ]
         )
     return out
+
+
+def legend_html(entries: tuple[tuple[str, tuple[int, int, int], str], ...]) -> str:
+    """A colour legend: one swatch and name per (name, colour, what it is) entry."""
+    rows = "".join(
+        f'<div style="display:flex;gap:6px;align-items:center;font-size:0.8em">'
+        f'<span style="display:inline-block;width:12px;height:12px;border-radius:2px;'
+        f'background:rgb{tuple(color)}"></span><b>{name}</b>&nbsp;{what}</div>'
+        for name, color, what in entries
+    )
+    return f'<div class="gaitstudio-legend">{rows}</div>'

@@ -8,6 +8,9 @@ import viser
 
 from engine.robot import Robot
 
+ROBOT_COLOR = (70, 90, 120)  # navy: the document's robot
+SUPPORT_COLOR = (60, 170, 90)  # green: its supporting foot
+FORWARD_COLOR = (250, 200, 30)  # the yellow arrow on the chest: where the robot faces (+x)
 POSITION_TOL_M = 1e-6  # m: a node that moved less is not re-sent (far below a pixel)
 ROTATION_TOL = 1e-6  # largest change of a rotation matrix entry (≈ rad) that is not re-sent
 
@@ -20,9 +23,12 @@ class RobotView:
         server: viser.ViserServer,
         robot: Robot,
         root: str = "/robot",
-        color: tuple[int, int, int] = (70, 90, 120),
+        color: tuple[int, int, int] = ROBOT_COLOR,
         opacity: float | None = None,
+        forward_arrow: bool = False,
     ) -> None:
+        """Meshes of every segment in ``color``; ``forward_arrow``: a yellow arrow on the chest
+        pointing where the robot faces (the trunk's +x)."""
         self._server = server
         self._frames = []
         self._meshes: dict[str, list] = {}
@@ -43,6 +49,8 @@ class RobotView:
                 )
                 self._meshes[seg.name].append(handle)
             self._frames.append(frame)
+        if forward_arrow:
+            self.arrow = _add_forward_arrow(server, robot, f"{root}/{robot.segment_names[0]}")
         self._highlighted: tuple[str, ...] = ()
         self._poses = PoseSender(self._frames)
 
@@ -63,6 +71,21 @@ class RobotView:
     def position(self, segment: int = 0) -> np.ndarray:
         """The drawn position (3,) [m] of segment ``segment`` (0: the trunk), as last sent."""
         return np.asarray(self._frames[segment].position, dtype=float)
+
+
+def _add_forward_arrow(server: viser.ViserServer, robot: Robot, trunk: str):
+    """A cone in front of the trunk's box, pointing along the trunk's +x (forward)."""
+    box = robot.description.segments[0].boxes[0]
+    length, radius = 0.5 * box.size[0], 0.2 * box.size[1]
+    cone = trimesh.creation.cone(radius=radius, height=length, sections=16)
+    cone.apply_transform(trimesh.transformations.rotation_matrix(np.pi / 2, (0.0, 1.0, 0.0)))
+    cone.apply_translation((box.offset[0] + 0.5 * box.size[0] + 0.004, 0.0, box.offset[2]))
+    return server.scene.add_mesh_simple(
+        f"{trunk}/forward",
+        vertices=np.asarray(cone.vertices, dtype=np.float32),
+        faces=np.asarray(cone.faces, dtype=np.uint32),
+        color=FORWARD_COLOR,
+    )
 
 
 class PoseSender:

@@ -27,23 +27,11 @@ from engine.program import MotionDocument, ProgramStatus, check_fits, program_st
 from engine.robot import Robot
 from studio import documents, posing, validation
 from studio.history import History
+from studio.session_history import DocState, HistoryCommands, joint_label, same_document
 
 log = logging.getLogger(__name__)
 
 POSE_TARGETS = ("left_foot", "right_foot", "left_forearm", "right_forearm", "trunk")
-
-
-@dataclass(frozen=True)
-class DocState:
-    """What undo restores: the document (drawn motion and program) and the selected keyframe."""
-
-    document: MotionDocument
-    selected: int
-
-    @property
-    def motion(self) -> Motion:
-        """The drawn motion."""
-        return self.document.drawn
 
 
 @dataclass(frozen=True)
@@ -59,9 +47,11 @@ class View:
     can_redo: bool
     document: MotionDocument | None = None  # the drawn motion (``motion``) and its program
     program: ProgramStatus = ProgramStatus(False, False)  # fresh, stale (and why) or absent
+    history: tuple[tuple[str, ...], tuple[str, ...]] = ((), ())  # labels: done, undone
+    epoch: int = 0  # counts document replacements (New, Open, Accept): overlays clear
 
 
-class Session:
+class Session(HistoryCommands):
     """The shared document and its edit commands (thread-safe)."""
 
     def __init__(
@@ -80,6 +70,7 @@ class Session:
         self._state = DocState(doc, 0)
         self._history: History[DocState] = History()
         self._version = 0
+        self.epoch = 0  # counts New / Open / Accept (the studio clears its overlays)
         self._poses_cache: tuple[int, np.ndarray] | None = None
         self._status_cache: tuple[int, ProgramStatus] | None = None
         self._poser = KeyframePoser(robot)
@@ -131,6 +122,8 @@ class Session:
                 self._history.can_redo,
                 self._state.document,
                 self.program_status(),
+                tuple(map(tuple, self._history.labels)),
+                self.epoch,
             )
 
     def keyframe_poses(self) -> np.ndarray:
@@ -166,17 +159,17 @@ class Session:
     def insert_after(self) -> None:
         """Insert a keyframe after the selected one and select it."""
         k = self.selected
-        self._commit(lambda m: edit.insert_after(m, k), k + 1)
+        self._commit(lambda m: edit.insert_after(m, k), k + 1, label=f"insert after #{k}")
 
     def duplicate(self) -> None:
         """Duplicate the selected keyframe and select the copy."""
         k = self.selected
-        self._commit(lambda m: edit.duplicate(m, k), k + 1)
+        self._commit(lambda m: edit.duplicate(m, k), k + 1, label=f"duplicate #{k}")
 
     def delete(self) -> None:
         """Delete the selected keyframe."""
         k = self.selected
-        self._commit(lambda m: edit.delete(m, k), max(k - 1, 0))
+        self._commit(lambda m: edit.delete(m, k), max(k - 1, 0), label=f"delete #{k}")
 
     def move(self, offset: int) -> None:
         """Move the selected keyframe ``offset`` places (−1 earlier, +1 later)."""
@@ -184,20 +177,22 @@ class Session:
             raise MotionError(f"a move is a whole number of places, got {offset!r:.40}")
         k = self.selected
         to = int(np.clip(k + offset, 0, self.motion.n_phases))
-        self._commit(lambda m: edit.move(m, k, to), to)
+        self._commit(lambda m: edit.move(m, k, to), to, label=f"move #{k} to #{to}")
 
     def set_tau(self, phase: int, tau_s: float) -> None:
         """Set the interval τ [s] of phase ``phase`` (0…K−1); τ within the τ field's range."""
         phase = validation.key_index(phase, "phase", self.motion.n_phases - 1)
         tau_s = validation.tau(tau_s)
-        self._commit(lambda m: edit.set_tau(m, phase, tau_s), group=("tau", phase))
+        label = f"τ of phase {phase} {tau_s:.3f} s"
+        self._commit(lambda m: edit.set_tau(m, phase, tau_s), group=("tau", phase), label=label)
 
     def set_support(self, phase: int, segment: str) -> None:
         """Set the support segment of phase ``phase``."""
         names = self.robot.segment_names
         if segment not in names:
             raise MotionError(f"unknown support segment {str(segment)[:40]!r}; segments: {names}")
-        self._commit(lambda m: edit.set_support(m, phase, segment, names))
+        label = f"support of phase {phase}: {segment}"
+        self._commit(lambda m: edit.set_support(m, phase, segment, names), label=label)
 
     # --- pose edits ------------------------------------------------------------------------------
 
@@ -213,19 +208,21 @@ class Session:
             raise MotionError(f"{name}: angle must be finite, got {angle_rad}")
         value = float(np.clip(angle_rad, lo, hi))
         k = self.selected
-        self._commit(lambda m: edit.set_angles(m, k, {name: value}), group=("joint", k, name))
+        change, label = (lambda m: edit.set_angles(m, k, {name: value})), joint_label(name, value)
+        self._commit(change, group=("joint", k, name), label=label)
 
-    def set_pose(self, q: np.ndarray) -> None:
+    def set_pose(self, q: np.ndarray, label: str = "set pose") -> None:
         """Replace the selected keyframe's angles with q (J,) [rad] (inside the joint limits)."""
         q = validation.pose(q, len(self.robot.joints.names))
         k = self.selected
         limits = (self.robot.joints.lower, self.robot.joints.upper)
-        self._commit(lambda m: edit.set_pose(m, k, q, limits))
+        self._commit(lambda m: edit.set_pose(m, k, q, limits), label=f"{label} #{k}")
 
     def mirror(self, direction: edit.MirrorDirection) -> None:
         """Mirror the selected pose: left_to_right, right_to_left or swap."""
         k = self.selected
-        self._commit(lambda m: edit.mirror(m, k, self.mirror_map, direction))
+        label = f"mirror #{k} {direction.replace('_', ' ')}"
+        self._commit(lambda m: edit.mirror(m, k, self.mirror_map, direction), label=label)
 
     def copy_pose(self) -> None:
         """Copy the selected keyframe's pose to the (shared) clipboard."""
@@ -236,18 +233,22 @@ class Session:
         """Paste the clipboard's pose into the selected keyframe."""
         if self._clipboard is None:
             raise MotionError("nothing copied yet: copy a pose first")
-        self.set_pose(self._clipboard)
+        self.set_pose(self._clipboard, "paste pose")
 
     def reset_to_home(self) -> None:
         """Set the selected keyframe to the robot's home pose."""
         k = self.selected
-        self._commit(lambda m: edit.reset_to_home(m, k, self.robot.joints.home))
+        home = self.robot.joints.home
+        self._commit(lambda m: edit.reset_to_home(m, k, home), label=f"home pose #{k}")
 
-    def pose_segment(self, segment: str, T_world_target: np.ndarray, group: object = None):
+    def pose_segment(
+        self, segment: str, T_world_target: np.ndarray, group: object = None, held: bool = False
+    ):
         """Move ``segment`` of the selected keyframe toward T_world_target (4, 4) [m] by IK.
 
         The phase's support foot is held; an unreachable target stops at the nearest pose found and
-        sets ``ik_notice``. Returns the solver's IKResult.
+        sets ``ik_notice``. ``group``/``held``: the drag gesture this solve is part of (one undo
+        step). Returns the solver's IKResult.
         """
 
         if segment not in POSE_TARGETS:
@@ -269,32 +270,22 @@ class Session:
                 T_world_target, com=self.ik_com, upright=self.ik_upright,
             )  # fmt: skip
             self._ik_notice = "" if result.reached else result.message
-            self._commit(lambda m: edit.set_pose(m, k, result.q), group=group or ("ik", k, segment))
+            label = f"IK {segment.replace('_', ' ')} #{k}"
+            group = group or ("ik", k, segment)
+            self._commit(lambda m: edit.set_pose(m, k, result.q), None, group, label, held)
             return result
 
-    def end_gesture(self) -> None:
-        """Close the current slider/drag gesture so the next edit is its own undo step."""
-        with self._lock:
-            self._history.break_group()
-
     # --- history and documents -------------------------------------------------------------------
-
-    def undo(self) -> None:
-        """Restore the state before the last edit."""
-        self._restore(self._history.undo)
-
-    def redo(self) -> None:
-        """Re-apply the last undone edit."""
-        self._restore(self._history.redo)
 
     def open_bytes(self, data: bytes, name: str = "") -> None:
         """Open a native JSON document; bad input raises FormatError and changes nothing."""
         doc = documents.parse_document(data, self.robot, name)
-        self._commit_document(lambda d: doc, 0)
+        self._commit_document(lambda d: doc, 0, label=f"open {name or 'document'}", replace=True)
 
     def new(self) -> None:
         """Start a new document: two home keyframes, one 0.5 s phase on the left foot (undoable)."""
-        self._commit_document(lambda d: MotionDocument(documents.new_motion(self.robot)), 0)
+        new = MotionDocument(documents.new_motion(self.robot))
+        self._commit_document(lambda d: new, 0, label="new document", replace=True)
 
     def accept(self, motion: Motion, as_new_document: bool = False) -> None:
         """Adopt an enhanced ``motion``: an undoable edit, or a new document (renamed, also
@@ -303,9 +294,9 @@ class Session:
         if as_new_document:
             name = f"{motion.name or 'motion'} (enhanced)"
             motion = dataclasses.replace(motion, name=name)
-            self._commit(lambda m: motion, 0)
+            self._commit(lambda m: motion, 0, label="accept as new document", replace=True)
             return
-        self._commit(lambda m: motion)
+        self._commit(lambda m: motion, label="accept enhanced", replace=True)
 
     def accept_program(self, doc: MotionDocument, as_new_document: bool = False) -> None:
         """Attach ``doc``'s board program (a job's result) to the document; the drawn keyframes
@@ -319,25 +310,26 @@ class Session:
         if as_new_document:
             drawn = documents.check_for_robot(doc.drawn, self.robot)
             check_fits(program, drawn)
-            self._commit_document(lambda d: MotionDocument(drawn, program), 0)
+            new = MotionDocument(drawn, program)
+            self._commit_document(lambda d: new, 0, label="accept as new document", replace=True)
             return
 
         def attach(d: MotionDocument) -> MotionDocument:
             check_fits(program, d.drawn)  # names what does not fit (keyframes, supports)
             return d.with_program(program)
 
-        self._commit_document(attach)
+        self._commit_document(attach, label="accept program", replace=True)
 
     def bake(self) -> None:
         """*Bake program into keyframes*: the program's keyframes become the drawn motion (and
         the document has no program any more); one undoable step."""
-        self._commit_document(lambda d: d.baked())
+        self._commit_document(lambda d: d.baked(), label="bake program")
 
     def detach_program(self) -> None:
         """Remove the board program, keeping the drawn motion (undoable)."""
         if self.document.program is None:
             raise MotionError("this document has no board program")
-        self._commit_document(lambda d: d.with_program(None))
+        self._commit_document(lambda d: d.with_program(None), label="detach program")
 
     def save_bytes(self) -> bytes:
         """The current document (drawn motion and program) as native JSON bytes."""
@@ -350,16 +342,24 @@ class Session:
 
     # --- internals -------------------------------------------------------------------------------
 
-    def _commit(self, change: Callable[[Motion], Motion], selected: int | None = None, group=None):
+    def _commit(self, change: Callable[[Motion], Motion], selected=None, group=None, label="edit",
+                held=False, replace=False):  # fmt: skip
         """An edit of the drawn motion (the program stays attached, stale if it changed)."""
-        self._commit_document(lambda d: MotionDocument(change(d.drawn), d.program), selected, group)
+        doc = lambda d: MotionDocument(change(d.drawn), d.program)  # noqa: E731
+        self._commit_document(doc, selected, group, label, held, replace)
 
     def _commit_document(
         self,
         change: Callable[[MotionDocument], MotionDocument],
         selected: int | None = None,
         group=None,
+        label: str = "edit",
+        held: bool = False,
+        replace: bool = False,
     ) -> None:
+        """Apply ``change`` as one undo step ``label`` (or part of gesture ``group``; ``held``:
+        it has an explicit end); ``replace``: a new document (the overlays clear). A gesture's
+        edit that changes nothing is no step."""
         with self._lock:
             before = self._state
             doc = change(before.document)
@@ -367,7 +367,10 @@ class Session:
             check_motion_budget(motion, self.robot)  # τ, duration, keyframes (engine/budgets.py)
             sel = before.selected if selected is None else selected
             sel = int(np.clip(sel, 0, motion.n_phases))
-            self._history.record(before, group)
+            if group is not None and same_document(doc, before.document):
+                return  # a slider's echo, a drag that moved nothing: no step
+            self._history.record(before, label, group, held=held)
+            self.epoch += int(replace)
             self._state = DocState(doc, sel)
             self._version += 1
             if self._autosave is not None:

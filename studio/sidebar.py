@@ -18,6 +18,7 @@ from studio.panels.document import DocumentPanel
 from studio.panels.dynamics import DynamicsPanel
 from studio.panels.enhance import EnhancePanel
 from studio.panels.export import ExportPanel
+from studio.panels.history import HistoryPanel
 from studio.panels.ik import IKPanel
 from studio.panels.jobs import JobsPanel
 from studio.panels.joints import JointPanel
@@ -31,6 +32,7 @@ P = TypeVar("P", bound=Panel)
 
 PANELS: tuple[type[Panel], ...] = (
     DocumentPanel,
+    HistoryPanel,
     KeyframePanel,
     JointPanel,
     IKPanel,

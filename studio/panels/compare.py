@@ -1,6 +1,6 @@
 """Compare panel: the shown job's enhanced motion against the document, overlaid, and accept.
 
-The enhanced motion's kinematic reference is drawn as a translucent green robot at the playhead
+The enhanced motion's kinematic reference is drawn as a faint violet robot at the playhead
 over the solid document; a table lists per keyframe the largest angle change and τ before → after;
 *Accept* attaches the job's result as the document's board program (the drawn keyframes are not
 changed; one undoable step), *Accept as new document* replaces the document by the job's drawn
@@ -20,6 +20,7 @@ from engine.jobs.submission import ROBOT_MODEL_KEY
 from engine.kinematics import kinematic_reference
 from engine.motion import Motion
 from engine.program import MotionDocument
+from studio.overlays import OVERLAY_ROOT
 from studio.panels import Panel, PanelContext, notify
 from studio.preview_service import DOCUMENT, ENHANCED
 from studio.scene import RobotView
@@ -27,8 +28,8 @@ from studio.session import View
 
 log = logging.getLogger(__name__)
 
-ENHANCED_COLOR = (90, 200, 110)
-ENHANCED_SIM_COLOR = (30, 120, 50)
+ENHANCED_COLOR = (170, 80, 255)  # violet, faint: the document stays readable under it
+ENHANCED_SIM_COLOR = (120, 40, 160)
 TRACK_HZ = 60.0
 
 
@@ -63,13 +64,14 @@ class ComparePanel(Panel):
             self.table = gui.add_markdown("*no enhanced motion yet*")
             self.accept = gui.add_button("Accept")
             self.accept_new = gui.add_button("Accept as new document")
-        self._root = ctx.server.scene.add_frame("/enhanced", show_axes=False)
+        root, sim_root = f"{OVERLAY_ROOT}/enhanced", f"{OVERLAY_ROOT}/enhanced_sim"
+        self._root = ctx.server.scene.add_frame(root, show_axes=False)
         self.robot_view = RobotView(
-            ctx.server, ctx.robot, root="/enhanced", color=ENHANCED_COLOR, opacity=0.45
+            ctx.server, ctx.robot, root=root, color=ENHANCED_COLOR, opacity=0.3
         )
-        self._sim_root = ctx.server.scene.add_frame("/enhanced_sim", show_axes=False)
+        self._sim_root = ctx.server.scene.add_frame(sim_root, show_axes=False)
         self.sim_view = RobotView(
-            ctx.server, ctx.robot, root="/enhanced_sim", color=ENHANCED_SIM_COLOR, opacity=0.35
+            ctx.server, ctx.robot, root=sim_root, color=ENHANCED_SIM_COLOR, opacity=0.3
         )
         self._root.visible = self._sim_root.visible = False
         self.simulate.on_click(lambda e: self.simulate_candidate())
@@ -90,6 +92,11 @@ class ComparePanel(Panel):
     def sim_overlay_shown(self) -> bool:
         """Whether the enhanced motion's simulation is drawn over the document."""
         return bool(self._sim_root.visible)
+
+    def clear(self) -> None:
+        """The document was replaced (New, Open, Accept): both enhanced overlays off."""
+        self.overlay.value = self.overlay_sim.value = False
+        self._root.visible = self._sim_root.visible = False
 
     def candidate(self) -> tuple[int, Motion] | None:
         """(job id, motion) of the shown job's finished result or best motion so far."""

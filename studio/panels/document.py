@@ -48,8 +48,10 @@ def _build(
 
     @upload.on_upload
     def _(event: viser.GuiEvent) -> None:
-        f = upload.value
-        ctx.run(event.client, s.open_bytes, f.content, f.name)
+        f, epoch = upload.value, s.epoch
+        ctx.run(event.client, s.open_bytes, f.content, f.name)  # a refusal: the red notice
+        if s.epoch != epoch:  # the studio says a file was taken (viser's own toast is hidden)
+            notify(ctx.server, event.client, "Opened", f.name, color="green")
 
     for label, key, modifier, command in (
         ("Undo", "Z", "cmd/ctrl", s.undo),

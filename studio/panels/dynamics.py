@@ -14,15 +14,15 @@ from __future__ import annotations
 
 import numpy as np
 
-from studio.overlays import PATH_COLORS
+from studio.overlays import OVERLAY_ROOT, PATH_COLORS
 from studio.panels import Panel, PanelContext
 from studio.preview import DEBOUNCE_S, Simulated
 from studio.preview_service import DOCUMENT
 from studio.scene import RobotView
 from studio.session import View
 
-GHOST_COLOR = (120, 200, 255)
-GHOST_OPACITY = 0.4
+GHOST_COLOR = (255, 140, 0)  # orange: far in hue from the navy robot and its green support foot
+GHOST_OPACITY = 0.5
 FALL_COLOR = (220, 30, 30)
 STRIP_CELLS = 40
 _NO_LINE = np.zeros((1, 2, 3), dtype=np.float32)
@@ -59,22 +59,27 @@ class DynamicsPanel(Panel):
             self.status = gui.add_markdown("*not simulated yet*")
             self.timeline = gui.add_markdown("")
             self.errors = gui.add_markdown("")
-        self._ghost_root = scene.add_frame("/ghost", show_axes=False)
+        self._ghost_root = scene.add_frame(f"{OVERLAY_ROOT}/ghost", show_axes=False)
         self.ghost = RobotView(
-            ctx.server, ctx.robot, root="/ghost", color=GHOST_COLOR, opacity=GHOST_OPACITY
-        )
+            ctx.server, ctx.robot, root=f"{OVERLAY_ROOT}/ghost", color=GHOST_COLOR,
+            opacity=GHOST_OPACITY,
+        )  # fmt: skip
         self._paths = {
             foot: scene.add_line_segments(
-                f"/overlay/sim_path_{foot}", _NO_LINE, tuple(c // 2 for c in color), thickness=0.002
+                f"{OVERLAY_ROOT}/sim_path_{foot}",
+                _NO_LINE,
+                tuple(c // 2 for c in color),
+                thickness=0.002,
             )
             for foot, color in PATH_COLORS.items()
         }
-        self._fall = scene.add_icosphere("/overlay/fall", radius=0.012, color=FALL_COLOR)
+        self._fall = scene.add_icosphere(f"{OVERLAY_ROOT}/fall", radius=0.012, color=FALL_COLOR)
         self._fall.visible = False
         self._ghost_root.visible = False
         self._drawn_result: Simulated | None = None
         self._last_document = ctx.session.document
         self._simulated_document = None  # the document of the last request
+        self._cleared: Simulated | None = None  # a result of a replaced document: not drawn
         self.simulate.on_click(lambda e: self.run())
         self.show_ghost.on_update(lambda e: ctx.wake())
 
@@ -109,7 +114,7 @@ class DynamicsPanel(Panel):
     def draw(self, t: float, view: View) -> None:
         """Pose the ghost at time t [s] and refresh the panel for the latest simulation."""
         r = self.preview.result
-        if r is None:
+        if r is None or r is self._cleared:
             if self.preview.error:
                 self.status.content = f"**refused:** {self.preview.error}"
             return
@@ -135,6 +140,17 @@ class DynamicsPanel(Panel):
             i = r.index_at(r.fall_time)
             self._fall.position = r.Ts_dyn[i, 0, :3, 3]
         self._fall.visible = r.fell
+
+    def clear(self) -> None:
+        """The document was replaced (New, Open, Accept): hide the ghost, its paths and the fall
+        marker until the next simulation."""
+        self._cleared = self.preview.result
+        self._ghost_root.visible = self._fall.visible = False
+        for handle in self._paths.values():
+            handle.points = _NO_LINE
+        self._drawn_result = None
+        if self._cleared is not None:
+            self.status.content = "*not simulated yet* (the document was replaced)"
 
     def ghost_position(self) -> np.ndarray:
         """The ghost trunk's drawn position (3,) [m] (for tests and the report)."""

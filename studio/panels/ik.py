@@ -2,17 +2,33 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import viser
 
 from studio.panels import Panel, PanelContext
 from studio.session import View
+
+GIZMO_CHOICES = {
+    "Left foot": "left_foot",
+    "Right foot": "right_foot",
+    "Left hand": "left_forearm",
+    "Right hand": "right_forearm",
+    "Torso": "trunk",
+    "All": "all",
+}
 
 
 class IKPanel(Panel):
     """The *IK posing* folder: posing options, gizmo visibility and the last solve's notice."""
 
     def __init__(self, ctx: PanelContext) -> None:
-        self.notice, self.show_gizmos = _build(ctx)
+        self.notice, self.show_gizmos, self.limb = _build(ctx)
+
+    @property
+    def gizmo_target(self) -> str:
+        """The limb whose gizmo is shown (a POSE_TARGETS name, or "all")."""
+        return GIZMO_CHOICES.get(self.limb.value, "all")
 
     @property
     def gizmos_shown(self) -> bool:
@@ -27,13 +43,17 @@ class IKPanel(Panel):
             self.notice.content = text
 
 
-def _build(ctx: PanelContext) -> tuple[viser.GuiMarkdownHandle, viser.GuiCheckboxHandle]:
-    """Add the IK panel to the shared GUI; (notice, show gizmos) handles."""
+def _build(ctx: PanelContext) -> tuple[Any, ...]:
+    """Add the IK panel to the shared GUI; (notice, show gizmos, gizmo limb) handles."""
     gui, s = ctx.server.gui, ctx.session
     with gui.add_folder("IK posing"):
         com = gui.add_checkbox("CoM over support", s.ik_com)
         upright = gui.add_checkbox("Trunk upright", s.ik_upright)
         show = gui.add_checkbox("Show gizmos", True)
+        limb = gui.add_dropdown(
+            "Gizmo on", list(GIZMO_CHOICES), initial_value="Left foot",
+            hint="the limb whose gizmo is shown (all: every one, which may overlap)",
+        )  # fmt: skip
         notice = gui.add_markdown("")
 
     @com.on_update
@@ -45,4 +65,5 @@ def _build(ctx: PanelContext) -> tuple[viser.GuiMarkdownHandle, viser.GuiCheckbo
         s.ik_upright = bool(upright.value)
 
     show.on_update(lambda _: ctx.wake())  # a redraw shows or hides the gizmos
-    return notice, show
+    limb.on_update(lambda _: ctx.wake())
+    return notice, show, limb
