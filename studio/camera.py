@@ -99,25 +99,28 @@ class CameraControl:
 
     def _connect(self, client: viser.ClientHandle) -> None:
         if self.saved is not None:
-            self._restoring[client.client_id] = time.monotonic()
-            s = self.saved
-            _set(client, np.array(s["position"]), np.array(s["look_at"]), tuple(s["up"]))
-        client.camera.on_update(lambda cam: self._moved(client.client_id, cam))
+            self._restoring[client.client_id] = 0.0  # at the tab's first camera report
+        client.camera.on_update(lambda cam: self._moved(client, cam))
 
-    def _moved(self, client_id: int, cam: viser.CameraHandle) -> None:
+    def _moved(self, client: viser.ClientHandle, cam: viser.CameraHandle) -> None:
         state = {
             "position": [float(v) for v in cam.position],
             "look_at": [float(v) for v in cam.look_at],
             "up": [float(v) for v in cam.up_direction],
         }
-        started = self._restoring.get(client_id)
+        started = self._restoring.get(client.client_id)
+        if started == 0.0 and self.saved is not None:  # the tab's own default camera: restore
+            self._restoring[client.client_id] = time.monotonic()
+            s = self.saved
+            _set(client, np.array(s["position"]), np.array(s["look_at"]), tuple(s["up"]))
+            return
         if started is not None:
             at_saved = self.saved is not None and np.allclose(
                 state["position"], self.saved["position"], atol=1e-3
             )
             if not at_saved and time.monotonic() - started < RESTORE_S:
-                return  # the tab's default camera, before the restored one arrived
-            self._restoring.pop(client_id, None)
+                return  # still the tab's default camera, before the restored one arrived
+            self._restoring.pop(client.client_id, None)
         with self._lock:
             self.saved = state
             if self._timer is not None:

@@ -194,6 +194,7 @@ def test_left_foot_gizmo_drag_then_undo(page, studio):
     T_left, T_right = s.segment_pose("left_foot"), s.segment_pose("right_foot")
     target = T_left[:3, 3] + np.array([0.02, 0.0, 0.0])
     gizmo = studio.gizmos.handles["left_foot"]
+    steps = len(s.history()[0])
     drags = 0
     for _ in range(3):  # a real mouse drag lands within a pixel; correct the rest by re-dragging
         remaining = float(target[0] - np.asarray(gizmo.position)[0])
@@ -213,11 +214,9 @@ def test_left_foot_gizmo_drag_then_undo(page, studio):
         lambda: abs(float(slider_input(page, "left_knee").input_value()) - knee) < 0.01,
         what="the browser's left_knee slider to follow the IK",
     )
-    # Each drag (the first and any correction) is one undo step; on a loaded machine the browser
-    # may split a drag into two gestures, so undo until the pose is back, at most 2 per drag.
-    for _ in range(2 * drags):
-        if s.motion is before:
-            break
+    # Each drag (the first and any correction) is exactly one undo step, however long it took
+    assert len(s.history()[0]) == steps + drags, s.history()
+    for _ in range(drags):
         version = s.version
         click(page, "Undo")
         wait_until(lambda v=version: s.version > v, timeout_s=60, what="undo")
