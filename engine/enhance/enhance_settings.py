@@ -13,6 +13,8 @@ from engine.errors import EnhanceError
 from engine.measure.grid import MeasureSettings
 
 METHODS = ("lm", "nlcg")
+JACOBIANS = ("fd", "broyden")  # engine/enhance/broyden.py
+JACOBIAN_REFRESH_MAX = 1000
 
 
 @dataclass(frozen=True)
@@ -44,6 +46,11 @@ class EnhanceSettings:
     ``fd_step_theta`` of at least one degree. ``check_derivatives``: compare forward with central
     differences at the start (reported as EnhanceResult.derivative_error). ``seed`` is recorded
     for reproducibility; both methods are deterministic for a fixed machine.
+
+    ``jacobian`` (lm only; nlcg always differences): ``"fd"`` a full finite-difference Jacobian
+    at every iterate, ``"broyden"`` one, then Broyden secant updates from the trial points,
+    re-differenced at the latest after ``jacobian_refresh`` iterations (1…1000) or when the
+    updated matrix misleads a step (engine/enhance/broyden.py).
     """
 
     method: str = "lm"
@@ -74,6 +81,8 @@ class EnhanceSettings:
     settle_time: float = MeasureSettings.settle_time
     sample_dt: float = MeasureSettings.sample_dt
     subdivide: int = 1
+    jacobian: str = "fd"
+    jacobian_refresh: int = 8
 
     def __post_init__(self) -> None:
         for name in ("free_keyframes", "free_joints", "free_intervals"):
@@ -112,6 +121,13 @@ class EnhanceSettings:
             or (self.subdivide < 1)
         ):
             raise EnhanceError(f"subdivide must be an integer >= 1, got {self.subdivide!r}")
+        if self.jacobian not in JACOBIANS:
+            raise EnhanceError(f"unknown jacobian {self.jacobian!r}; jacobians: {list(JACOBIANS)}")
+        if not 1 <= self.jacobian_refresh <= JACOBIAN_REFRESH_MAX:
+            raise EnhanceError(
+                f"jacobian_refresh must be an integer in [1, {JACOBIAN_REFRESH_MAX}] iterations, "
+                f"got {self.jacobian_refresh!r}"
+            )
         if self.threads is not None and (not isinstance(self.threads, int) or self.threads < 1):
             raise EnhanceError(f"threads must be an integer >= 1 or None, got {self.threads!r}")
         if self.export_aware and self.fd_step_theta < math.radians(1.0) - 1e-12:
@@ -170,7 +186,7 @@ def _non_negative(name: str, v) -> None:
         raise EnhanceError(f"{name} must be a finite number >= 0, got {shown(v)}")
 
 
-_INTS = ("max_iter", "line_search_points", "seed", "subdivide")
+_INTS = ("max_iter", "line_search_points", "seed", "subdivide", "jacobian_refresh")
 _BOOLS = ("fixed_duration", "export_aware", "check_derivatives")
 
 
@@ -183,6 +199,10 @@ def _check_types(s: EnhanceSettings) -> None:
     for name in _BOOLS:
         if not isinstance(getattr(s, name), bool):
             raise EnhanceError(f"{name} must be true or false, got {getattr(s, name)!r}")
+    if not isinstance(s.jacobian, str):
+        raise EnhanceError(
+            f"jacobian must be a string, one of {list(JACOBIANS)}, got {s.jacobian!r}"
+        )
     if not isinstance(s.method, str):
         raise EnhanceError(f"method must be a string, one of {list(METHODS)}, got {s.method!r}")
     for name, kind in (("free_keyframes", int), ("free_intervals", int), ("free_joints", str)):

@@ -4,18 +4,19 @@
     (J^T J + \\mu \\bar{\\lambda} I)\\, \\delta = -J^T r, \\qquad
     \\bar{\\lambda} = \\operatorname{tr}(J^T J) / d
 
-J comes from the same batched finite-difference simulations as the gradient. Each iteration
-tries several damping values μ as one batch and keeps the lowest χ that does not fall; μ follows
-the winner (smaller after a success at the smallest, larger when nothing was lower).
+J comes from the same batched finite-difference simulations as the gradient, or (setting
+``jacobian="broyden"``) from Broyden updates between them (engine/enhance/broyden.py). Each
+iteration tries several damping values μ as one batch and keeps the lowest χ that does not
+fall; μ follows the winner (smaller after a success at the smallest, larger when nothing was lower).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from engine.enhance.broyden import POOR_GAIN, JacobianModel
 from engine.enhance.enhance_settings import EnhanceSettings
 from engine.enhance.evaluator import Budget, Evaluator, Point, run_batch
-from engine.enhance.gradient import fd_gradient
 from engine.enhance.nlcg import Step
 from engine.enhance.result import Status
 from engine.enhance.space import DecisionSpace
@@ -31,33 +32,41 @@ class LevenbergMarquardt:
     def __init__(self, evaluate: Evaluator, space: DecisionSpace, settings: EnhanceSettings):
         self.evaluate, self.space, self.settings = evaluate, space, settings
         self.mu = max(settings.lm_damping, MU_MIN)
+        self.model = JacobianModel(evaluate, space, settings.jacobian, settings.jacobian_refresh)
 
     def state(self) -> LMState:
-        """The memory carried to the next iteration (the damping μ)."""
-        return LMState(self.mu)
+        """The memory carried to the next iteration (the damping μ, a Broyden model's record)."""
+        return LMState(self.mu, self.model.memory if self.model.kind == "broyden" else None)
 
     def restore(self, state: LMState) -> None:
-        """Continue from a saved :meth:`state`."""
+        """Continue from a saved :meth:`state` (a Broyden model is rebuilt on the next step)."""
         self.mu = float(state.mu)
+        self.model.pending = state.jacobian
 
     def step(self, point: Point, budget: Budget) -> Step:
         """One LM iteration from ``point``: Jacobian, damped Gauss–Newton steps, best of batch."""
         if point.residuals is None:
             raise TypeError("the lm method needs an evaluator that returns residuals")
-        fd = fd_gradient(self.evaluate, self.space, point, budget)
-        if np.all(fd.dropped):
+        mu0 = self.mu
+        J, dropped, fresh = self.model.get(point, budget)
+        if np.all(dropped):
             return Step(None, 0.0, 0.0, Status.ALL_DROPPED)
-        J, r = fd.jac, point.residuals
-        assert J is not None  # made whenever the point has residuals
-        grad = J.T @ r / max(point.chi, 1e-300)
-        blocked = fd.dropped | ~self.space.free_directions(point.z, -grad)
+        r = point.residuals
+        jr = J.T @ r
+        grad = jr / max(point.chi, 1e-300)
+        blocked = dropped | ~self.space.free_directions(point.z, -grad)
         N = self.space.tangent(blocked)
-        Jw = J @ N
-        gw = Jw.T @ r
+        if self.model.kind == "fd":
+            Jw = J @ N
+            gw = Jw.T @ r
+            A = Jw.T @ Jw
+        else:  # the Gram matrix is kept up to date: no (m, n) products per iteration
+            assert self.model.gram is not None
+            gw = N.T @ jr
+            A = N.T @ self.model.gram @ N
         gn = float(np.linalg.norm(gw)) / max(point.chi, 1e-300)
         if gn <= self.settings.gtol:
             return Step(None, gn, 0.0, Status.GRADIENT_SMALL)
-        A = Jw.T @ Jw
         lam = max(float(np.trace(A)) / max(A.shape[0], 1), 1e-300)
         k = self.settings.line_search_points
         for _ in range(ROUNDS):
@@ -65,12 +74,20 @@ class LevenbergMarquardt:
             zs = [self._trial(point.z, N, A, gw, mu * lam) for mu in mus]
             pts = run_batch(self.evaluate, budget, np.array(zs), point)
             ok = [(p.chi, i) for i, p in enumerate(pts) if not p.fell and p.chi < point.chi]
+            i = min(ok)[1] if ok else -1
+            gain = self.model.predicted_gain(point, pts[i]) if ok and not fresh else 1.0
+            self.model.observe(point, pts, i)
             if ok:
-                i = min(ok)[1]
                 self.mu = float(np.clip(mus[i] * (0.3 if i == 0 else 1.0), MU_MIN, MU_MAX))
+                if gain < POOR_GAIN:
+                    self.model.invalidate()
                 best = pts[i]
                 return Step(best, gn, float(np.linalg.norm(best.z - point.z)))
             self.mu = float(np.clip(mus[-1] * 10.0, MU_MIN, MU_MAX))
+        if not fresh:  # an updated model found nothing: re-difference and try again
+            self.mu = mu0
+            self.model.invalidate()
+            return self.step(point, budget)
         return Step(None, gn, 0.0, Status.NO_DESCENT)
 
     def _trial(self, z, N, A, gw, damping) -> np.ndarray:

@@ -42,19 +42,81 @@ def _opt_array_from_json(d: dict[str, Any] | None) -> np.ndarray | None:
 
 
 @dataclass(frozen=True, eq=False)
+class BroydenMemory:
+    """What rebuilds a Broyden-updated Jacobian exactly (engine/enhance/broyden.py).
+
+    Attributes:
+        z, chi, residuals: the iterate (n,), its χ and residuals (m,) where the last full
+            finite-difference Jacobian was taken.
+        iterations: the trial batches since, in order: (zs (B, n), index of the accepted trial
+            or −1 when the batch found nothing lower).
+        stale: the model is to be re-differenced at the next iteration.
+    """
+
+    z: np.ndarray
+    chi: float
+    residuals: np.ndarray
+    iterations: tuple[tuple[np.ndarray, int], ...]
+    stale: bool = False
+
+    @property
+    def age(self) -> int:
+        """Iterations (accepted batches) since the last full Jacobian."""
+        return sum(1 for _, a in self.iterations if a >= 0)
+
+    def with_batch(self, zs: np.ndarray, accepted: int) -> BroydenMemory:
+        """This memory with one more trial batch."""
+        batches = (*self.iterations, (np.array(zs, dtype=float), int(accepted)))
+        return BroydenMemory(self.z, self.chi, self.residuals, batches, self.stale)
+
+    def stale_copy(self) -> BroydenMemory:
+        """This memory marked for re-differencing."""
+        return BroydenMemory(self.z, self.chi, self.residuals, self.iterations, True)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-safe dict (exact)."""
+        return {
+            "z": array_to_json(self.z),
+            "chi": array_to_json(np.array([self.chi])),
+            "residuals": array_to_json(self.residuals),
+            "iterations": [[array_to_json(zs), int(a)] for zs, a in self.iterations],
+            "stale": bool(self.stale),
+        }
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> BroydenMemory:
+        """From :meth:`to_dict`."""
+        return cls(
+            z=array_from_json(d["z"]),
+            chi=float(array_from_json(d["chi"])[0]),
+            residuals=array_from_json(d["residuals"]),
+            iterations=tuple((array_from_json(zs), int(a)) for zs, a in d["iterations"]),
+            stale=bool(d["stale"]),
+        )
+
+
+@dataclass(frozen=True, eq=False)
 class LMState:
-    """Levenberg–Marquardt's memory between iterations: the damping factor μ (dimensionless)."""
+    """Levenberg–Marquardt's memory between iterations: the damping factor μ (dimensionless)
+    and, with ``jacobian="broyden"``, what rebuilds its updated Jacobian (None with "fd")."""
 
     mu: float
+    jacobian: BroydenMemory | None = None
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-safe dict."""
-        return {"mu": float(self.mu)}
+        out: dict[str, Any] = {"mu": float(self.mu)}
+        if self.jacobian is not None:
+            out["jacobian"] = self.jacobian.to_dict()
+        return out
 
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> LMState:
         """From :meth:`to_dict`."""
-        return cls(mu=float(d["mu"]))
+        jac = d.get("jacobian")
+        return cls(
+            mu=float(d["mu"]), jacobian=None if jac is None else BroydenMemory.from_dict(jac)
+        )
 
 
 @dataclass(frozen=True, eq=False)

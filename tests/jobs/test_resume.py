@@ -41,8 +41,10 @@ def test_state_json_round_trips_every_bit():
     [
         {**TINY, "max_iter": 3, "gtol": 0.0, "ftol": 0.0},  # lm: damping μ carried
         {**LONG, "method": "nlcg", "max_iter": 3},  # nlcg: previous gradient, direction, α
+        # lm with Broyden updates: the matrix is rebuilt by re-simulating its record
+        {**LONG, "max_iter": 3, "jacobian": "broyden", "jacobian_refresh": 2},
     ],
-    ids=["lm", "nlcg"],
+    ids=["lm", "nlcg", "lm-broyden"],
 )
 def test_resume_from_any_iteration_ends_like_the_uninterrupted_run(robot, settings):
     motion = arm_motion(robot)

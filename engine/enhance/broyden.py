@@ -1,0 +1,120 @@
+"""The Jacobian Levenberg–Marquardt steps with: full finite differences, or Broyden updates.
+
+``jacobian="fd"`` differences every column at every iterate (one simulation per free
+component). ``jacobian="broyden"`` differences once, then corrects the matrix after every
+batch of trial points with Broyden's ("good") rank-one secant update per trial:
+
+.. math::
+    J \\leftarrow J + \\frac{(\\Delta r - J\\,\\Delta z)\\,\\Delta z^T}{\\Delta z^T \\Delta z}
+
+(Δz = trial − iterate in scaled units, Δr its residual change), and keeps G = JᵀJ (n, n) up to
+date with the same rank-one algebra, so an iteration costs the trial simulations plus O(m·n)
+arithmetic. The matrix is re-differenced when it is ``jacobian_refresh`` iterations old, when
+its steps find nothing lower, or when an accepted step gained less than a tenth of what the
+model predicted.
+
+Exact resume: the state holds where the last full Jacobian was taken (z, χ, residuals) and the
+trial batches since; a resumed run re-simulates those (deterministic for a thread count), so
+its matrix is the uninterrupted run's bit for bit, at the price of one gradient's simulations.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from engine.enhance.evaluator import Budget, Evaluator, Point, run_batch
+from engine.enhance.gradient import fd_gradient
+from engine.enhance.space import DecisionSpace
+from engine.enhance.state import BroydenMemory
+
+POOR_GAIN = 0.1  # actual / predicted decrease of χ² below this: re-difference
+
+
+class JacobianModel:
+    """J (m, n) of the residuals at the current iterate, its Gram matrix and dropped columns."""
+
+    def __init__(self, evaluate: Evaluator, space: DecisionSpace, kind: str, refresh: int):
+        self.evaluate, self.space = evaluate, space
+        self.kind, self.refresh = kind, max(int(refresh), 1)
+        self.jac: np.ndarray | None = None  # (m, n)
+        self.gram: np.ndarray | None = None  # JᵀJ (n, n)
+        self.dropped = np.zeros(space.n, dtype=bool)
+        self.memory: BroydenMemory | None = None  # what rebuilds jac exactly
+        self.pending: BroydenMemory | None = None  # restored, not yet rebuilt
+        self.fresh = False  # jac is a full finite-difference Jacobian at the current iterate
+        self.full_count = 0  # full finite-difference Jacobians taken (for reports)
+
+    def get(self, point: Point, budget: Budget) -> tuple[np.ndarray, np.ndarray, bool]:
+        """(J (m, n), dropped (n,), fresh) at ``point``; differences or rebuilds as needed."""
+        if self.kind == "fd":
+            fd = fd_gradient(self.evaluate, self.space, point, budget)
+            self.full_count += 1
+            assert fd.jac is not None  # lm points carry residuals
+            return fd.jac, fd.dropped, True
+        if self.pending is not None:
+            self._rebuild(self.pending, budget)
+            self.pending = None
+        mem = self.memory
+        if self.jac is None or mem is None or mem.stale or mem.age >= self.refresh:
+            self._difference(point, budget)
+        return self.jac, self.dropped, self.fresh
+
+    def observe(self, point: Point, trials: list[Point], accepted: int) -> None:
+        """Secant updates from one batch of ``trials`` around ``point`` (accepted: index or −1)."""
+        if self.kind == "fd" or self.memory is None:
+            return
+        self._secant(point, trials)
+        self.memory = self.memory.with_batch(np.array([p.z for p in trials]), accepted)
+        self.fresh = False
+
+    def invalidate(self) -> None:
+        """Re-difference at the next :meth:`get` (the model misled the last step)."""
+        if self.memory is not None:
+            self.memory = self.memory.stale_copy()
+
+    def predicted_gain(self, point: Point, new: Point) -> float:
+        """Actual over model-predicted decrease of χ² for the step point → new (1 for fd)."""
+        if self.kind == "fd" or self.jac is None or point.residuals is None:
+            return 1.0
+        dz = new.z - point.z
+        pred = float(point.chi**2 - np.sum((point.residuals + self.jac @ dz) ** 2))
+        actual = float(point.chi**2 - new.chi**2)
+        return actual / pred if pred > 0 else 1.0
+
+    def _difference(self, point: Point, budget: Budget) -> None:
+        fd = fd_gradient(self.evaluate, self.space, point, budget)
+        self.full_count += 1
+        assert fd.jac is not None and point.residuals is not None
+        self.jac = np.array(fd.jac, order="F")  # own copy: updated in place
+        self.gram = self.jac.T @ self.jac
+        self.dropped = fd.dropped.copy()
+        self.memory = BroydenMemory(point.z.copy(), point.chi, point.residuals.copy(), ())
+        self.fresh = True
+
+    def _secant(self, point: Point, trials: list[Point]) -> None:
+        assert self.jac is not None and self.gram is not None and point.residuals is not None
+        for p in trials:
+            if p.fell or p.residuals is None:
+                continue
+            dz = p.z - point.z
+            dz[self.dropped] = 0.0  # dropped columns stay 0 until the next full Jacobian
+            nz = float(dz @ dz)
+            if nz <= 1e-24:
+                continue
+            u = (p.residuals - point.residuals - self.jac @ dz) / nz  # (m,)
+            ju = self.jac.T @ u  # (n,)
+            self.gram += np.outer(ju, dz) + np.outer(dz, ju) + float(u @ u) * np.outer(dz, dz)
+            self.jac += np.outer(u, dz)
+
+    def _rebuild(self, mem: BroydenMemory, budget: Budget) -> None:
+        """Re-simulate a restored memory: the same full Jacobian, then the same updates."""
+        ref = Point(mem.z.copy(), mem.chi, False, mem.residuals.copy())
+        self._difference(ref, budget)
+        base = ref
+        for zs, accepted in mem.iterations:
+            pts = run_batch(self.evaluate, budget, zs, base)
+            self.observe(base, pts, accepted)
+            if accepted >= 0:
+                base = pts[accepted]
+        self.memory = mem  # the saved one (its stale flag included)
+        self.fresh = not mem.iterations and not mem.stale
