@@ -61,7 +61,7 @@ def optimise(
         )
         entry = IterLog(
             it, p.chi, gn, step, evaluate.simulations, budget.elapsed(), motion_of(p.z), p.fell,
-            state,
+            state, evaluate.simulated_steps,
         )  # fmt: skip
         trace.append(entry)
         log.debug("iteration %d: chi %.6g, |grad| %.3g, %d simulations", it, p.chi, gn,

@@ -58,6 +58,7 @@ class IterLog:
         fell: whether that motion falls (only ever true for an initial motion outside D).
         state: the optimiser's state after this iteration, to resume the run exactly from
             here (``enhance(..., resume=state)``); None where it is not kept.
+        simulated_steps: physics steps simulated so far (cumulative; 0 where not counted).
     """
 
     iteration: int
@@ -69,6 +70,7 @@ class IterLog:
     motion: Motion | None
     fell: bool = False
     state: OptimiserState | None = None
+    simulated_steps: int = 0
 
     def to_dict(self) -> dict:
         """JSON-ready dict without the motion (NaN/inf become None)."""
