@@ -11,7 +11,10 @@ batch of trial points with Broyden's ("good") rank-one secant update per trial:
 date with the same rank-one algebra, so an iteration costs the trial simulations plus O(m·n)
 arithmetic. The matrix is re-differenced when it is ``jacobian_refresh`` iterations old, when
 its steps find nothing lower, or when an accepted step gained less than a tenth of what the
-model predicted.
+model predicted. When an updated step lowers χ by less than a quarter of what the last
+differenced step did (the model has gone stale where it matters), only the third of the
+columns with the largest norm (the variables whose recent effect was largest) is differenced
+again; the others keep their updated values.
 
 Exact resume: the state holds where the last full Jacobian was taken (z, χ, residuals) and the
 trial batches since; a resumed run re-simulates those (deterministic for a thread count), so
@@ -21,13 +24,16 @@ its matrix is the uninterrupted run's bit for bit, at the price of one gradient'
 from __future__ import annotations
 
 import numpy as np
+from scipy.linalg import blas
 
 from engine.enhance.evaluator import Budget, Evaluator, Point, run_batch
 from engine.enhance.gradient import fd_gradient
 from engine.enhance.space import DecisionSpace
-from engine.enhance.state import BroydenMemory
+from engine.enhance.state import COLUMNS_ENTRY, BroydenMemory
 
 POOR_GAIN = 0.1  # actual / predicted decrease of χ² below this: re-difference
+STALL = 0.25  # relative decrease below this share of the last differenced step's: columns
+COLUMNS = 1 / 3  # share of the columns (largest norm first) a stalled model differences
 
 
 class JacobianModel:
@@ -42,6 +48,8 @@ class JacobianModel:
         self.memory: BroydenMemory | None = None  # what rebuilds jac exactly
         self.pending: BroydenMemory | None = None  # restored, not yet rebuilt
         self.fresh = False  # jac is a full finite-difference Jacobian at the current iterate
+        self.partial = False  # some of its columns were just differenced again
+        self._chosen_last = np.zeros(0, dtype=int)
         self.full_count = 0  # full finite-difference Jacobians taken (for reports)
 
     def get(self, point: Point, budget: Budget) -> tuple[np.ndarray, np.ndarray, bool]:
@@ -57,15 +65,26 @@ class JacobianModel:
         mem = self.memory
         if self.jac is None or mem is None or mem.stale or mem.age >= self.refresh:
             self._difference(point, budget)
+        elif mem.stalled:
+            self._columns(point, self._chosen(), budget)
+            self.memory = mem.with_columns(self._chosen_last)
         return self.jac, self.dropped, self.fresh
 
     def observe(self, point: Point, trials: list[Point], accepted: int) -> None:
         """Secant updates from one batch of ``trials`` around ``point`` (accepted: index or −1)."""
         if self.kind == "fd" or self.memory is None:
             return
+        was_fresh = self.fresh or self.partial
         self._secant(point, trials)
-        self.memory = self.memory.with_batch(np.array([p.z for p in trials]), accepted)
-        self.fresh = False
+        mem = self.memory.with_batch(np.array([p.z for p in trials]), accepted)
+        if accepted >= 0:
+            drop = (point.chi - trials[accepted].chi) / max(point.chi, 1e-300)
+            if was_fresh:
+                mem = mem.with_decrease(drop)
+            elif drop < STALL * mem.fresh_decrease:
+                mem = mem.stalled_copy()
+        self.memory = mem
+        self.fresh = self.partial = False
 
     def invalidate(self) -> None:
         """Re-difference at the next :meth:`get` (the model misled the last step)."""
@@ -89,7 +108,39 @@ class JacobianModel:
         self.gram = self.jac.T @ self.jac
         self.dropped = fd.dropped.copy()
         self.memory = BroydenMemory(point.z.copy(), point.chi, point.residuals.copy(), ())
-        self.fresh = True
+        self.fresh, self.partial = True, False
+
+    def _chosen(self) -> np.ndarray:
+        """The columns a stalled model differences again: the largest norms (ties by index)."""
+        assert self.jac is not None
+        norms = np.linalg.norm(self.jac, axis=0)
+        k = max(1, round(COLUMNS * self.space.n))
+        self._chosen_last = np.sort(np.argsort(-norms, kind="stable")[:k])
+        return self._chosen_last
+
+    def _columns(self, point: Point, cols: np.ndarray, budget: Budget) -> None:
+        """Forward differences of the residuals in ``cols`` only (the paper's fall rule)."""
+        assert self.jac is not None and self.gram is not None and point.residuals is not None
+        sp = self.space
+        h, z = sp.fd_step[cols], point.z
+        sign = np.where(z[cols] + h <= sp.upper[cols], 1.0, -1.0)
+        dz = np.eye(sp.n)[cols] * (sign * h)[:, None]
+        probes = run_batch(self.evaluate, budget, z + dz, point, probes=True)
+        room = np.where(sign > 0, z[cols] - h >= sp.lower[cols], z[cols] + h <= sp.upper[cols])
+        for k, p in enumerate(probes):
+            if p.fell and room[k]:  # the other side, as fd_gradient does; dropped if it falls
+                again = run_batch(self.evaluate, budget, z - dz[k], point, probes=True)[0]
+                probes[k], sign[k] = again, -sign[k]
+        for k, (i, p) in enumerate(zip(cols, probes, strict=True)):
+            self.dropped[i] = p.fell or p.residuals is None
+            self.jac[:, i] = (
+                0.0 if self.dropped[i] else (p.residuals - point.residuals) / (sign[k] * h[k])
+            )
+        cross = self.jac.T @ self.jac[:, cols]  # (n, k): the Gram matrix's changed rows/columns
+        self.gram[:, cols] = cross
+        self.gram[cols, :] = cross.T
+        self.partial = True
+        self.full_count += len(cols) / sp.n
 
     def _secant(self, point: Point, trials: list[Point]) -> None:
         assert self.jac is not None and self.gram is not None and point.residuals is not None
@@ -104,7 +155,7 @@ class JacobianModel:
             u = (p.residuals - point.residuals - self.jac @ dz) / nz  # (m,)
             ju = self.jac.T @ u  # (n,)
             self.gram += np.outer(ju, dz) + np.outer(dz, ju) + float(u @ u) * np.outer(dz, dz)
-            self.jac += np.outer(u, dz)
+            self.jac = blas.dger(1.0, u, dz, a=self.jac, overwrite_a=True)  # in place: J += u dzᵀ
 
     def _rebuild(self, mem: BroydenMemory, budget: Budget) -> None:
         """Re-simulate a restored memory: the same full Jacobian, then the same updates."""
@@ -112,6 +163,9 @@ class JacobianModel:
         self._difference(ref, budget)
         base = ref
         for zs, accepted in mem.iterations:
+            if accepted == COLUMNS_ENTRY:
+                self._columns(base, zs[0].astype(int), budget)
+                continue
             pts = run_batch(self.evaluate, budget, zs, base)
             self.observe(base, pts, accepted)
             if accepted >= 0:

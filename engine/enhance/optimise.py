@@ -125,6 +125,12 @@ def _resumed_point(state: OptimiserState, space: DecisionSpace, settings: Enhanc
         raise EnhanceError(
             f"resume: the state has {state.z.size} free components, this problem {space.n}"
         )
+    if settings.method == "lm":
+        kind = "fd" if getattr(state.method_state, "jacobian", None) is None else "broyden"
+        if kind == "broyden" and settings.jacobian != "broyden":
+            raise EnhanceError(
+                f"resume: the state is of jacobian 'broyden', not {settings.jacobian!r}"
+            )
     if settings.method == "lm" and state.residuals is None:
         raise EnhanceError("resume: an lm state needs the residuals of its iterate")
     if state.iteration > settings.max_iter:

@@ -12,6 +12,7 @@ included).
 from __future__ import annotations
 
 import base64
+import dataclasses
 from dataclasses import dataclass
 from typing import Any
 
@@ -41,6 +42,9 @@ def _opt_array_from_json(d: dict[str, Any] | None) -> np.ndarray | None:
     return None if d is None else array_from_json(d)
 
 
+COLUMNS_ENTRY = -2  # an entry of BroydenMemory.iterations that differenced columns again
+
+
 @dataclass(frozen=True, eq=False)
 class BroydenMemory:
     """What rebuilds a Broyden-updated Jacobian exactly (engine/enhance/broyden.py).
@@ -48,9 +52,12 @@ class BroydenMemory:
     Attributes:
         z, chi, residuals: the iterate (n,), its χ and residuals (m,) where the last full
             finite-difference Jacobian was taken.
-        iterations: the trial batches since, in order: (zs (B, n), index of the accepted trial
-            or −1 when the batch found nothing lower).
-        stale: the model is to be re-differenced at the next iteration.
+        iterations: what happened since, in order: (zs (B, n), index of the accepted trial or
+            −1 when the batch found nothing lower) per trial batch, or (columns (1, k) as
+            floats, COLUMNS_ENTRY) where those columns were differenced again.
+        stale: the model is to be re-differenced in full at the next iteration.
+        stalled: some of its columns are to be differenced again at the next iteration.
+        fresh_decrease: relative χ decrease of the last step taken right after differencing.
     """
 
     z: np.ndarray
@@ -58,40 +65,61 @@ class BroydenMemory:
     residuals: np.ndarray
     iterations: tuple[tuple[np.ndarray, int], ...]
     stale: bool = False
+    stalled: bool = False
+    fresh_decrease: float = 0.0
 
     @property
     def age(self) -> int:
         """Iterations (accepted batches) since the last full Jacobian."""
         return sum(1 for _, a in self.iterations if a >= 0)
 
+    def _with(self, **kw: Any) -> BroydenMemory:
+        return dataclasses.replace(self, **kw)
+
     def with_batch(self, zs: np.ndarray, accepted: int) -> BroydenMemory:
         """This memory with one more trial batch."""
-        batches = (*self.iterations, (np.array(zs, dtype=float), int(accepted)))
-        return BroydenMemory(self.z, self.chi, self.residuals, batches, self.stale)
+        return self._with(iterations=(*self.iterations, (np.array(zs, dtype=float), int(accepted))))
+
+    def with_columns(self, cols: np.ndarray) -> BroydenMemory:
+        """This memory after differencing ``cols`` again (no longer stalled)."""
+        entry = (np.asarray(cols, dtype=float).reshape(1, -1), COLUMNS_ENTRY)
+        return self._with(iterations=(*self.iterations, entry), stalled=False)
+
+    def with_decrease(self, decrease: float) -> BroydenMemory:
+        """This memory with the relative decrease of a step right after differencing."""
+        return self._with(fresh_decrease=float(decrease))
 
     def stale_copy(self) -> BroydenMemory:
-        """This memory marked for re-differencing."""
-        return BroydenMemory(self.z, self.chi, self.residuals, self.iterations, True)
+        """This memory marked for a full re-differencing."""
+        return self._with(stale=True)
+
+    def stalled_copy(self) -> BroydenMemory:
+        """This memory marked for differencing its largest columns again."""
+        return self._with(stalled=True)
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-safe dict (exact)."""
         return {
             "z": array_to_json(self.z),
-            "chi": array_to_json(np.array([self.chi])),
+            "chi": array_to_json(np.array([self.chi, self.fresh_decrease])),
             "residuals": array_to_json(self.residuals),
             "iterations": [[array_to_json(zs), int(a)] for zs, a in self.iterations],
             "stale": bool(self.stale),
+            "stalled": bool(self.stalled),
         }
 
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> BroydenMemory:
         """From :meth:`to_dict`."""
+        chi, decrease = array_from_json(d["chi"])
         return cls(
             z=array_from_json(d["z"]),
-            chi=float(array_from_json(d["chi"])[0]),
+            chi=float(chi),
             residuals=array_from_json(d["residuals"]),
             iterations=tuple((array_from_json(zs), int(a)) for zs, a in d["iterations"]),
             stale=bool(d["stale"]),
+            stalled=bool(d["stalled"]),
+            fresh_decrease=float(decrease),
         )
 
 

@@ -66,6 +66,30 @@ def test_broyden_jacobian_is_the_full_fd_one_when_fresh_and_meets_the_secant_con
     assert err < 0.1
 
 
+def test_a_stalled_model_differences_its_largest_columns_again_exactly():
+    s = EnhanceSettings(jacobian="broyden", **FINE)
+    space = _space(s)
+    ev = ClosedForm(space)
+    p = ev(np.full((1, space.n), 0.1))[0]
+    model = JacobianModel(ev, space, "broyden", 8)
+    model.get(p, Budget(None))
+    q = ev(p.z[None] + 0.2)[0]
+    model.observe(p, [q], 0)
+    model.memory = model.memory.stalled_copy()
+    before, sims = model.jac.copy(), ev.simulations
+    J, _, fresh = model.get(q, Budget(None))
+    cols = model._chosen_last
+    k = round(space.n / 3)
+    assert not fresh and len(cols) == k and ev.simulations - sims == k  # a third, not all
+    fd = fd_gradient(ev, space, q, Budget(None))
+    assert np.array_equal(J[:, cols], fd.jac[:, cols])  # the differenced columns: exact FD
+    rest = np.setdiff1d(np.arange(space.n), cols)
+    assert np.array_equal(J[:, rest], before[:, rest])  # the others keep their updated values
+    np.testing.assert_allclose(model.gram, J.T @ J, rtol=1e-10, atol=1e-10)
+    chosen_norms = np.linalg.norm(before[:, cols], axis=0)
+    assert chosen_norms.min() >= np.linalg.norm(before[:, rest], axis=0).max()
+
+
 def test_broyden_lm_converges_with_fewer_simulations_than_fd_and_never_raises_chi():
     sims = {}
     for jac in ("fd", "broyden"):
