@@ -4,6 +4,8 @@ except the last test, on the real model."""
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pytest
 
@@ -133,6 +135,13 @@ def test_broyden_lm_is_deterministic_and_cancels_before_the_next_batch():
 def test_bad_jacobian_settings_are_clear_errors(kw, words):
     with pytest.raises(EnhanceError, match=words):
         EnhanceSettings(**kw).validate()
+
+
+def test_jacobian_settings_round_trip_as_jobs_carry_them():
+    s = EnhanceSettings(jacobian="broyden", jacobian_refresh=5).validate()
+    back = EnhanceSettings.from_dict(json.loads(json.dumps(s.to_dict())))
+    assert back == s and back.to_dict()["jacobian"] == "broyden"
+    assert EnhanceSettings().jacobian == "fd"  # today's lm stays the default (docs: why)
 
 
 @pytest.fixture(scope="module")
