@@ -2,19 +2,20 @@
 
 ``jacobian="fd"`` differences every column at every iterate (one simulation per free
 component). ``jacobian="broyden"`` differences once, then corrects the matrix after every
-batch of trial points with Broyden's ("good") rank-one secant update per trial:
+batch of trial points with Broyden's ("good") secant update, for all trials of the batch at
+once:
 
 .. math::
-    J \\leftarrow J + \\frac{(\\Delta r - J\\,\\Delta z)\\,\\Delta z^T}{\\Delta z^T \\Delta z}
+    J \\leftarrow J + (\\Delta R - J\\,\\Delta Z)(\\Delta Z^T \\Delta Z)^{-1} \\Delta Z^T
 
-(Δz = trial − iterate in scaled units, Δr its residual change), and keeps G = JᵀJ (n, n) up to
-date with the same rank-one algebra, so an iteration costs the trial simulations plus O(m·n)
-arithmetic. The matrix is re-differenced when it is ``jacobian_refresh`` iterations old, when
-its steps find nothing lower, or when an accepted step gained less than a tenth of what the
-model predicted. When an updated step lowers χ by less than a quarter of what the last
-differenced step did (the model has gone stale where it matters), only the third of the
-columns with the largest norm (the variables whose recent effect was largest) is differenced
-again; the others keep their updated values.
+(ΔZ (n, q): trials − iterate in scaled units, ΔR (m, q) their residual changes), and keeps G =
+JᵀJ (n, n) up to date with the same low-rank algebra, so an iteration costs the trial
+simulations plus a few passes over J (m, n). The matrix is re-differenced when it is
+``jacobian_refresh`` iterations old, when its steps find nothing lower, or when an accepted step
+gained less than a tenth of what the model predicted. When an updated step lowers χ by less than
+a quarter of what the last differenced step did (the model has gone stale where it matters),
+only the third of the columns with the largest norm (the variables whose recent effect was
+largest) is differenced again; the others keep their updated values.
 
 Exact resume: the state holds where the last full Jacobian was taken (z, χ, residuals) and the
 trial batches since; a resumed run re-simulates those (deterministic for a thread count), so
@@ -33,6 +34,7 @@ from engine.enhance.state import COLUMNS_ENTRY, BroydenMemory
 
 POOR_GAIN = 0.1  # actual / predicted decrease of χ² below this: re-difference
 STALL = 0.25  # relative decrease below this share of the last differenced step's: columns
+SECANT_RCOND = 1e-2  # trial directions below this share of the largest singular value: unused
 COLUMNS = 1 / 3  # share of the columns (largest norm first) a stalled model differences
 
 
@@ -91,12 +93,15 @@ class JacobianModel:
         if self.memory is not None:
             self.memory = self.memory.stale_copy()
 
-    def predicted_gain(self, point: Point, new: Point) -> float:
-        """Actual over model-predicted decrease of χ² for the step point → new (1 for fd)."""
-        if self.kind == "fd" or self.jac is None or point.residuals is None:
+    def predicted_gain(self, point: Point, new: Point, jr: np.ndarray) -> float:
+        """Actual over model-predicted decrease of χ² for the step point → new (1 for fd).
+
+        ``jr`` = Jᵀr at ``point`` (n,): the prediction −2 jrᵀΔz − Δzᵀ G Δz needs no pass over J.
+        """
+        if self.kind == "fd" or self.gram is None:
             return 1.0
         dz = new.z - point.z
-        pred = float(point.chi**2 - np.sum((point.residuals + self.jac @ dz) ** 2))
+        pred = float(-2.0 * jr @ dz - dz @ self.gram @ dz)
         actual = float(point.chi**2 - new.chi**2)
         return actual / pred if pred > 0 else 1.0
 
@@ -143,19 +148,28 @@ class JacobianModel:
         self.full_count += len(cols) / sp.n
 
     def _secant(self, point: Point, trials: list[Point]) -> None:
+        """One multi-secant update from all standing trials: J ΔZ = ΔR afterwards (on the
+        trials' well-posed span): J ← J + (ΔR − J ΔZ) ΔZ⁺, one low-rank product in place (a few
+        passes over J, whatever the number of trials), G = JᵀJ updated by the same algebra."""
         assert self.jac is not None and self.gram is not None and point.residuals is not None
-        for p in trials:
-            if p.fell or p.residuals is None:
-                continue
-            dz = p.z - point.z
-            dz[self.dropped] = 0.0  # dropped columns stay 0 until the next full Jacobian
-            nz = float(dz @ dz)
-            if nz <= 1e-24:
-                continue
-            u = (p.residuals - point.residuals - self.jac @ dz) / nz  # (m,)
-            ju = self.jac.T @ u  # (n,)
-            self.gram += np.outer(ju, dz) + np.outer(dz, ju) + float(u @ u) * np.outer(dz, dz)
-            self.jac = blas.dger(1.0, u, dz, a=self.jac, overwrite_a=True)  # in place: J += u dzᵀ
+        ok = [p for p in trials if not p.fell and p.residuals is not None]
+        if not ok:
+            return
+        dz = np.array([p.z - point.z for p in ok]).T  # (n, q)
+        dz[self.dropped] = 0.0  # dropped columns stay 0 until the next full Jacobian
+        keep = np.sum(dz * dz, axis=0) > 1e-24
+        if not np.any(keep):
+            return
+        dz = np.ascontiguousarray(dz[:, keep])
+        dr = np.array([p.residuals for p, k in zip(ok, keep, strict=True) if k]).T
+        dr = dr - point.residuals[:, None]  # (m, q)
+        basis, sv, vt = np.linalg.svd(dz, full_matrices=False)
+        use = sv > SECANT_RCOND * sv[0]  # near-parallel trials: only their well-posed span
+        zr = basis[:, use]  # (n, r) orthonormal
+        rr = (dr - self.jac @ dz) @ (vt[use].T / sv[use])  # (m, r): (ΔR − JΔZ) ΔZ⁺ = rr zrᵀ
+        ju = self.jac.T @ rr  # (n, r), with the old J
+        self.gram += ju @ zr.T + zr @ ju.T + zr @ (rr.T @ rr) @ zr.T
+        self.jac = blas.dgemm(1.0, rr, zr, beta=1.0, c=self.jac, trans_b=True, overwrite_c=True)
 
     def _rebuild(self, mem: BroydenMemory, budget: Budget) -> None:
         """Re-simulate a restored memory: the same full Jacobian, then the same updates."""

@@ -75,14 +75,15 @@ class LevenbergMarquardt:
             pts = run_batch(self.evaluate, budget, np.array(zs), point)
             ok = [(p.chi, i) for i, p in enumerate(pts) if not p.fell and p.chi < point.chi]
             i = min(ok)[1] if ok else -1
-            gain = self.model.predicted_gain(point, pts[i]) if ok and not fresh else 1.0
+            gain = self.model.predicted_gain(point, pts[i], jr) if ok and not fresh else 1.0
             self.model.observe(point, pts, i)
             if ok:
                 self.mu = float(np.clip(mus[i] * (0.3 if i == 0 else 1.0), MU_MIN, MU_MAX))
-                if gain < POOR_GAIN:
-                    self.model.invalidate()
                 best = pts[i]
-                return Step(best, gn, float(np.linalg.norm(best.z - point.z)))
+                small = (point.chi - best.chi) < self.settings.ftol * max(point.chi, 1e-300)
+                if gain < POOR_GAIN or (small and not fresh):
+                    self.model.invalidate()  # re-difference before trusting a stop
+                return Step(best, gn, float(np.linalg.norm(best.z - point.z)), None, fresh)
             self.mu = float(np.clip(mus[-1] * 10.0, MU_MIN, MU_MAX))
         if not fresh:  # an updated model found nothing: re-difference and try again
             self.mu = mu0

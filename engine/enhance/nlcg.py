@@ -27,12 +27,15 @@ from engine.enhance.state import CGState
 
 @dataclass(frozen=True, eq=False)
 class Step:
-    """One iteration's outcome: the new point (None if stopped), gradient norm, step length."""
+    """One iteration's outcome: the new point (None if stopped), gradient norm, step length;
+    ``settled``: False where a small improvement says nothing about convergence (a step of an
+    updated, not differenced, Jacobian: the run then goes on, re-differenced)."""
 
     point: Point | None
     grad_norm: float
     step: float
     status: Status | None = None
+    settled: bool = True
 
 
 class ConjugateGradient:

@@ -105,7 +105,8 @@ def optimise(
                 break
             improvement = (best.chi - step.point.chi) / max(best.chi, 1e-300)
             best = step.point
-            stopped = Status.NO_IMPROVEMENT if improvement < settings.ftol else None
+            small = improvement < settings.ftol
+            stopped = Status.NO_IMPROVEMENT if small and step.settled else None
             emit(it, best, step.grad_norm, step.step, chi0, stopped)
             if stopped is not None:
                 status = stopped
