@@ -61,7 +61,7 @@ def optimise(
         )
         entry = IterLog(
             it, p.chi, gn, step, evaluate.simulations, budget.elapsed(), motion_of(p.z), p.fell,
-            state,
+            state, evaluate.simulated_steps,
         )  # fmt: skip
         trace.append(entry)
         log.debug("iteration %d: chi %.6g, |grad| %.3g, %d simulations", it, p.chi, gn,
@@ -105,7 +105,8 @@ def optimise(
                 break
             improvement = (best.chi - step.point.chi) / max(best.chi, 1e-300)
             best = step.point
-            stopped = Status.NO_IMPROVEMENT if improvement < settings.ftol else None
+            small = improvement < settings.ftol
+            stopped = Status.NO_IMPROVEMENT if small and step.settled else None
             emit(it, best, step.grad_norm, step.step, chi0, stopped)
             if stopped is not None:
                 status = stopped
@@ -125,6 +126,12 @@ def _resumed_point(state: OptimiserState, space: DecisionSpace, settings: Enhanc
         raise EnhanceError(
             f"resume: the state has {state.z.size} free components, this problem {space.n}"
         )
+    if settings.method == "lm":
+        kind = "fd" if getattr(state.method_state, "jacobian", None) is None else "broyden"
+        if kind == "broyden" and settings.jacobian != "broyden":
+            raise EnhanceError(
+                f"resume: the state is of jacobian 'broyden', not {settings.jacobian!r}"
+            )
     if settings.method == "lm" and state.residuals is None:
         raise EnhanceError("resume: an lm state needs the residuals of its iterate")
     if state.iteration > settings.max_iter:
