@@ -120,8 +120,11 @@ def run_case(robot, key: str, cfg: dict) -> dict:
         del r["result"]
     ratio = judged["robust"]["chi_median"] / judged["nominal"]["chi_median"]
     cost = runs["robust"]["s_per_iteration"] / runs["nominal"]["s_per_iteration"]
+    sims = (runs["robust"]["simulations"] / max(runs["robust"]["iterations"], 1)) / (
+        runs["nominal"]["simulations"] / max(runs["nominal"]["iterations"], 1)
+    )
     out = {"case": case["name"], "runs": runs, "judged": judged, "median_chi_ratio": ratio,
-           "cost_ratio_per_iteration": cost}  # fmt: skip
+           "cost_ratio_per_iteration": cost, "simulations_ratio_per_iteration": sims}  # fmt: skip
     if key == "step3":
         out["goal_a"] = ratio <= 0.8 and judged["robust"]["falls"] == 0
     if key == "hard":
@@ -149,14 +152,17 @@ def markdown(cfg: dict, rows: list[dict]) -> str:
                 f"{100 * j['fall_rate']:.0f} % | {j['left_pos_mm_p90']:.2f} | "
                 f"{j['right_pos_mm_p90']:.2f} |"
             )
-    lines += ["", "| case | robust/nominal median χ | cost per iteration (robust/nominal) | goal |",
-              "| --- | ---: | ---: | --- |"]  # fmt: skip
+    lines += ["", "| case | robust/nominal median χ | wall s per iteration (robust/nominal) | "
+              "simulations per iteration (robust/nominal) | goal |",
+              "| --- | ---: | ---: | ---: | --- |"]  # fmt: skip
     for row in rows:
         goal = row.get("goal_a", row.get("goal_b"))
         name = "a" if "goal_a" in row else "b"
         lines.append(
             f"| {row['case']} | {row['median_chi_ratio']:.3f} | "
-            f"{row['cost_ratio_per_iteration']:.2f}× | ({name}) {'met' if goal else 'missed'} |"
+            f"{row['cost_ratio_per_iteration']:.2f}× | "
+            f"{row['simulations_ratio_per_iteration']:.2f}× | "
+            f"({name}) {'met' if goal else 'missed'} |"
         )
     return "\n".join(lines) + "\n"
 
