@@ -2,13 +2,13 @@
 
 On the forward steps (right foot first) of BENCH_SPEED_LENGTHS cm (default 2.5, 3, 4, 5), the
 motion refined to 4 parts per interval: today's ``lm`` (full finite-difference Jacobian every
-iteration) against the faster methods (``jacobian="broyden"``, the coarse-to-fine ``stages``),
-each to its own end; per run the simulations, simulated steps and wall time [s] until χ ≤ χ₀/5
-first holds, the final χ and the landing (both feet: forward error [mm], yaw [°], fall). On the
-paper's 9-keyframe problem (3 cm): the simulations each method needs to reach lm's final χ.
-Plus the many-core estimate: the calling thread's CPU time over the wall time of one gradient,
-and the lane CPU time over the caller's (the thread count at which the caller becomes the
-limit). Simulation counts do not depend on machine load; wall times do (load is recorded).
+iteration) against ``jacobian="broyden"`` (engine/enhance/broyden.py), each to its own end; per
+run the simulations, simulated steps and wall time [s] until χ ≤ χ₀/5 first holds, the final χ
+and the landing (both feet: forward error [mm], yaw [°], fall). On the paper's 9-keyframe
+problem (3 cm): the simulations each method needs to reach lm's final χ. Plus the many-core
+estimate: the calling thread's CPU time over the wall time of one gradient, and the lane CPU
+time over the caller's (the thread count at which the caller becomes the limit). Simulation
+counts do not depend on machine load; wall times do (load is recorded).
 
 Environment: BENCH_SPEED_LENGTHS (cm, comma separated; "" skips), BENCH_SPEED_BASE_ITER (lm's
 iterations on the refined motion, default 15), BENCH_SPEED_FAST_ITER (default 40),
