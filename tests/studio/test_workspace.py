@@ -10,6 +10,7 @@ import json
 
 import numpy as np
 import pytest
+import viser
 
 from engine.errors import MotionError
 from engine.gaits.step import forward_step
@@ -18,6 +19,7 @@ from engine.kinematics import com_world
 from engine.robot import load_robot
 from studio import documents
 from studio.camera import PRESETS, _load, preset_pose, robot_height, studio_legend
+from studio.gizmos import GIZMO_SCALE, Gizmos
 from studio.panels.compare import ENHANCED_COLOR
 from studio.panels.dynamics import GHOST_COLOR
 from studio.scene import ROBOT_COLOR, SUPPORT_COLOR
@@ -77,3 +79,19 @@ def test_camera_presets_face_the_robot_and_the_saved_camera_is_checked(robot, tm
     assert _load(path)["position"] == [1, 2, 3]
     path.write_text(json.dumps({"position": [1, 2], "look_at": [0, 0, 0], "up": [0, 0, 1]}))
     assert _load(path) is None  # a damaged file is ignored (logged), the default camera stays
+
+
+def test_gizmos_are_sized_to_the_robot_and_one_limb_is_shown(robot):
+    server = viser.ViserServer(port=0, verbose=False)
+    try:
+        gizmos = Gizmos(server, Session(robot, forward_step(robot, 0.03, "left")), lambda: None)
+        assert gizmos.scale == pytest.approx(GIZMO_SCALE * robot_height(robot))
+        assert 0.03 < gizmos.scale < 0.07  # [m] on a 27 cm robot (was 0.06 whatever its size)
+        gizmos.set_visible(True, "right_foot")
+        assert [n for n, h in gizmos.handles.items() if h.visible] == ["right_foot"]
+        gizmos.set_visible(True, "all")
+        assert all(h.visible for h in gizmos.handles.values())
+        gizmos.set_visible(False, "all")  # the playhead is shown: none
+        assert not any(h.visible for h in gizmos.handles.values())
+    finally:
+        server.stop()
