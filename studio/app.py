@@ -3,6 +3,8 @@ sidebar of panels, the scene, and the one redraw loop (inside atomic())."""
 
 from __future__ import annotations
 
+import html
+import json
 import logging
 import threading
 import time
@@ -32,6 +34,7 @@ from studio.sidebar import Sidebar
 log = logging.getLogger(__name__)
 
 SUPPORT_COLOR = (60, 170, 90)
+APP_NAME = "gaitstudio"
 PLAYBACK_FPS = 30.0
 TRACK_RATE_HZ = 60.0  # playback samples the kinematic reference at this rate
 
@@ -58,10 +61,12 @@ class Studio:
         self._gizmos_stale = False
         self.gizmos = Gizmos(server, session, self._gizmo_released)
         server.initial_camera.position = (0.45, -0.55, 0.35)
-        server.initial_camera.look_at = (0.0, 0.0, 0.15)
+        server.initial_camera.look_at = (0.0, 0.0, 0.08)  # the robot above the timeline
         self.preview = PreviewService(robot, self.request_redraw)
         self.jobs = JobsView(data_dir)
         self.jobs.robot = robot  # jobs carry the studio's model (overlay, --set values)
+        self._title_shown: str | None = None
+        self._title = server.gui.add_html("")  # sets the browser tab's title (see page_title)
         ctx = PanelContext(server, session, robot, self.request_redraw, self.preview, self.jobs)
         self.sidebar = Sidebar(ctx)
         self.ik, self.playback = self.sidebar[IKPanel], self.sidebar[PlaybackPanel]
@@ -94,6 +99,7 @@ class Studio:
                 self.gizmos.show(v)
             if v.version != self._drawn_version:
                 self.sidebar.refresh(v)
+                self._show_title(page_title(v.motion.name))
             self.overlays.show_paths(v.motion, v.version)  # throttled while a drag streams edits
             t = self.playback.time_s()
             if t is None:
@@ -111,6 +117,14 @@ class Studio:
             self.frames_drawn += 1
             self._drawn_version = v.version
             self._drawn.notify_all()
+
+    def _show_title(self, title: str) -> None:
+        """Name the page ``title``: the main panel's title bar and the browser tab's title."""
+        if title == self._title_shown:
+            return
+        self._title_shown = title
+        self.server.gui.set_panel_label(title)
+        self._title.content = title_html(title)
 
     def _pose_at(self, v, t: float) -> tuple[np.ndarray, str]:
         """The reference pose (J+1, 4, 4) [m] nearest time t [s] (sampled once per version)."""
@@ -151,6 +165,19 @@ class Studio:
                 self.draw()
             except Exception:  # keep the studio alive; the traceback goes to the log
                 log.exception("redraw failed")
+
+
+def page_title(motion_name: str) -> str:
+    """The page's title: "gaitstudio — <motion name>" ("untitled" without a name)."""
+    return f"{APP_NAME} — {motion_name or 'untitled'}"
+
+
+def title_html(title: str) -> str:
+    """HTML that sets the browser tab's title to ``title`` once rendered (viser's page keeps its
+    own <title>; a 1-pixel image's load handler renames the document, the name escaped as a JS
+    string inside an HTML attribute)."""
+    script = html.escape(f"document.title={json.dumps(title)}", quote=True)
+    return f'<img alt="" src="data:," style="display:none" onerror="{script}">'
 
 
 def initial_motion(

@@ -11,6 +11,15 @@ S = TypeVar("S")
 COALESCE_S = 1.5  # s: edits of one group closer together than this form one undo step
 
 
+@dataclass(frozen=True)
+class Gesture:
+    """An undo group for one gesture the GUI cannot see end (a timeline handle's drag): its
+    edits form one undo step however slowly they arrive; ``serial`` tells gestures apart."""
+
+    kind: str
+    serial: int
+
+
 @dataclass
 class _Entry(Generic[S]):
     state: S
@@ -32,7 +41,7 @@ class History(Generic[S]):
         last = self._undo[-1] if self._undo else None
         self._redo.clear()
         if group is not None and last is not None and last.group == group:
-            if now - last.stamp < COALESCE_S:
+            if now - last.stamp < COALESCE_S or isinstance(group, Gesture):
                 last.stamp = now
                 return
         self._undo.append(_Entry(before, group, now))

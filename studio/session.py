@@ -272,6 +272,11 @@ class Session:
             self._commit(lambda m: edit.set_pose(m, k, result.q), group=group or ("ik", k, segment))
             return result
 
+    def edit_motion(self, change: Callable[[Motion], Motion], selected=None, group=None) -> None:
+        """Commit ``change`` (a pure edit of the drawn motion) as an undo step; ``group`` joins
+        a gesture's edits into one (for command modules such as studio/timeline_edit.py)."""
+        self._commit(change, selected, group)
+
     def end_gesture(self) -> None:
         """Close the current slider/drag gesture so the next edit is its own undo step."""
         with self._lock:

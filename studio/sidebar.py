@@ -1,13 +1,16 @@
 """The studio's sidebar: every GUI panel, built in order from one context, driven as one.
 
-The panels follow the protocol of studio/panels/base.py; :data:`PANELS` is the one registry (a
-panel module's panel is listed here, in the order its folder appears). The studio's redraw path
-(studio/app.py) calls ``refresh`` once per session version, ``draw`` on every redraw, asks
-``stale`` whether a throttled panel waits, and ``stop`` at shutdown.
+The panels follow the protocol of studio/panels/base.py; :data:`LAYOUT` is the one registry:
+where each panel goes and in which order. The main panel (docked right) has the document and the
+keyframe controls at its top, always in view, then one tab per kind of work (:data:`TABS`); the
+timeline (keyframe handles, lanes, playhead) is its own panel, floating along the bottom of the
+3D view. The studio's redraw path (studio/app.py) calls ``refresh`` once per session version,
+``draw`` on every redraw, asks ``stale`` whether a throttled panel waits, and ``stop`` at shutdown.
 """
 
 from __future__ import annotations
 
+import contextlib
 import logging
 from collections.abc import Iterator
 from typing import TypeVar, cast
@@ -23,33 +26,54 @@ from studio.panels.jobs import JobsPanel
 from studio.panels.joints import JointPanel
 from studio.panels.keyframes import KeyframePanel
 from studio.panels.playback import PlaybackPanel
+from studio.panels.program import ProgramPanel
+from studio.panels.timeline import TimelinePanel
 from studio.session import View
 
 log = logging.getLogger(__name__)
 
 P = TypeVar("P", bound=Panel)
 
-PANELS: tuple[type[Panel], ...] = (
-    DocumentPanel,
-    KeyframePanel,
-    JointPanel,
-    IKPanel,
-    PlaybackPanel,
-    DynamicsPanel,
-    JobsPanel,
-    EnhancePanel,
-    ComparePanel,
-    ExportPanel,
+TOP = "top"  # the main panel, above the tabs: always in view
+TIMELINE = "timeline"  # the floating timeline panel
+TABS = ("Pose", "Dynamics", "Enhance & jobs", "Export")
+LAYOUT: tuple[tuple[str, tuple[type[Panel], ...]], ...] = (
+    (TOP, (DocumentPanel, KeyframePanel)),
+    (TIMELINE, (TimelinePanel, PlaybackPanel)),
+    ("Pose", (JointPanel, IKPanel)),
+    ("Dynamics", (DynamicsPanel,)),
+    ("Enhance & jobs", (EnhancePanel, JobsPanel, ComparePanel)),
+    ("Export", (ProgramPanel, ExportPanel)),
 )
+PANELS: tuple[type[Panel], ...] = tuple(kind for _, kinds in LAYOUT for kind in kinds)
+MAIN_WIDTH_PX = 430  # the main panel's width [CSS px]
+TIMELINE_BOX_PX = (8, -8, 820)  # the timeline's x, y (negative: from the bottom), width [CSS px]
 
 
 class Sidebar:
     """One instance of every registered panel, built from ``ctx`` in registry order."""
 
-    def __init__(self, ctx: PanelContext, kinds: tuple[type[Panel], ...] = PANELS) -> None:
+    def __init__(self, ctx: PanelContext, layout=LAYOUT) -> None:
+        gui = ctx.server.gui
         self._panels: dict[type[Panel], Panel] = {}
-        for kind in kinds:
-            self._panels[kind] = kind(ctx)
+        gui.main_panel.dock_right()
+        gui.main_panel.set_width(MAIN_WIDTH_PX)
+        self.timeline = gui.add_panel()
+        tabs = None
+        self.tabs: dict[str, object] = {}
+        for place, kinds in layout:
+            if place == TOP:
+                container = contextlib.nullcontext()
+            elif place == TIMELINE:
+                container = self.timeline.add_tab("Timeline")
+            else:
+                tabs = tabs or gui.add_tab_group()
+                container = self.tabs[place] = tabs.add_tab(place)
+            with container:
+                for kind in kinds:
+                    self._panels[kind] = kind(ctx)
+        x, y, width = TIMELINE_BOX_PX
+        self.timeline.float(x=x, y=y, width=width)
 
     def __getitem__(self, kind: type[P]) -> P:
         """The panel of class ``kind``."""

@@ -55,7 +55,7 @@ class ComparePanel(Panel):
         self.preview = ctx.preview.channel(ENHANCED)  # the enhanced motion, simulated
         self._document = ctx.preview.channel(DOCUMENT)  # the document's (Dynamics panel)
         gui = ctx.server.gui
-        with gui.add_folder("Compare & accept", expand_by_default=False):
+        with gui.add_folder("Compare & accept"):
             self.overlay = gui.add_checkbox("Overlay enhanced", False)
             self.overlay_sim = gui.add_checkbox("Overlay enhanced, simulated", False)
             self.simulate = gui.add_button("Simulate enhanced")

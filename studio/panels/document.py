@@ -31,20 +31,20 @@ def _build(
     gui, s = ctx.server.gui, ctx.session
     with gui.add_folder("Document"):
         title = gui.add_markdown("")
-        new = gui.add_button("New")
-        upload = gui.add_upload_button("Open", mime_type="application/json")
-        save = gui.add_button("Save")
-        with gui.add_folder("History", expand_by_default=True):
-            undo = gui.add_button("Undo", hint="Ctrl+Z")
-            redo = gui.add_button("Redo", hint="Ctrl+Shift+Z")
+        upload = gui.add_upload_button("Open", mime_type="application/json", hint="a JSON motion")
+        files = gui.add_button_group("File", ["New", "Save"])
+        undo = gui.add_button("Undo", hint="Ctrl+Z")
+        redo = gui.add_button("Redo", hint="Ctrl+Shift+Z")
 
-    new.on_click(lambda e: ctx.run(e.client, s.new))
+    @files.on_click
+    def _(event: viser.GuiEvent) -> None:
+        if files.value == "New":
+            ctx.run(event.client, s.new)
+        else:
+            _download(ctx, event.client)
+
     undo.on_click(lambda e: ctx.run(e.client, s.undo))
     redo.on_click(lambda e: ctx.run(e.client, s.redo))
-
-    @save.on_click
-    def _(event: viser.GuiEvent) -> None:
-        _download(ctx, event.client)
 
     @upload.on_upload
     def _(event: viser.GuiEvent) -> None:

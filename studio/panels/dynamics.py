@@ -6,8 +6,9 @@ stale program was not used); *As the board plays it* simulates what the export w
 χ is always against the drawn motion.
 
 The ghost (translucent) is the MuJoCo simulation, the solid robot the kinematic reference; the
-feet's simulated paths are drawn beside the reference ones; a fall is marked on a timeline strip
-and in the scene; the per-segment error at the playhead is listed.
+feet's simulated paths are drawn beside the reference ones; a fall is marked on the timeline's
+*simulated* lane (studio/panels/timeline.py) and in the scene; the per-segment error at the
+playhead is listed.
 """
 
 from __future__ import annotations
@@ -24,7 +25,6 @@ from studio.session import View
 GHOST_COLOR = (120, 200, 255)
 GHOST_OPACITY = 0.4
 FALL_COLOR = (220, 30, 30)
-STRIP_CELLS = 40
 _NO_LINE = np.zeros((1, 2, 3), dtype=np.float32)
 
 
@@ -57,7 +57,6 @@ class DynamicsPanel(Panel):
             )
             self.show_ghost = gui.add_checkbox("Show ghost", True)
             self.status = gui.add_markdown("*not simulated yet*")
-            self.timeline = gui.add_markdown("")
             self.errors = gui.add_markdown("")
         self._ghost_root = scene.add_frame("/ghost", show_axes=False)
         self.ghost = RobotView(
@@ -123,7 +122,6 @@ class DynamicsPanel(Panel):
             self.status.content = text
         self._ghost_root.visible = bool(self.show_ghost.value)
         self.ghost.show(r.Ts_dyn[r.index_at(t)])
-        self.timeline.content = _strip(r, t)
         self.errors.content = _error_table(self._ctx.robot.segment_names, r.segment_error(t), t)
 
     def _show_result(self, r: Simulated) -> None:
@@ -159,17 +157,6 @@ def _status_text(r: Simulated) -> str:
         what = "**stood** to the end"
     measure = r.measurement.summary(fall=False)
     return f"{source_text(r)}  \n{what}; {measure}; simulated in {r.wall_s:.2f} s"
-
-
-def _strip(r: Simulated, t: float) -> str:
-    """A text timeline 0…T: ▲ the playhead, ✕ the fall."""
-    end = float(r.times[-1]) or 1.0
-    cells = ["─"] * STRIP_CELLS
-    if r.fell:
-        cells[min(int(r.fall_time / end * STRIP_CELLS), STRIP_CELLS - 1)] = "✕"
-    cells[min(int(t / end * STRIP_CELLS), STRIP_CELLS - 1)] = "▲"
-    fall = f" fall {r.fall_time:.2f} s" if r.fell else ""
-    return f"`0 {''.join(cells)} {end:.2f} s`{fall}"
 
 
 def _error_table(names, err_m: np.ndarray, t: float) -> str:

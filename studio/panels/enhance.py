@@ -80,25 +80,88 @@ class EnhancePanel(Panel):
     def __init__(self, ctx: PanelContext) -> None:
         self._ctx, self._jobs = ctx, ctx.jobs
         gui = ctx.server.gui
-        with gui.add_folder("Enhance", expand_by_default=False):
-            self.method = gui.add_dropdown("Method", ("lm", "nlcg"), initial_value="lm")
-            self.max_iter = gui.add_number("Max iterations", 20, min=0, max=500, step=1)
-            self.time_limit = gui.add_number("Time limit (s)", 0.0, min=0.0, step=1.0)
-            self.free_keyframes = gui.add_text("Free keyframes", "", hint="'' inner, '1,3-4'")
-            self.limb = gui.add_dropdown("Free limbs", LIMBS, initial_value="all")
-            self.joints = gui.add_text("Free joints", "", hint="names, comma-separated")
-            self.free_intervals = gui.add_text("Free intervals", "", hint="'' all, 'none'")
-            self.feet_weight = gui.add_number("Feet weight", 1.0, min=0.0, step=0.1)
-            self.head_weight = gui.add_number("Head weight", 1.0, min=0.0, step=0.1)
-            self.export_aware = gui.add_checkbox("Export-aware (hth-csv)", False)
-            self.subdivide = gui.add_number(
-                "Parts per interval", 1, min=1, max=8, step=1,
-                hint="subdivide: >1 splits every interval first (more keyframes, lower χ)",
-            )  # fmt: skip
-            self.ftol = gui.add_number(
-                "Stop below rel. gain", 1e-4, min=0.0, step=1e-4, hint="ftol: 0 uses the budget"
+        with gui.add_folder("Enhance"):
+            self.launch = gui.add_button(
+                "Launch job", hint="queue an enhancement of the document with the settings below"
             )
-            self.launch = gui.add_button("Launch job")
+            self.method = gui.add_dropdown(
+                "Method",
+                ("lm", "nlcg"),
+                initial_value="lm",
+                hint="lm: Levenberg–Marquardt (fast near a solution); nlcg: nonlinear conjugate "
+                "gradients (cheaper per iteration)",
+            )
+            self.max_iter = gui.add_number(
+                "Max iterations",
+                20,
+                min=0,
+                max=500,
+                step=1,
+                hint="the most optimiser iterations (each simulates the motion several times)",
+            )
+            self.time_limit = gui.add_number(
+                "Time limit (s)",
+                0.0,
+                min=0.0,
+                step=1.0,
+                hint="stop after this many seconds of work; 0: no limit",
+            )
+            self.free_keyframes = gui.add_text(
+                "Free keyframes",
+                "",
+                hint="which keyframes may change: empty = all inner ones, e.g. '1, 3-4'",
+            )
+            self.limb = gui.add_dropdown(
+                "Free limbs",
+                LIMBS,
+                initial_value="all",
+                hint="which limbs' joints may change (unless Free joints names them)",
+            )
+            self.joints = gui.add_text(
+                "Free joints",
+                "",
+                hint="joint names, comma-separated (left_hip_pitch, …); empty: the limbs' joints",
+            )
+            self.free_intervals = gui.add_text(
+                "Free intervals",
+                "",
+                hint="which intervals τ may change: empty = all, 'none', or e.g. '2, 5-6'",
+            )
+            self.feet_weight = gui.add_number(
+                "Feet weight",
+                1.0,
+                min=0.0,
+                step=0.1,
+                hint="how much the feet's error counts in χ (1 = as the other segments)",
+            )
+            self.head_weight = gui.add_number(
+                "Head weight",
+                1.0,
+                min=0.0,
+                step=0.1,
+                hint="how much the head's error counts in χ (1 = as the other segments)",
+            )
+            self.export_aware = gui.add_checkbox(
+                "Export-aware (hth-csv)",
+                False,
+                hint="optimise what the board plays: whole degrees and its timing (hth-csv)",
+            )
+            self.subdivide = gui.add_number(
+                "Parts per interval",
+                1,
+                min=1,
+                max=8,
+                step=1,
+                hint="subdivide: >1 splits every interval first (more keyframes, lower χ)",
+            )
+            self.ftol = gui.add_number(
+                "Stop below rel. gain",
+                1e-4,
+                min=0.0,
+                step=1e-4,
+                hint="ftol: stop when an iteration improves χ by less than this fraction; "
+                "0: use the whole budget",
+            )
         self.launch.on_click(lambda e: self.launch_job(e.client))
 
     def form(self) -> dict[str, Any]:

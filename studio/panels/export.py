@@ -95,14 +95,19 @@ class ExportPanel(Panel):
     def __init__(self, ctx: PanelContext) -> None:
         self._ctx = ctx
         gui = ctx.server.gui
-        with gui.add_folder("Export", expand_by_default=False):
-            self.format = gui.add_dropdown("Format", FORMATS, initial_value="hth-csv")
+        with gui.add_folder("Export"):
+            self.format = gui.add_dropdown(
+                "Format", FORMATS, initial_value="hth-csv",
+                hint="hth-csv: Heart to Heart CSV; rcb3: HTH3 .RCB; json: the native document",
+            )  # fmt: skip
+            self.download = gui.add_button(
+                "Download export", hint="the document in this format (the fresh program if any)"
+            )
             self.report = gui.add_markdown("")
             self.chi = gui.add_markdown("")
             self.measure = gui.add_button(
                 "Measure χ as exported", hint="simulate the design and what the board plays"
             )
-            self.download = gui.add_button("Download export")
         self.measured = ctx.preview.channel(EXPORT)
         self._shown: tuple[MotionDocument, str] | None = None
         self._latest: MotionDocument | None = None  # the document last given to refresh

@@ -51,8 +51,13 @@ class JobsPanel(Panel):
             self.status = gui.add_markdown("")
             self._folder = folder
             self.plot: viser.GuiUplotHandle | None = None  # made with its first data (below)
-            self.cancel = gui.add_button("Cancel job", color="red")
-            self.report = gui.add_button("Download report")
+            self.cancel = gui.add_button(
+                "Cancel job", hint="stop the shown job (its best motion so far is kept)",
+                disabled=True,
+            )  # fmt: skip
+            self.report = gui.add_button(
+                "Download report", hint="the shown job's HTML report", disabled=True
+            )
         self.list.on_update(lambda e: self._picked())
         self.cancel.on_click(lambda e: self.cancel_selected(e.client))
         self.report.on_click(lambda e: self._report(e.client))
@@ -100,7 +105,9 @@ class JobsPanel(Panel):
                 current = job_label(shown) if shown else NONE
                 if self.list.value != current:
                     self.list.value = current
-                if shown is not None and (job_id is None or job_id == shown.job.id):
+                if shown is None:
+                    self.cancel.disabled = self.report.disabled = True
+                elif job_id is None or job_id == shown.job.id:
                     self._show(shown)
 
     def plot_values(self) -> tuple[list[float], list[float]]:
@@ -152,10 +159,10 @@ class JobsPanel(Panel):
                 f"iteration {last.iteration}/{budget} · χ {chi} · ‖∇χ‖ {grad} · "
                 f"{last.sims_per_s:.0f} sims/s"
             )
-        lines.append(f"χ points: {len(h)}")
         if j.error:
             lines.append(f"*{j.error}*")
         self.cancel.disabled = terminal
+        self.report.disabled = False
         self.status.content = "  \n".join(lines)
 
     def _report(self, client: viser.ClientHandle | None) -> None:

@@ -1,4 +1,6 @@
-"""Playback panel: play / pause, scrub and speed of the kinematic reference."""
+"""Playback panel: play / pause, the playhead (drag to scrub) and speed of the kinematic
+reference. It sits in the timeline under the keyframe handles, on the same axis (0 to the
+timeline's end [s]); the playhead stops at the motion's end."""
 
 from __future__ import annotations
 
@@ -8,6 +10,7 @@ import time
 import viser
 
 from studio.panels import Panel, PanelContext
+from studio.panels.timeline import axis_end, next_axis_end
 from studio.session import View
 
 SPEEDS = ("0.25×", "0.5×", "1×", "2×")
@@ -25,9 +28,12 @@ class PlaybackPanel(Panel):
         self._t0_wall = 0.0
         self._t0 = 0.0
         self._duration = ctx.session.motion.duration
-        with gui.add_folder("Playback"):
-            self.play = gui.add_button("Play")
-            self.time = gui.add_slider("Time (s)", 0.0, self._duration, 0.01, 0.0)
+        self._end = axis_end(self._duration)
+        self.time = gui.add_slider(
+            "Playhead (s)", 0.0, self._end, 0.01, 0.0, hint="drag to scrub the motion"
+        )
+        self.play = gui.add_button("Play", hint="play from the playhead")
+        with gui.add_folder("Playback options", expand_by_default=False):
             self.speed = gui.add_dropdown("Speed", SPEEDS, initial_value="1×")
             self.loop = gui.add_checkbox("Loop", True)
         self.play.on_click(lambda e: self.toggle())
@@ -38,7 +44,7 @@ class PlaybackPanel(Panel):
                 return
             with self._lock:
                 self._playing = False
-                self._scrubbed = float(self.time.value)
+                self._scrubbed = min(float(self.time.value), self._duration)
             self._wake()
 
     @property
@@ -68,7 +74,9 @@ class PlaybackPanel(Panel):
         with self._lock:
             if abs(view.motion.duration - self._duration) > 1e-12:
                 self._duration = view.motion.duration
-                self.time.max = self._duration
+                end = next_axis_end(self._end, self._duration)
+                if end != self._end:
+                    self._end = self.time.max = end
             if not self._playing:
                 self._scrubbed = None
 

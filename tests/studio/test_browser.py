@@ -15,8 +15,10 @@ import numpy as np
 import pytest
 import viser
 
+from engine.robot import load_robot
 from studio.app import start_studio
-from studio.panels.joints import limb_of
+from studio.panels.joints import display_signs, joint_label, limb_of
+from studio.sidebar import TABS
 
 CHROMIUM = Path("/usr/bin/chromium")
 ARTIFACTS = Path(__file__).resolve().parents[2] / "test-artifacts"
@@ -30,6 +32,8 @@ CHROMIUM_ARGS = [
     "--no-first-run",
 ]
 M = np.diag([1.0, -1.0, 1.0])
+_ROBOT = load_robot("khr1-21")
+SHOWN_SIGN = dict(zip(_ROBOT.joints.names, display_signs(_ROBOT).tolist(), strict=True))
 LOAD_MS = 180_000  # [ms] the first render alone can take ~35 s on a loaded machine
 
 pytestmark = [
@@ -90,25 +94,47 @@ def wait_until(predicate, timeout_s: float = 10.0, what: str = "condition") -> N
     raise AssertionError(f"timed out waiting for {what}")
 
 
+def reveal(page, locator) -> None:
+    """Make ``locator`` visible: if it is not, show each tab of the main panel until it is."""
+    if locator.is_visible():
+        return
+    for tab in TABS:
+        page.get_by_role("tab", name=tab, exact=True).click()
+        if locator.is_visible():
+            return
+
+
 def slider_input(page, label: str):
-    """The number box beside the slider labelled ``label``."""
+    """The number box beside the slider labelled ``label`` (a joint name: its label in words)."""
+    label = joint_label(label) if label in SHOWN_SIGN else label
     lab = page.locator("label").filter(has_text=re.compile(f"^{re.escape(label)}$"))
     slider_id = lab.get_attribute("for")
     row = page.locator(f'[id="{slider_id}"]').locator("xpath=..")
     return row.locator("input:not([type=hidden])")
 
 
+def shown_angle(name: str, model_deg: float) -> float:
+    """Joint ``name``'s angle [deg] as the Pose panel shows it (right side mirrored)."""
+    return SHOWN_SIGN[name] * model_deg
+
+
 def set_slider(page, label: str, value: float) -> None:
+    """Type ``value`` into a slider's box; a joint's ``value`` is in the model's convention."""
     box = slider_input(page, label)
-    if not box.is_visible():  # a collapsed limb folder (arms, head): open it
-        page.get_by_text(limb_of(label), exact=True).first.click()
-        box.wait_for(state="visible", timeout=5_000)
+    if label in SHOWN_SIGN:
+        value = shown_angle(label, value)
+        reveal(page, page.get_by_text(limb_of(label), exact=True).first)
+        if not box.is_visible():  # a collapsed limb folder (arms, head): open it
+            page.get_by_text(limb_of(label), exact=True).first.click()
+    box.wait_for(state="visible", timeout=10_000)
     box.fill(f"{value:g}")
     box.press("Enter")
 
 
 def click(page, name: str) -> None:
-    page.get_by_role("button", name=name, exact=True).click()
+    button = page.get_by_role("button", name=name, exact=True)
+    reveal(page, button)
+    button.click()
 
 
 def select_keyframe(page, k: int) -> None:
@@ -302,7 +328,7 @@ def test_second_tab_sees_an_edit_made_in_the_first(page, context, studio):
 
 def test_play_moves_the_playhead_and_pause_stops_it(page, studio):
     click(page, "Play")
-    box = slider_input(page, "Time (s)")
+    box = slider_input(page, "Playhead (s)")
     wait_until(lambda: float(box.input_value() or 0) > 0.2, what="the playhead to advance")
     assert studio.playback.playing
     click(page, "Pause")

@@ -32,6 +32,7 @@ from tests.studio.test_browser import (
     CHROMIUM,
     chromium_context,
     click,
+    reveal,
     select_keyframe,
     set_slider,
     wait_until,
@@ -78,7 +79,9 @@ LOAD_MS = 180_000  # a loaded machine's software WebGL can keep the page busy fo
 
 def _wait_loaded(page) -> None:
     page.get_by_text("Dynamics").first.wait_for(timeout=LOAD_MS)
-    page.get_by_role("button", name="Simulate", exact=True).wait_for(timeout=LOAD_MS)
+    page.get_by_role("button", name="Simulate", exact=True).wait_for(
+        state="attached", timeout=LOAD_MS
+    )  # in the Dynamics tab
 
 
 @pytest.fixture(scope="module")
@@ -93,12 +96,14 @@ def page(context, studio):
 def field(page, label: str):
     """The input of the GUI control labelled ``label`` (in the label's row)."""
     lab = page.locator("label").filter(has_text=re.compile(f"^{re.escape(label)}$")).first
+    reveal(page, lab)
     return lab.locator("xpath=../../..").locator("input:not([type=hidden])").first
 
 
 def open_folder(page, title: str, probe: str) -> None:
     """Expand a collapsed GUI folder (its title is clicked) until ``probe`` shows."""
     probe_loc = page.locator("label").filter(has_text=re.compile(f"^{re.escape(probe)}$")).first
+    reveal(page, page.get_by_text(title, exact=True).first)  # its tab
     if not probe_loc.is_visible():
         page.get_by_text(title, exact=True).first.click()
         probe_loc.wait_for(state="visible", timeout=5_000)
@@ -145,8 +150,9 @@ def status_text(page) -> str:
 
 
 def chi_points(page) -> int:
-    m = re.search(r"χ points: (\d+)", status_text(page))
-    return int(m.group(1)) if m else -1
+    """How many χ points the shown job's status has (iterations 0…n: n + 1)."""
+    m = re.search(r"iteration (\d+)/\d+ · χ", status_text(page))
+    return int(m.group(1)) + 1 if m else -1
 
 
 def store_chis(studio, job_id: int) -> list[float]:

@@ -12,7 +12,8 @@ from engine.dynamics import simulate
 from engine.measure import measure_model, measure_motion
 from engine.motion import Motion
 from engine.robot import load_robot
-from studio.panels.dynamics import _status_text, _strip
+from studio.panels.dynamics import _status_text
+from studio.panels.timeline import W, axis_end, sim_lane
 from studio.preview import simulate_motion
 from studio.preview_service import DOCUMENT, ENHANCED, THREAD_NAME, PreviewService
 from tests.jobs.procs import arm_motion
@@ -64,10 +65,12 @@ def test_a_fall_is_reported_with_its_time_and_marked_on_the_strip(robot, model):
     direct = simulate(model, violent(robot), r.times)
     assert r.fell and r.fall_time == pytest.approx(float(direct.fall_time[0]))
     assert r.fall_reason == direct.fall_reason[0] != ""
-    strip = _strip(r, 0.0)
-    cell = strip.index("✕") - strip.index("▲")
-    assert cell == int(r.fall_time / r.times[-1] * 40)
-    assert f"fall {r.fall_time:.2f} s" in strip
+    # the timeline's simulated lane marks it on the drawn motion's axis (not the settle grid's)
+    end = axis_end(r.drawn.duration)
+    lane = sim_lane(r, r.drawn, end)
+    x = W * r.fall_time / end
+    assert f"M{x - 6:.1f},4 L{x + 6:.1f},16" in lane  # the ✕ at the fall time
+    assert f"fell {r.fall_time:.2f} s" in lane
 
 
 def test_requests_coalesce_and_run_off_the_callers_thread(robot):

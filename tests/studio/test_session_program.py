@@ -18,7 +18,7 @@ from engine.gaits.step import forward_step
 from engine.program import MotionDocument, make_program
 from engine.robot import load_robot
 from studio import documents
-from studio.panels.keyframes import program_text
+from studio.panels.program import program_text
 from studio.session import Session
 
 

@@ -1,0 +1,158 @@
+"""The animator's workspace in a real Chromium at 1280×800 (issue #15): the layout shows the work
+without scrolling, the timeline's keyframe handles retime by a real mouse drag (one undo step),
+and the playhead scrubs. Screenshots go to test-artifacts/.
+"""
+
+from __future__ import annotations
+
+import re
+import time
+
+import numpy as np
+import pytest
+
+from studio.app import page_title, start_studio
+from studio.panels.playback import PlaybackPanel
+from studio.panels.timeline import TimelinePanel
+from studio.sidebar import TABS
+from tests.studio.test_browser import (
+    ARTIFACTS,
+    CHROMIUM,
+    LOAD_MS,
+    chromium_context,
+    click,
+    slider_input,
+    wait_until,
+)
+
+pytestmark = [
+    pytest.mark.browser,
+    pytest.mark.skipif(not CHROMIUM.exists(), reason="/usr/bin/chromium missing (`make browser`)"),
+]
+
+VIEW = {"width": 1280, "height": 800}
+# the main action of each tab, and what is always in view (selection, undo, the timeline)
+TAB_ACTIONS = {
+    "Pose": ("L → R", "Home"),
+    "Dynamics": ("Simulate",),
+    "Enhance & jobs": ("Launch job",),
+    "Export": ("Download export",),
+}
+ALWAYS = ("Undo", "Insert after", "Play")
+
+
+@pytest.fixture(scope="module")
+def studio(tmp_path_factory):
+    st = start_studio(port=0, demo=True, data_dir=tmp_path_factory.mktemp("data"))
+    yield st
+    st.stop()
+
+
+@pytest.fixture(scope="module")
+def page(tmp_path_factory, studio):
+    for ctx in chromium_context(tmp_path_factory):
+        pg = ctx.new_page()
+        pg.set_viewport_size(VIEW)
+        pg.set_default_timeout(LOAD_MS)
+        pg.goto(studio.url, timeout=LOAD_MS)
+        pg.locator(".multi-slider-thumb").first.wait_for(timeout=LOAD_MS)
+        slider_input(pg, "left_knee").wait_for(timeout=LOAD_MS)
+        yield pg
+
+
+def shot(page, name: str) -> None:
+    ARTIFACTS.mkdir(exist_ok=True)
+    time.sleep(0.5)  # let the browser render the last frame
+    page.screenshot(path=str(ARTIFACTS / name))
+    assert (ARTIFACTS / name).stat().st_size > 10_000
+
+
+def in_view(box) -> bool:
+    return (
+        box is not None
+        and box["x"] >= 0
+        and box["y"] >= 0
+        and box["x"] + box["width"] <= VIEW["width"]
+        and box["y"] + box["height"] <= VIEW["height"]
+    )
+
+
+def test_every_tabs_actions_are_in_view_at_1280x800(page, studio):
+    title = page_title(studio.session.motion.name)
+    wait_until(lambda: page.title() == title, what=f"the page title {title!r}")
+    assert page.get_by_text(title).first.is_visible()  # the main panel's title bar
+    for tab, actions in TAB_ACTIONS.items():
+        page.get_by_role("tab", name=tab, exact=True).click()
+        for name in actions + ALWAYS:
+            button = page.get_by_role("button", name=name, exact=True)
+            button.wait_for(state="visible", timeout=10_000)
+            assert in_view(button.bounding_box()), f"{tab}: {name} at {button.bounding_box()}"
+        for what in (page.locator(".multi-slider").first, slider_input(page, "Playhead (s)")):
+            assert in_view(what.bounding_box()), f"{tab}: the timeline"
+        scroll = page.evaluate("[document.scrollingElement.scrollHeight, window.innerHeight]")
+        assert scroll[0] <= scroll[1], f"{tab}: the page scrolls ({scroll})"
+    assert set(TAB_ACTIONS) == set(TABS)
+    page.get_by_role("tab", name="Pose", exact=True).click()
+    shot(page, "studio-workspace.png")
+
+
+def _thumb_centre(page, k: int) -> tuple[float, float]:
+    box = page.locator(".multi-slider-thumb").nth(k).bounding_box()
+    return box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
+
+
+def _drag(page, start: tuple[float, float], dx: float, steps: int = 12) -> None:
+    page.mouse.move(*start)
+    page.mouse.down()
+    for s in np.linspace(0.0, 1.0, steps + 1)[1:]:
+        page.mouse.move(start[0] + s * dx, start[1])
+        time.sleep(0.03)
+    page.mouse.up()
+
+
+def test_dragging_a_keyframe_handle_retimes_it_and_one_undo_restores(page, studio):
+    s, timeline = studio.session, studio.sidebar[TimelinePanel]
+    before, k = s.motion, 4
+    track = page.locator(".multi-slider-track-container").first.bounding_box()
+    svg = page.locator(".gs-timeline svg").first.bounding_box()
+    assert abs(svg["x"] - track["x"]) < 3 and abs(svg["width"] - track["width"]) < 3  # aligned
+    px_per_s = track["width"] / timeline.end
+    _drag(page, _thumb_centre(page, k), 0.3 * px_per_s)  # 0.3 s later, in 12 mouse moves
+    wait_until(lambda: s.motion.times[k] > before.times[k] + 0.2, what="the retime")
+    wait_until(lambda: s.selected == k, what="the dragged keyframe selected")
+    shot(page, "studio-timeline-drag.png")
+    m = s.motion
+    dt = m.times[k] - before.times[k]
+    assert dt == pytest.approx(0.3, abs=0.03)
+    assert m.tau[k - 1] == pytest.approx(before.tau[k - 1] + dt)  # the neighbouring τ change
+    assert m.tau[k] == pytest.approx(before.tau[k] - dt)
+    others = [i for i in range(m.n_phases) if i not in (k - 1, k)]
+    np.testing.assert_array_equal(m.tau[others], before.tau[others])
+    assert m.duration == pytest.approx(before.duration)
+    np.testing.assert_array_equal(m.theta, before.theta)
+    click(page, "Undo")  # the whole drag is one undo step
+    wait_until(lambda: s.motion is before, what="one undo to restore the timing")
+    wait_until(
+        lambda: abs(_thumb_centre(page, k)[0] - track["x"] - before.times[k] * px_per_s) < 3,
+        what="the handle back at its time",
+    )
+
+
+def test_dragging_the_playhead_scrubs(page, studio):
+    playback = studio.sidebar[PlaybackPanel]
+    label = page.locator("label").filter(has_text=re.compile(r"^Playhead \(s\)$"))
+    slider = page.locator(f'[id="{label.get_attribute("for")}"]')  # under the handles
+    start = slider.locator(".mantine-Slider-thumb").bounding_box()
+    track = slider.locator(".mantine-Slider-track").bounding_box()
+    px_per_s = track["width"] / playback.time.max
+    before = studio.robot_view.position(0).copy()
+    _drag(page, (start["x"] + start["width"] / 2, start["y"] + start["height"] / 2), px_per_s)
+    wait_until(lambda: (studio.playback.time_s() or 0) > 0.8, what="the playhead scrubbed")
+    assert not studio.playback.playing
+    assert studio.playback.time_s() == pytest.approx(1.0, abs=0.1)
+    studio.wait_drawn()
+    wait_until(
+        lambda: np.linalg.norm(studio.robot_view.position(0) - before) > 1e-4,
+        what="the robot drawn at the playhead",
+    )
+    shot(page, "studio-timeline-scrub.png")
