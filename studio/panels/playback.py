@@ -80,10 +80,17 @@ class PlaybackPanel(Panel):
             if not self._playing:
                 self._scrubbed = None
 
+    def draw(self, t: float, view: View) -> None:
+        """While a keyframe is shown, the playhead rests at its time ``t`` [s]."""
+        if self.time_s() is None:
+            self.show_time(t)
+
     def show_time(self, t: float) -> None:
         """Move the time slider (a code-made update) and the button label."""
         self.time.value = round(min(t, self._duration), 2)
-        self.play.label = "Pause" if self._playing else "Play"
+        label = "Pause" if self._playing else "Play"
+        if self.play.label != label:
+            self.play.label = label
 
     def _now(self) -> float:
         if not self._playing:

@@ -66,9 +66,10 @@ def support_short(segment: str) -> str:
     return {"left_foot": "L", "right_foot": "R"}.get(segment, segment.replace("_", " "))
 
 
-def strip_html(view: View, end: float, t: float, sim=None) -> str:
+def strip_html(view: View, end: float, sim=None) -> str:
     """The lanes as HTML: support bands, the program lane, the simulation lane and an axis, all
-    over 0…``end`` [s]; the playhead at ``t`` [s]; ``sim`` the document's Simulated (or None)."""
+    over 0…``end`` [s], the selected keyframe marked; ``sim`` the document's Simulated (or
+    None)."""
     m, k_sel = view.motion, view.selected
     times = np.asarray(m.times, dtype=float)
     rows = []
@@ -127,11 +128,6 @@ def strip_html(view: View, end: float, t: float, sim=None) -> str:
         f'stroke="{"#111" if k == k_sel else "#fff"}" stroke-width="{2 if k == k_sel else 1}"/>'
         for k, tk in enumerate(times)
     )
-    xp = _x(t, end)
-    playhead = (
-        f'<line class="playhead" x1="{xp:.1f}" y1="0" x2="{xp:.1f}" y2="{height}" '
-        'stroke="#c21d8c" stroke-width="2"/>'
-    )
     svg_rows = "".join(
         f'<g transform="translate(0,{20 * i})">{body}</g>' for i, (_, body) in enumerate(rows)
     )
@@ -140,7 +136,7 @@ def strip_html(view: View, end: float, t: float, sim=None) -> str:
     )
     svg = (
         f'<svg viewBox="0 0 {W:g} {height}" preserveAspectRatio="none" '
-        f'style="width:100%;height:{height}px;display:block">{svg_rows}{guides}{playhead}</svg>'
+        f'style="width:100%;height:{height}px;display:block">{svg_rows}{guides}</svg>'
     )
     left, right = TRACK_INSET_PX
     return (
@@ -255,12 +251,11 @@ class TimelinePanel(Panel):
     def draw(self, t: float, view: View) -> None:
         """Redraw the lanes when the motion, selection, program, simulation or playhead moved."""
         sim = self._sim.result
-        px = round(_x(t, self.end))
-        key = (view.version, self.end, px, id(sim))
-        if key == self._shown:
+        key = (view.version, self.end, id(sim))
+        if key == self._shown:  # the playhead is the slider below: playback sends no strip
             return
         self._shown = key
-        self.strip.content = strip_html(view, self.end, t, sim)
+        self.strip.content = strip_html(view, self.end, sim)
 
 
 def _rounded(times) -> list[float]:

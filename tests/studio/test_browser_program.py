@@ -26,12 +26,13 @@ from engine.jobs import JobState
 from studio.app import autosave_file, start_studio
 from studio.panels.dynamics import DynamicsPanel
 from studio.panels.enhance import EnhancePanel
-from studio.panels.keyframes import KeyframePanel
+from studio.panels.program import ProgramPanel
 from tests.jobs.procs import kill_started, start_worker
 from tests.studio.test_browser import (
     CHROMIUM,
     chromium_context,
     click,
+    reveal,
     select_keyframe,
     set_slider,
     wait_until,
@@ -136,8 +137,10 @@ def test_job_accept_program_simulate_matches_cli_then_edit_stales(
     np.testing.assert_array_equal(program.motion.theta, job.best_motion.theta)
     assert program.chi == pytest.approx(job.best_chi, rel=1e-12)
     assert s.program_status().fresh
+    program_line = page.get_by_text(re.compile(r"^Program: ")).first  # in the Export tab
+    reveal(page, program_line)
     page.get_by_text(re.compile(r"Program: 9 keyframes for hth-csv")).first.wait_for()
-    wait_until(lambda: "fresh" in studio.sidebar[KeyframePanel].program.content, what="fresh")
+    wait_until(lambda: "fresh" in studio.sidebar[ProgramPanel].program.content, what="fresh")
     assert re.search(r"Program: 9 keyframes for hth-csv \(rcb1 profile\).*fresh", status_text(page))
     assert keyframe_options(page) == 9  # the keyframe list: the 9 drawn keyframes
 
@@ -174,9 +177,10 @@ def test_job_accept_program_simulate_matches_cli_then_edit_stales(
     set_slider(page, "left_knee", -40)
     wait_until(lambda: s.motion is not drawn, timeout_s=60, what="the edit")
     assert s.document.program is program and s.program_status().stale
+    reveal(page, program_line)
     page.get_by_text(re.compile(r"STALE — the drawn motion was edited")).first.wait_for()
     click(page, "Simulate")
     page.get_by_text(re.compile("simulated: drawn")).first.wait_for()
     assert "the program is STALE" in status_text(page)
-    page.get_by_text(re.compile("STALE — the drawn")).first.scroll_into_view_if_needed()
+    page.get_by_text(re.compile("simulated: drawn")).first.scroll_into_view_if_needed()
     shot(page, "studio-program-stale.png")

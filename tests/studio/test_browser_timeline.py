@@ -142,14 +142,19 @@ def test_dragging_the_playhead_scrubs(page, studio):
     playback = studio.sidebar[PlaybackPanel]
     label = page.locator("label").filter(has_text=re.compile(r"^Playhead \(s\)$"))
     slider = page.locator(f'[id="{label.get_attribute("for")}"]')  # under the handles
-    start = slider.locator(".mantine-Slider-thumb").bounding_box()
     track = slider.locator(".mantine-Slider-track").bounding_box()
     px_per_s = track["width"] / playback.time.max
+    box = slider_input(page, "Playhead (s)")
+    t0 = float(studio.session.motion.times[studio.session.selected])
+    wait_until(  # at rest, the playhead is at the selected keyframe's time
+        lambda: abs(float(box.input_value() or -1) - t0) < 0.01, what="the playhead at the key"
+    )
+    start = slider.locator(".mantine-Slider-thumb").bounding_box()
     before = studio.robot_view.position(0).copy()
     _drag(page, (start["x"] + start["width"] / 2, start["y"] + start["height"] / 2), px_per_s)
-    wait_until(lambda: (studio.playback.time_s() or 0) > 0.8, what="the playhead scrubbed")
+    wait_until(lambda: (studio.playback.time_s() or 0) > t0 + 0.8, what="the playhead scrubbed")
     assert not studio.playback.playing
-    assert studio.playback.time_s() == pytest.approx(1.0, abs=0.1)
+    assert studio.playback.time_s() == pytest.approx(t0 + 1.0, abs=0.1)
     studio.wait_drawn()
     wait_until(
         lambda: np.linalg.norm(studio.robot_view.position(0) - before) > 1e-4,

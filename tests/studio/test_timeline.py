@@ -59,7 +59,7 @@ def test_the_lanes_span_the_drawn_duration_with_support_bands(session):
     v = session.view()
     end = axis_end(v.motion.duration)
     assert v.motion.duration == pytest.approx(4.3) and end == pytest.approx(5.4)
-    text = strip_html(v, end, 1.0)
+    text = strip_html(v, end)
     assert "T = 4.30 s" in text and "4.60" not in text  # not the simulation's settle grid
     bands = re.findall(r"<rect x=\"([\d.]+)\" y=\"2\" width=\"([\d.]+)\"[^>]*fill=\"(#\w+)\"", text)
     assert len(bands) == v.motion.n_phases
@@ -67,7 +67,8 @@ def test_the_lanes_span_the_drawn_duration_with_support_bands(session):
     assert [colours[c] for _, _, c in bands] == list(v.motion.support)
     for (x, _, _), t in zip(bands, v.motion.times[:-1], strict=True):
         assert float(x) == pytest.approx(W * t / end, abs=0.06)
-    assert f'x1="{W / end:.1f}"' in text  # the playhead at 1 s
+    x0 = W * v.motion.times[v.selected] / end
+    assert f'x1="{x0:.1f}" y1="0" x2="{x0:.1f}" y2="60" stroke="#111"' in text  # selected key
     assert "no program" in text and "not simulated" in text
 
 
