@@ -58,11 +58,18 @@ class ComparePanel(Panel):
         with gui.add_folder("Compare & accept"):
             self.overlay = gui.add_checkbox("Overlay enhanced", False)
             self.overlay_sim = gui.add_checkbox("Overlay enhanced, simulated", False)
-            self.simulate = gui.add_button("Simulate enhanced")
+            self.simulate = gui.add_button(
+                "Simulate enhanced", hint="simulate the shown job's motion", disabled=True
+            )
             self.sim_status = gui.add_markdown("")
             self.table = gui.add_markdown("*no enhanced motion yet*")
-            self.accept = gui.add_button("Accept")
-            self.accept_new = gui.add_button("Accept as new document")
+            self.accept = gui.add_button(
+                "Accept", hint="attach the job's result as the board program", disabled=True
+            )
+            self.accept_new = gui.add_button(
+                "Accept as new document", hint="open the job's motion with its program",
+                disabled=True,
+            )  # fmt: skip
         self._root = ctx.server.scene.add_frame("/enhanced", show_axes=False)
         self.robot_view = RobotView(
             ctx.server, ctx.robot, root="/enhanced", color=ENHANCED_COLOR, opacity=0.45
@@ -157,6 +164,9 @@ class ComparePanel(Panel):
         if original is not None and original.drawn is not document:
             original = None
         cand = self.candidate()
+        for button in (self.simulate, self.accept, self.accept_new):
+            if button.disabled != (cand is None):  # nothing to act on: disabled
+                button.disabled = cand is None
         if cand is None:
             self._root.visible = self._sim_root.visible = False
             return

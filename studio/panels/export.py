@@ -153,6 +153,7 @@ class ExportPanel(Panel):
 
     def _update(self, doc: MotionDocument | None) -> None:
         fmt = str(self.format.value)
+        self.measure.disabled = fmt == "json"  # exact: nothing to measure
         if doc is None or (self._shown is not None and self._shown == (doc, fmt)):
             return
         self._shown = (doc, fmt)

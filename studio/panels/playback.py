@@ -1,6 +1,7 @@
 """Playback panel: play / pause, the playhead (drag to scrub) and speed of the kinematic
 reference. It sits in the timeline under the keyframe handles, on the same axis (0 to the
-timeline's end [s]); the playhead stops at the motion's end."""
+timeline's end [s]) and track (a one-handle multi-slider, as the keyframes' handles); the
+playhead stops at the motion's end."""
 
 from __future__ import annotations
 
@@ -29,8 +30,8 @@ class PlaybackPanel(Panel):
         self._t0 = 0.0
         self._duration = ctx.session.motion.duration
         self._end = axis_end(self._duration)
-        self.time = gui.add_slider(
-            "Playhead (s)", 0.0, self._end, 0.01, 0.0, hint="drag to scrub the motion"
+        self.time = gui.add_multi_slider(  # one handle: the keyframe handles' track geometry
+            "Playhead (s)", 0.0, self._end, 0.01, (0.0,), marks=(), hint="drag to scrub"
         )
         self.play = gui.add_button("Play", hint="play from the playhead")
         with gui.add_folder("Playback options", expand_by_default=False):
@@ -44,7 +45,7 @@ class PlaybackPanel(Panel):
                 return
             with self._lock:
                 self._playing = False
-                self._scrubbed = min(float(self.time.value), self._duration)
+                self._scrubbed = min(float(self.time.value[0]), self._duration)
             self._wake()
 
     @property
@@ -87,7 +88,7 @@ class PlaybackPanel(Panel):
 
     def show_time(self, t: float) -> None:
         """Move the time slider (a code-made update) and the button label."""
-        self.time.value = round(min(t, self._duration), 2)
+        self.time.value = (round(min(t, self._duration), 2),)
         label = "Pause" if self._playing else "Play"
         if self.play.label != label:
             self.play.label = label

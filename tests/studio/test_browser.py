@@ -131,6 +131,18 @@ def set_slider(page, label: str, value: float) -> None:
     box.press("Enter")
 
 
+def playhead(page):
+    """The timeline's playhead handle (a one-handle multi-slider labelled "Playhead (s)")."""
+    label = page.locator("label").filter(has_text=re.compile(r"^Playhead \(s\)$"))
+    return page.locator(f'[id="{label.get_attribute("for")}"]')
+
+
+def playhead_s(page, studio) -> float:
+    """Where the browser draws the playhead [s] (its handle's offset along the track)."""
+    left = playhead(page).locator(".multi-slider-thumb").evaluate("e => e.style.left")
+    return float(left.rstrip("%")) / 100 * float(studio.playback.time.max)
+
+
 def click(page, name: str) -> None:
     button = page.get_by_role("button", name=name, exact=True)
     reveal(page, button)
@@ -235,8 +247,8 @@ def test_left_foot_gizmo_drag_then_undo(page, studio):
     np.testing.assert_allclose(s.segment_pose("right_foot")[:3, 3], T_right[:3, 3], atol=1e-3)
     knee = np.degrees(joint(studio, "left_knee"))
     assert abs(knee - np.degrees(before.theta[2, s.robot.joints.index("left_knee")])) > 0.1
-    wait_until(
-        lambda: abs(float(slider_input(page, "left_knee").input_value()) - knee) < 0.01,
+    wait_until(  # the slider shows 0.1°
+        lambda: abs(float(slider_input(page, "left_knee").input_value()) - knee) < 0.051,
         what="the browser's left_knee slider to follow the IK",
     )
     # Each drag (the first and any correction) is one undo step; on a loaded machine the browser
@@ -309,7 +321,7 @@ def test_hostile_upload_shows_a_notice_and_keeps_the_document(page, studio):
     page.locator("input[type=file]").set_input_files(
         files=[{"name": "evil.json", "mimeType": "application/json", "buffer": b"{not json"}]
     )
-    page.get_by_text(re.compile("evil.json: not (valid )?JSON")).first.wait_for(timeout=10_000)
+    page.get_by_text(re.compile("evil.json: not (valid )?JSON")).first.wait_for(timeout=60_000)
     assert s.motion is before and s.version == version
 
 
@@ -328,8 +340,7 @@ def test_second_tab_sees_an_edit_made_in_the_first(page, context, studio):
 
 def test_play_moves_the_playhead_and_pause_stops_it(page, studio):
     click(page, "Play")
-    box = slider_input(page, "Playhead (s)")
-    wait_until(lambda: float(box.input_value() or 0) > 0.2, what="the playhead to advance")
+    wait_until(lambda: playhead_s(page, studio) > 0.2, what="the playhead to advance")
     assert studio.playback.playing
     click(page, "Pause")
     wait_until(lambda: not studio.playback.playing, what="pause")

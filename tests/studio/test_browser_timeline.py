@@ -5,7 +5,6 @@ and the playhead scrubs. Screenshots go to test-artifacts/.
 
 from __future__ import annotations
 
-import re
 import time
 
 import numpy as np
@@ -21,6 +20,8 @@ from tests.studio.test_browser import (
     LOAD_MS,
     chromium_context,
     click,
+    playhead,
+    playhead_s,
     slider_input,
     wait_until,
 )
@@ -87,7 +88,7 @@ def test_every_tabs_actions_are_in_view_at_1280x800(page, studio):
             button = page.get_by_role("button", name=name, exact=True)
             button.wait_for(state="visible", timeout=10_000)
             assert in_view(button.bounding_box()), f"{tab}: {name} at {button.bounding_box()}"
-        for what in (page.locator(".multi-slider").first, slider_input(page, "Playhead (s)")):
+        for what in (page.locator(".multi-slider").first, playhead(page)):
             assert in_view(what.bounding_box()), f"{tab}: the timeline"
         scroll = page.evaluate("[document.scrollingElement.scrollHeight, window.innerHeight]")
         assert scroll[0] <= scroll[1], f"{tab}: the page scrolls ({scroll})"
@@ -140,16 +141,16 @@ def test_dragging_a_keyframe_handle_retimes_it_and_one_undo_restores(page, studi
 
 def test_dragging_the_playhead_scrubs(page, studio):
     playback = studio.sidebar[PlaybackPanel]
-    label = page.locator("label").filter(has_text=re.compile(r"^Playhead \(s\)$"))
-    slider = page.locator(f'[id="{label.get_attribute("for")}"]')  # under the handles
-    track = slider.locator(".mantine-Slider-track").bounding_box()
+    slider = playhead(page)  # under the keyframe handles, on the same track
+    track = slider.locator(".multi-slider-track-container").bounding_box()
+    keys = page.locator(".multi-slider-track-container").first.bounding_box()
+    assert abs(track["x"] - keys["x"]) < 1 and abs(track["width"] - keys["width"]) < 1
     px_per_s = track["width"] / playback.time.max
-    box = slider_input(page, "Playhead (s)")
     t0 = float(studio.session.motion.times[studio.session.selected])
     wait_until(  # at rest, the playhead is at the selected keyframe's time
-        lambda: abs(float(box.input_value() or -1) - t0) < 0.01, what="the playhead at the key"
+        lambda: abs(playhead_s(page, studio) - t0) < 0.01, what="the playhead at the key"
     )
-    start = slider.locator(".mantine-Slider-thumb").bounding_box()
+    start = slider.locator(".multi-slider-thumb").bounding_box()
     before = studio.robot_view.position(0).copy()
     _drag(page, (start["x"] + start["width"] / 2, start["y"] + start["height"] / 2), px_per_s)
     wait_until(lambda: (studio.playback.time_s() or 0) > t0 + 0.8, what="the playhead scrubbed")
