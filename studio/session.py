@@ -275,6 +275,12 @@ class Session(HistoryCommands):
             self._commit(lambda m: edit.set_pose(m, k, result.q), None, group, label, held)
             return result
 
+    def edit_motion(
+        self, change: Callable[[Motion], Motion], selected=None, group=None, label="edit"
+    ):
+        """Commit a pure edit of the drawn motion as one labelled undo step (``group``: gesture)."""
+        self._commit(change, selected, group, label)
+
     # --- history and documents -------------------------------------------------------------------
 
     def open_bytes(self, data: bytes, name: str = "") -> None:

@@ -59,17 +59,24 @@ class ComparePanel(Panel):
         self.preview = ctx.preview.channel(ENHANCED)  # the enhanced motion, simulated
         self._document = ctx.preview.channel(DOCUMENT)  # the document's (Dynamics panel)
         gui = ctx.server.gui
-        with gui.add_folder("Compare & accept", expand_by_default=False):
+        with gui.add_folder("Compare & accept"):
             self.overlay = gui.add_checkbox("Overlay enhanced", False)
             self.overlay_sim = gui.add_checkbox("Overlay enhanced, simulated", False)
-            self.simulate = gui.add_button("Simulate enhanced")
+            self.simulate = gui.add_button(
+                "Simulate enhanced", hint="simulate the shown job's program", disabled=True
+            )
             self.as_board = gui.add_checkbox(
                 "Enhanced as the board plays it", False, hint="simulate what its export plays"
             )
             self.sim_status = gui.add_markdown("")
             self.table = gui.add_markdown("*no enhanced motion yet*")
-            self.accept = gui.add_button("Accept")
-            self.accept_new = gui.add_button("Accept as new document")
+            self.accept = gui.add_button(
+                "Accept", hint="attach the job's result as the board program", disabled=True
+            )
+            self.accept_new = gui.add_button(
+                "Accept as new document", hint="open the job's motion with its program",
+                disabled=True,
+            )  # fmt: skip
         root, sim_root = f"{OVERLAY_ROOT}/enhanced", f"{OVERLAY_ROOT}/enhanced_sim"
         self._root = ctx.server.scene.add_frame(root, show_axes=False)
         self.robot_view = RobotView(
@@ -175,6 +182,9 @@ class ComparePanel(Panel):
         if original is not None and original.drawn is not document:
             original = None
         cand = self.candidate()
+        for button in (self.simulate, self.accept, self.accept_new):
+            if button.disabled != (cand is None):  # nothing to act on: disabled
+                button.disabled = cand is None
         if cand is None:
             self._root.visible = self._sim_root.visible = False
             return

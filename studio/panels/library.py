@@ -29,7 +29,7 @@ class LibraryPanel(Panel):
         self._entries: dict[str, Entry] = {}
         self.commands = LibraryCommands(ctx.session, directory=ctx.data_dir)
         gui = ctx.server.gui
-        with gui.add_folder("Library", expand_by_default=False):
+        with gui.add_folder("Library"):
             self.status = gui.add_markdown("")
             self.motion = gui.add_dropdown("Library motion", (NO_MOTION,))
             self.name = gui.add_text("Motion name", "", hint="for Save, New, Duplicate, Rename")
