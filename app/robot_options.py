@@ -9,6 +9,7 @@ loads the robot the motion names with the overlay and the values over it.
 from __future__ import annotations
 
 import argparse
+import logging
 from pathlib import Path
 from typing import Any
 
@@ -19,6 +20,8 @@ from engine.robot.overlay import is_overlay
 from engine.robot.overrides import overrides_from_sets
 from engine.robot.registry import shipped_names, shipped_overlays
 from engine.robot.table import list_variants
+
+log = logging.getLogger(__name__)
 
 SET_HELP = (
     "a robot-model value over the table, e.g. servo.kp=10, servo.left_knee.backlash_deg=1, "
@@ -107,6 +110,21 @@ def _variant_of(table: Path, name: Any) -> str | None:
     return name if isinstance(name, str) and name in variants else None
 
 
+def export_aware_of(args: argparse.Namespace, robot: Any) -> bool:
+    """Whether the program is made export-aware: yes unless ``--no-export-aware`` or the robot has
+    no board channel map (an imported robot: no board format can play it; said on stderr)."""
+    if getattr(args, "no_export_aware", False):
+        return False
+    if not robot.description.has_channel_map:
+        log.warning(
+            "%s has no board channel map: the program is made for its keyframes as they are "
+            "(not export-aware)",
+            robot.name,
+        )
+        return False
+    return True
+
+
 def add_program_options(parser: argparse.ArgumentParser, format_default: str | None) -> None:
     """The board-program flags of ``enhance`` and ``jobs submit``: ``--format``, ``--profile``,
     ``--no-export-aware``, ``--robust N``, ``--robust-seed S`` (``format_default``: the --format
@@ -122,7 +140,8 @@ def add_program_options(parser: argparse.ArgumentParser, format_default: str | N
     parser.add_argument(
         "--no-export-aware",
         action="store_true",
-        help="simulate the program's keyframes as they are, not as the board plays them",
+        help="simulate the program's keyframes as they are, not as the board plays them "
+        "(the default for a robot without a board channel map)",
     )
     parser.add_argument(
         "--robust",

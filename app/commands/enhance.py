@@ -11,7 +11,7 @@ from pathlib import Path
 
 from app.inputs import check_writable, load_document_and_robot
 from app.output import print_json
-from app.robot_options import add_program_options, add_robot_options, model_sets
+from app.robot_options import add_program_options, add_robot_options, export_aware_of, model_sets
 from engine.budgets import check_enhance_budget
 from engine.enhance.enhance_settings import METHODS, EnhanceSettings
 from engine.enhance.local_backend import LocalBackend
@@ -161,7 +161,7 @@ def cmd_enhance(args: argparse.Namespace) -> int:
             board_format=getattr(args, "board_format", "hth-csv"),
             profile=getattr(args, "profile", None),
             parts=parts,
-            export_aware=not getattr(args, "no_export_aware", False),
+            export_aware=export_aware_of(args, robot),
             iter_callback=progress,
             should_stop=lambda: stop["flag"],
             backend=backend,

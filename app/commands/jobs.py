@@ -11,7 +11,13 @@ from typing import Any
 
 from app.inputs import SQLITE_INT_MAX, check_writable, int_in, robot_by_name, sqlite_int, utf8_text
 from app.output import print_json, print_settings, print_table
-from app.robot_options import add_program_options, add_robot_options, other_sets, robot_from_args
+from app.robot_options import (
+    add_program_options,
+    add_robot_options,
+    export_aware_of,
+    other_sets,
+    robot_from_args,
+)
 from engine.errors import EnhanceError, JobError
 from engine.formats import strict_json
 from engine.formats.document import save_document
@@ -168,7 +174,10 @@ def cmd_submit(args: argparse.Namespace) -> int:
     motion = doc.drawn
     robot = robot_from_args(args, motion, only_model_names=True)
     board = {"board_format": args.board_format, "profile": args.profile}
-    board |= {"parts": args.subdivide, "export_aware": False if args.no_export_aware else None}
+    board |= {
+        "parts": args.subdivide,
+        "export_aware": None if export_aware_of(args, robot) else False,
+    }
     doc, settings = prepare_program(doc, _settings_from_args(args), robot, **board)
     with _store(args) as store:
         job = store.submit(

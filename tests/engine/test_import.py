@@ -4,6 +4,7 @@ mirror map, the forward step generated, simulated and enhanced on the imported r
 
 from __future__ import annotations
 
+import json
 import tomllib
 from pathlib import Path
 
@@ -13,10 +14,12 @@ import pinocchio as pin
 import pytest
 import trimesh
 
+from app.cli import main
 from engine.dynamics import DynamicModel, SimSettings, simulate
 from engine.enhance import EnhanceSettings, enhance
 from engine.errors import FormatError
 from engine.formats.khr1.channels import channel_map
+from engine.formats.native import save_motion
 from engine.gaits.step import DEFAULT_DURATIONS, forward_step
 from engine.motion_edit import M_SAGITTAL, MirrorMap
 from engine.robot import load_robot
@@ -231,3 +234,20 @@ def test_forward_step_simulated_and_enhanced_on_the_imported_robot(data):
     assert res.motion.robot == "strider" and np.isfinite(res.chi_final)
     assert res.iterations == 1 and res.simulations > 1  # enhanced, not refused as a fall
     assert res.chi_final <= res.chi_initial
+
+
+def test_cli_enhance_of_an_imported_robot_is_not_export_aware_without_a_flag(data, tmp_path):
+    """No channel map, so no board can play the program: `enhance` makes it for the keyframes as
+    they are (a warning says so) instead of refusing; the flag is not needed."""
+    robot = load_robot("strider")
+    slow = [1.5 * t for t in DEFAULT_DURATIONS]
+    src = tmp_path / "step.json"
+    save_motion(forward_step(robot, 0.04, "left", lift=0.02, durations=slow), src)
+    settings = tmp_path / "settings.json"
+    free = {"free_keyframes": [2], "free_joints": ["left_knee"], "free_intervals": []}
+    settings.write_text(json.dumps({**free, "threads": 2}))
+    out = tmp_path / "enhanced.json"
+    argv = ["enhance", str(src), "-o", str(out), "--settings", str(settings), "--max-iter", "1"]
+    assert main([*argv, "--subdivide", "1", "--quiet"]) == 0
+    saved = json.loads(out.read_text())
+    assert saved["program"]["export_aware"] is False
