@@ -70,6 +70,7 @@ class JacobianModel:
         elif mem.stalled:
             self._columns(point, self._chosen(), budget)
             self.memory = mem.with_columns(self._chosen_last)
+        assert self.jac is not None  # _difference (or an earlier call) set it
         return self.jac, self.dropped, self.fresh
 
     def observe(self, point: Point, trials: list[Point], accepted: int) -> None:
@@ -169,7 +170,10 @@ class JacobianModel:
         rr = (dr - self.jac @ dz) @ (vt[use].T / sv[use])  # (m, r): (ΔR − JΔZ) ΔZ⁺ = rr zrᵀ
         ju = self.jac.T @ rr  # (n, r), with the old J
         self.gram += ju @ zr.T + zr @ ju.T + zr @ (rr.T @ rr) @ zr.T
-        self.jac = blas.dgemm(1.0, rr, zr, beta=1.0, c=self.jac, trans_b=True, overwrite_c=True)
+        # scipy's stubs do not declare the generated BLAS wrappers such as dgemm
+        self.jac = blas.dgemm(  # pyright: ignore[reportAttributeAccessIssue]
+            1.0, rr, zr, beta=1.0, c=self.jac, trans_b=True, overwrite_c=True
+        )
 
     def _rebuild(self, mem: BroydenMemory, budget: Budget) -> None:
         """Re-simulate a restored memory: the same full Jacobian, then the same updates."""

@@ -34,8 +34,15 @@ class Point:
 class Evaluator(Protocol):
     """Maps a batch of scaled decision vectors to points; counts its simulations."""
 
-    simulations: int
-    simulated_steps: int
+    @property
+    def simulations(self) -> int:
+        """Simulations run so far (read-only: a plain attribute or a property satisfies it)."""
+        ...
+
+    @property
+    def simulated_steps(self) -> int:
+        """Physics steps simulated so far (read-only, like ``simulations``)."""
+        ...
 
     def __call__(
         self, zs: np.ndarray, base: Point | None = None, probes: bool = False

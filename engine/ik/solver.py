@@ -154,7 +154,8 @@ class PoseSolver:
             saved = self._probot.state.q.copy()
             if not self._iterate(prob, 5, hard_targets=True):
                 self._restore(saved)
-        if prob.balance is not None and prob.T_support is not None:  # the balance task is soft
+        # the balance task is soft; balance is set only with a support foot (so T_support too)
+        if prob.balance is not None and prob.support is not None and prob.T_support is not None:
             note = keep_com_over_sole(self._probot, self.robot, self._names, q_in, prob.support,
                                       prob.T_support)  # fmt: skip
             notes += [note] if note else []

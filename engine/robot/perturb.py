@@ -84,7 +84,15 @@ class Perturbation:
         known = {f.name for f in dataclasses.fields(cls)}
         if not isinstance(data, dict) or set(data) - known:
             raise ModelError(f"perturbation: expected keys {sorted(known)}, got {data!r}")
-        return cls(**{k: tuple(v) if k == "mass" else float(v) for k, v in data.items()})
+        nominal = cls()
+        return cls(
+            friction=float(data.get("friction", nominal.friction)),
+            kp=float(data.get("kp", nominal.kp)),
+            stall=float(data.get("stall", nominal.stall)),
+            tilt_deg=float(data.get("tilt_deg", nominal.tilt_deg)),
+            tilt_dir_deg=float(data.get("tilt_dir_deg", nominal.tilt_dir_deg)),
+            mass=tuple(data.get("mass", nominal.mass)),
+        )
 
     def digest(self) -> str:
         """12 hex digits identifying this perturbation (part of the perturbed model's id)."""

@@ -100,11 +100,12 @@ class RobustEvaluator:
         self, zs: np.ndarray, base: Point | None = None, probes: bool = False
     ) -> list[Point]:
         """Evaluate zs (B, n) on every model; see engine.enhance.evaluator.Evaluator."""
-        ctx = None
+        ctx: RobustContext | None = None
         if probes and base is not None:
             ctx = base.context if isinstance(base.context, RobustContext) else None
             if ctx is None:  # e.g. a resumed iterate: score it once (its states are kept too)
-                ctx = self(np.atleast_2d(base.z))[0].context
+                again = self(np.atleast_2d(base.z))[0].context
+                ctx = again if isinstance(again, RobustContext) else None  # None: it fell
         per_model = []
         for i, ev in enumerate(self.evaluators):
             inner_base = ctx.inner[i] if ctx is not None else base
@@ -120,8 +121,8 @@ class RobustEvaluator:
         f, scales = objective(chi, self.lam)
         use = base.scales if base is not None else scales
         residuals = None
-        rs = [p.residuals for p in pts]
-        if all(r is not None for r in rs):
+        rs = [p.residuals for p in pts if p.residuals is not None]
+        if len(rs) == len(pts):
             parts = [r if s == 1.0 else s * r for r, s in zip(rs, use, strict=True)]
             residuals = parts[0] if len(parts) == 1 else np.concatenate(parts)
         inner = tuple(Point(p.z, p.chi, p.fell, None, p.context) for p in pts)

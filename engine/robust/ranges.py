@@ -16,7 +16,7 @@ from __future__ import annotations
 import math
 import reprlib
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -28,6 +28,11 @@ if TYPE_CHECKING:
 
 ROBUST_MAX = 512  # models per robustness check or robust enhancement (engine/budgets.py style)
 OVERLAY_FACTORS = {"floor.friction": "friction", "servo.kp": "kp", "servo.stall_torque": "stall"}
+
+
+def _json_arg(value: Any) -> Any:
+    """A JSON value as RobustRanges takes it (a list becomes a tuple); __post_init__ checks it."""
+    return tuple(value) if isinstance(value, list) else value
 
 
 @dataclass(frozen=True)
@@ -77,7 +82,14 @@ class RobustRanges:
         bad = sorted(set(data) - known)
         if bad:
             raise RobustError(f"unknown robust range(s) {bad}; ranges: {sorted(known)}")
-        return cls(**{k: tuple(v) if isinstance(v, list) else v for k, v in data.items()})
+        default = cls()
+        return cls(
+            friction=_json_arg(data.get("friction", default.friction)),
+            mass=_json_arg(data.get("mass", default.mass)),
+            kp=_json_arg(data.get("kp", default.kp)),
+            stall=_json_arg(data.get("stall", default.stall)),
+            tilt_deg=_json_arg(data.get("tilt_deg", default.tilt_deg)),
+        )
 
     def to_dict(self) -> dict:
         """JSON-ready dict (from_dict's inverse)."""

@@ -17,7 +17,7 @@ import numpy as np
 
 from engine.errors import ModelError
 from engine.motion_edit import M_SAGITTAL, MirrorMap
-from engine.robot.importer.source import HINGE, SourceJoint, SourceModel, pose
+from engine.robot.importer.source import HINGE, ImportModelError, SourceJoint, SourceModel, pose
 
 SIDE_TOL_M = 1e-6  # a segment origin within this of the mid-plane (y = 0) is on it
 SNAP_TOL = 1e-6  # axes mirrored to within this are made exact mirror images
@@ -37,6 +37,23 @@ class Segment:
     joint_name: str = ""
     side: str = ""
     axis: np.ndarray = field(default_factory=lambda: np.zeros(3))
+
+    @property
+    def servo_joint(self) -> SourceJoint:
+        """The joint moving this segment (every segment but the trunk has one)."""
+        if self.joint is None:
+            raise ImportModelError(
+                f"segment {self.name or self.bodies!r} has no joint moving it (only the trunk may)"
+            )
+        return self.joint
+
+    @property
+    def joint_range(self) -> tuple[float, float]:
+        """The moving joint's range (lo, hi) [rad] (build_segments refuses unlimited joints)."""
+        j = self.servo_joint
+        if j.range is None:
+            raise ImportModelError(f"joint {j.name!r} has no limits: a servo needs a range")
+        return j.range
 
 
 @dataclass(frozen=True)
@@ -158,13 +175,13 @@ def name_segments(src: SourceModel, segs: list[Segment], feet: tuple[int, int]) 
         parent_side = segs[s.parent].side
         y = s.origin[1]
         s.side = parent_side or ("left" if y > SIDE_TOL_M else "right" if y < -SIDE_TOL_M else "")
-        s.axis = np.round(s.joint.axis, AXIS_DECIMALS) + 0.0
+        s.axis = np.round(s.servo_joint.axis, AXIS_DECIMALS) + 0.0
         s.axis = s.axis / np.linalg.norm(s.axis)
-        named, s.joint_name = split_side(s.joint.name)
+        named, s.joint_name = split_side(s.servo_joint.name)
         _, s.name = split_side(src.bodies[s.bodies[0]].name)
         if named and s.side and named != s.side:
             notes.append(
-                f"joint {s.joint.name!r}: named for the {named} side, but it lies on the "
+                f"joint {s.servo_joint.name!r}: named for the {named} side, but it lies on the "
                 f"{s.side} (y {'>' if s.side == 'left' else '<'} 0); named by its place"
             )
     _pair(src, segs)
@@ -201,7 +218,7 @@ def _pair(src: SourceModel, segs: list[Segment]) -> None:
             ]  # fmt: skip
             if len(near) != 1:
                 src.fail(
-                    f"joint {s.joint.name!r} (left) has no mirror partner on the right (by "
+                    f"joint {s.servo_joint.name!r} (left) has no mirror partner on the right (by "
                     "name l_/r_, left/right, or by a mirrored position): the mirror map needs one"
                 )
             mate = free.pop(near[0].joint_name)
@@ -210,7 +227,7 @@ def _pair(src: SourceModel, segs: list[Segment]) -> None:
         _snap(s, mate)
     if free:
         r = next(iter(free.values()))
-        src.fail(f"joint {r.joint.name!r} (right) has no mirror partner on the left")
+        src.fail(f"joint {r.servo_joint.name!r} (right) has no mirror partner on the left")
 
 
 def _snap(left: Segment, right: Segment) -> None:

@@ -72,7 +72,7 @@ def read_mjcf(path: Path, home_key: str = "home") -> SourceModel:
                     kind=_KINDS[int(m.jnt_type[j])],
                     axis=np.array(d.xaxis[j]),
                     anchor=np.array(d.xanchor[j]),
-                    range=tuple(map(float, m.jnt_range[j])) if m.jnt_limited[j] else None,
+                    range=_range(m, j) if m.jnt_limited[j] else None,
                     home=float(home[m.jnt_qposadr[j]]) if home is not None else 0.0,
                     servo=values,
                     actuated=j in servo,
@@ -103,6 +103,12 @@ def read_mjcf(path: Path, home_key: str = "home") -> SourceModel:
     root_joints = bodies[roots[0] - 1].joints
     floating = len(root_joints) == 1 and root_joints[0].kind == FREE
     return SourceModel(path, "mjcf", tuple(bodies), floating, m.nu > 0, "" if floating else "world")
+
+
+def _range(m: mujoco.MjModel, j: int) -> tuple[float, float]:
+    """Joint j's range (lo, hi) [rad] (a hinge's, in radians: MuJoCo compiles degrees)."""
+    lo, hi = m.jnt_range[j]
+    return float(lo), float(hi)
 
 
 def _name(m: mujoco.MjModel, kind: mujoco.mjtObj, i: int) -> str:

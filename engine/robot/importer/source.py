@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import NoReturn
 
 import numpy as np
 import trimesh
@@ -67,7 +68,7 @@ class SourceModel:
     has_actuators: bool
     fixed_to: str = ""  # what the root is fixed to, when it does not float
 
-    def fail(self, what: str) -> None:
+    def fail(self, what: str) -> NoReturn:
         """Refuse the model: ``what`` is missing or wrong (raises ImportModelError)."""
         raise ImportModelError(f"{self.path}: {what}")
 

@@ -67,7 +67,7 @@ def servo_class(
     they give them (the median over joints), the user's flags, else scaled defaults."""
     found: dict[str, list[float]] = {}
     for s in segs[1:]:
-        for k, v in s.joint.servo.items():
+        for k, v in s.servo_joint.servo.items():
             if v > 0 or k in ("armature", "frictionloss"):
                 found.setdefault(k, []).append(v)
     where = src.path.name
@@ -116,10 +116,11 @@ def servo_class(
         out[key] = (m[0], False, "joint " + m[1]) if m else (default, True, "assumed (the KHR-1's)")
     for key, (value, _, source) in out.items():
         opt = OPTIONS[f"servo.{key}"]
-        if not (opt.lo < value if opt.lo_open else opt.lo <= value) or value > opt.hi:
+        lo, hi = opt.bounds  # every servo option has both bounds
+        if not (lo < value if opt.lo_open else lo <= value) or value > hi:
             src.fail(
                 f"the servo model cannot drive these joints: servo {key} = {value:g} {opt.unit} "
-                f"({source}) is outside the servo model's range {opt.lo:g}…{opt.hi:g} {opt.unit}"
+                f"({source}) is outside the servo model's range {lo:g}…{hi:g} {opt.unit}"
             )
     return out
 
@@ -138,7 +139,7 @@ def table_text(
     mirror: list[tuple[str, str, int]],
 ) -> str:
     """The TOML description table of the imported robot."""
-    spans = [math.degrees(s.joint.range[1] - s.joint.range[0]) for s in segs[1:]]
+    spans = [math.degrees(s.joint_range[1] - s.joint_range[0]) for s in segs[1:]]
     servo_range = float(max(180.0, math.ceil(max(spans))))
     L = [
         f"# {name}: imported by `gaitstudio models import` from {src.path.name} "
@@ -225,8 +226,8 @@ def table_text(
             "",
         ]
     for s in segs[1:]:
-        lo, hi = (math.degrees(v) for v in s.joint.range)
-        home = min(max(math.degrees(s.joint.home), lo), hi)
+        lo, hi = (math.degrees(v) for v in s.joint_range)
+        home = min(max(math.degrees(s.servo_joint.home), lo), hi)
         L += [
             "[[joints]]",
             f"name = {_q(s.joint_name)}",
@@ -253,7 +254,7 @@ def table_text(
     ]
     L += [f"source = {_q(str(src.path))}", f"sha256 = {_q(sha256)}", f"notes = {_q(notes)}", ""]
     L += ["[import.joints]  # table joint = source joint"]
-    L += [f"{_q(s.joint_name)} = {_q(s.joint.name)}" for s in segs[1:]]
+    L += [f"{_q(s.joint_name)} = {_q(s.servo_joint.name)}" for s in segs[1:]]
     L.append("")
     for b, (k, T) in sorted(offsets.items()):
         L += [
@@ -293,7 +294,8 @@ def visual_meshes(src: SourceModel, segs: list[Segment]) -> dict[str, bytes]:
         if meshes:
             mesh = trimesh.util.concatenate(meshes)
             mesh.apply_translation(-(origin0 + s.origin))
-            data = mesh.export(file_type="stl")
+            # trimesh's stub marks file_obj required; it is optional (None: return the bytes)
+            data = mesh.export(file_type="stl")  # pyright: ignore[reportCallIssue]
             assert isinstance(data, bytes)  # binary STL
             out[s.name] = data
     return out
