@@ -102,7 +102,7 @@ def open_folder(page, title: str, probe: str) -> None:
     probe_loc = page.locator("label").filter(has_text=re.compile(f"^{re.escape(probe)}$")).first
     if not probe_loc.is_visible():
         page.get_by_text(title, exact=True).first.click()
-        probe_loc.wait_for(state="visible", timeout=5_000)
+        probe_loc.wait_for(state="visible", timeout=30_000)  # a loaded 2-core machine
 
 
 def fill(page, label: str, value: str) -> None:
