@@ -22,6 +22,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from engine.enhance.program import playing
 from engine.jobs import JobState
 from studio.app import autosave_file, start_studio
 from studio.panels.dynamics import DynamicsPanel
@@ -139,7 +140,9 @@ def test_job_accept_program_simulate_matches_cli_then_edit_stales(
     assert s.program_status().fresh
     page.get_by_text(re.compile(r"Program: 9 keyframes for hth-csv")).first.wait_for()
     wait_until(lambda: "fresh" in studio.sidebar[KeyframePanel].program.content, what="fresh")
-    assert re.search(r"Program: 9 keyframes for hth-csv \(rcb1 profile\).*fresh", status_text(page))
+    # export-aware (the Enhance form's default, as the CLI's)
+    aware = r"Program: 9 keyframes for hth-csv \(rcb1 profile, as the board plays it\).*fresh"
+    assert re.search(aware, status_text(page))
     assert keyframe_options(page) == 9  # the keyframe list: the 9 drawn keyframes
 
     # simulate: the program is what is simulated, and the browser says so
@@ -149,7 +152,8 @@ def test_job_accept_program_simulate_matches_cli_then_edit_stales(
     wait_until(lambda: dyn.preview.result is not None, what="the simulation")
     r = dyn.preview.result
     assert r.simulated == "program" and r.drawn is drawn
-    np.testing.assert_array_equal(r.motion.theta, program.motion.theta)
+    # the program as its board plays it (export-aware), as `gaitstudio simulate` plays it
+    np.testing.assert_array_equal(r.motion.theta, playing(studio.robot, s.document).motion.theta)
     wait_until(lambda: f"χ {r.chi:.6g}" in status_text(page), timeout_s=60, what="χ shown")
 
     # save from the browser; the real CLI simulates the saved file: the same χ, the program
