@@ -44,7 +44,9 @@ pytestmark = [
 ]
 
 # keyframes 1-2 and both τ free: 44 simulations (~1 s) per iteration, so a job is caught running
+# one part per phase (the default is automatic): lean jobs, and Compare's table per keyframe
 JOB_FORM = {"Max iterations": "8", "Free keyframes": "1-2", "Free intervals": ""}
+JOB_FORM["Parts per interval"] = "1"
 
 
 @pytest.fixture(scope="module")
