@@ -45,7 +45,9 @@ pytestmark = [
 ]
 
 # keyframes 1-2 and both τ free: 44 simulations (~1 s) per iteration, so a job is caught running
+# one part per phase (the default is automatic): lean jobs, and Compare's table per keyframe
 JOB_FORM = {"Max iterations": "8", "Free keyframes": "1-2", "Free intervals": ""}
+JOB_FORM["Parts per interval"] = "1"
 
 
 @pytest.fixture(scope="module")
@@ -107,7 +109,7 @@ def open_folder(page, title: str, probe: str) -> None:
     reveal(page, page.get_by_text(title, exact=True).first)  # its tab
     if not probe_loc.is_visible():
         page.get_by_text(title, exact=True).first.click()
-        probe_loc.wait_for(state="visible", timeout=5_000)
+        probe_loc.wait_for(state="visible", timeout=30_000)  # a loaded 2-core machine
 
 
 def fill(page, label: str, value: str) -> None:
