@@ -36,7 +36,7 @@ def page(tmp_path_factory, studio):
         pg = context.new_page()
         pg.set_default_timeout(LOAD_S * 1000)
         pg.goto(studio.url, timeout=LOAD_S * 1000)
-        pg.get_by_role("button", name="Simulate", exact=True).wait_for(timeout=LOAD_S * 1000)
+        pg.get_by_role("button", name="Undo", exact=True).wait_for(timeout=LOAD_S * 1000)
         yield pg
 
 

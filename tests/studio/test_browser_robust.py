@@ -41,7 +41,7 @@ def page(tmp_path_factory, studio):
         pg = ctx.new_page()
         pg.set_default_timeout(LOAD_S * 1000)
         pg.goto(studio.url, timeout=LOAD_S * 1000)
-        pg.get_by_role("button", name="Check robustness", exact=True).wait_for()
+        pg.get_by_role("button", name="Undo", exact=True).wait_for()
         yield pg
 
 

@@ -22,6 +22,7 @@ from tests.studio.test_browser import (
     _open,
     chromium_context,
     click,
+    shown_angle,
     slider_input,
     wait_until,
 )
@@ -55,7 +56,9 @@ def page(context, studio):
 
 
 def _type(page, label: str, text: str, enter: bool = True) -> None:
-    """Type ``text`` into the number box of slider ``label``, key by key (each key sends)."""
+    """Type ``text`` (a joint's angle in the model's convention) into the number box of slider
+    ``label``, key by key (each key sends), as the Pose panel shows it (right side mirrored)."""
+    text = f"{shown_angle(label, float(text)):g}"
     box = slider_input(page, label)
     if not box.is_visible():  # a collapsed limb folder (arms, head): open it
         page.get_by_text(limb_of(label), exact=True).first.click()
