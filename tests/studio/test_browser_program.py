@@ -84,7 +84,7 @@ def page(context, studio):
     pg.set_default_timeout(LOAD_S * 1000)
     pg.goto(studio.url, timeout=LOAD_S * 1000)
     pg.get_by_text("Dynamics").first.wait_for(timeout=LOAD_S * 1000)
-    pg.get_by_role("button", name="Simulate", exact=True).wait_for(timeout=LOAD_S * 1000)
+    pg.get_by_role("button", name="Undo", exact=True).wait_for(timeout=LOAD_S * 1000)
     return pg
 
 
