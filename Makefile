@@ -48,8 +48,11 @@ format: setup
 	$(BIN)/ruff format .
 	$(BIN)/ruff check --fix .
 
+# Two pytest workers, one test file each at a time (module fixtures such as a studio server are
+# built once per file): browser tests wait on Chromium and servers while the other worker simulates.
+TEST_WORKERS ?= 2
 test: setup cluster browser lint
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q -n $(TEST_WORKERS) --dist loadfile
 
 bench: setup
 	$(BIN)/python -m tests.bench
