@@ -73,7 +73,9 @@ class Studio:
             server, session, robot, self.request_redraw, self.preview, self.jobs, data_dir
         )
         self.sidebar = Sidebar(ctx)
-        browser_hooks.install(server, session.end_gesture)  # Ctrl+Z anywhere, gesture ends
+        browser_hooks.install(
+            server, lambda: session.end_gesture(held=False)
+        )  # Ctrl+Z anywhere, gesture ends
         self.view = ViewControls(
             server, robot, resolve_data_dir(data_dir), studio_legend(), self.request_redraw
         )

@@ -97,9 +97,10 @@ class History(Generic[S]):
             state = current = self.redo(current)
         return state
 
-    def break_group(self) -> None:
-        """End the current gesture: the next edit is its own step."""
-        if self._undo:
+    def break_group(self, held: bool = True) -> None:
+        """End the current gesture: the next edit is its own step. ``held=False`` leaves a held
+        group open (the page's mouse-up may come before a drag's last update arrives)."""
+        if self._undo and (held or not self._undo[-1].held):
             self._undo[-1].group = None
 
     def clear(self) -> None:

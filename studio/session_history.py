@@ -43,11 +43,11 @@ class HistoryCommands:
             raise MotionError(f"a history point is a whole number, got {point!r:.40}")
         self._restore(lambda current: self._history.go_to(current, int(point)))
 
-    def end_gesture(self) -> None:
+    def end_gesture(self, held: bool = True) -> None:
         """Close the current gesture (drag, slider move, typed value): the next edit is its own
-        undo step."""
+        undo step; ``held=False`` (the page's end of a gesture) leaves a held drag open."""
         with self._lock:
-            self._history.break_group()
+            self._history.break_group(held)
 
     def history(self) -> tuple[list[str], list[str]]:
         """The history list: (labels of the steps done, oldest first; of the steps undone, the

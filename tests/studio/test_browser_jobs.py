@@ -82,9 +82,7 @@ LOAD_MS = 180_000  # a loaded machine's software WebGL can keep the page busy fo
 
 def _wait_loaded(page) -> None:
     page.get_by_text("Dynamics").first.wait_for(timeout=LOAD_MS)
-    page.get_by_role("button", name="Simulate", exact=True).wait_for(
-        state="attached", timeout=LOAD_MS
-    )  # in the Dynamics tab
+    page.get_by_role("button", name="Undo", exact=True).wait_for(timeout=LOAD_MS)  # always shown
 
 
 @pytest.fixture(scope="module")

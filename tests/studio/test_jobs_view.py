@@ -130,7 +130,7 @@ def test_cli_report_writes_a_self_contained_page(finished_job, tmp_path, capsys)
     assert main(["--data-dir", str(data), "jobs", "report", str(job_id), "-o", str(out)]) == 0
     text = out.read_text(encoding="utf-8")
     assert "<script" not in text and "http" not in text.replace("http://www.w3.org/2000/svg", "")
-    assert text.count("<svg") == 5  # χ, and feet x/z before and after
+    assert text.count("<svg") == 7  # χ, feet x/z before and after, each foot's landing spread
     rows = [int(r) for r in re.findall(r"<tr><td>(\d+)</td>", text)]
     assert rows == [h.iteration for h in view.store.history(job_id)]
     settings = re.search(r'<pre id="settings">(.*?)</pre>', text, re.S).group(1)
