@@ -229,7 +229,8 @@ def command_lines(draw, files: Path):
     return argv
 
 
-@fuzz_settings(examples=25, deadline_s=60)
+# 12 command lines in `make test` (~40 s on 2 cores); bench_fuzz (`make bench`) runs 20x as many
+@fuzz_settings(examples=12, deadline_s=60)
 @given(data=st.data())
 def test_fuzz_every_command_in_process(files, capsys, data):
     argv = data.draw(command_lines(files))
