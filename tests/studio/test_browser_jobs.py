@@ -176,6 +176,8 @@ def test_dynamics_preview_ghost_moves(page, studio):
     dyn = studio.sidebar[DynamicsPanel]
     click(page, "Simulate")
     page.get_by_text(re.compile("simulated in")).first.wait_for(timeout=60_000)
+    wait_until(lambda: dyn.preview.result is not None and not dyn.preview.busy, timeout_s=120,
+               what="the simulation's result")  # fmt: skip
     r = dyn.preview.result
     assert r is not None and r.motion is studio.session.motion and not r.fell
 
