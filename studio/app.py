@@ -39,6 +39,7 @@ log = logging.getLogger(__name__)
 APP_NAME = "gaitstudio"
 PLAYBACK_FPS = 30.0
 TRACK_RATE_HZ = 60.0  # playback samples the kinematic reference at this rate
+PANEL_PERIOD_S = 0.1  # s: while edits stream in (a drag), the panels refresh at most this often
 
 
 class Studio:
@@ -52,7 +53,9 @@ class Studio:
         self.server, self.robot, self.session = server, robot, session
         self._dirty = threading.Event()
         self._drawn = threading.Condition()
-        self._drawn_version = -1
+        self._drawn_version = -1  # the session version the scene shows
+        self._panels_version = -1  # … and the one the panels show (throttled while edits stream)
+        self._panels_time = -np.inf  # time.monotonic() of the panels' last refresh [s]
         self.frames_drawn = 0
         self._track: tuple[int, np.ndarray] | None = None  # (version, (N, J+1, 4, 4) [m])
         self._stop = False
@@ -95,11 +98,27 @@ class Studio:
         self._gizmos_stale = True
         self._dirty.set()
 
-    def wait_drawn(self, version: int | None = None, timeout_s: float = 5.0) -> bool:
-        """Block until the session's ``version`` (default: the current one) has been drawn."""
+    def wait_drawn(
+        self, version: int | None = None, timeout_s: float = 5.0, panels: bool = True
+    ) -> bool:
+        """Block until the session's ``version`` (default: the current one) has been drawn: the
+        scene, and the panels too unless ``panels`` is False (they follow within PANEL_PERIOD_S
+        while edits stream in)."""
         version = self.session.version if version is None else version
+
+        def drawn() -> bool:
+            return self._drawn_version >= version and (
+                not panels or self._panels_version >= version
+            )
+
         with self._drawn:
-            return self._drawn.wait_for(lambda: self._drawn_version >= version, timeout_s)
+            return self._drawn.wait_for(drawn, timeout_s)
+
+    def _panels_wait_s(self, version: int) -> float | None:
+        """Seconds until the panels may show ``version`` (0: now); None when they show it."""
+        if self._panels_version == version:
+            return None
+        return max(self._panels_time + PANEL_PERIOD_S - time.monotonic(), 0.0)
 
     def draw(self) -> None:
         """The one redraw path: GUI and scene from one consistent view, grouped atomically."""
@@ -113,9 +132,11 @@ class Studio:
             if v.version != self._drawn_version or self._gizmos_stale:
                 self._gizmos_stale = False
                 self.gizmos.show(v)
-            if v.version != self._drawn_version:
+            refreshed = self._panels_wait_s(v.version) == 0.0
+            if refreshed:  # the first edit after a rest at once, then at most every period
                 self.sidebar.refresh(v)
                 self._show_title(page_title(v.motion.name))
+                self._panels_time = time.monotonic()
             self.overlays.show_paths(v.motion, v.version)  # throttled while a drag streams edits
             t = self.playback.time_s()
             if t is None:
@@ -133,6 +154,7 @@ class Studio:
         with self._drawn:
             self.frames_drawn += 1
             self._drawn_version = v.version
+            self._panels_version = v.version if refreshed else self._panels_version
             self._drawn.notify_all()
 
     def _show_title(self, title: str) -> None:
@@ -170,6 +192,8 @@ class Studio:
             if self.playback.playing:
                 next_frame = max(next_frame + 1.0 / PLAYBACK_FPS, time.monotonic() - 0.1)
                 timeout = max(next_frame - time.monotonic(), 0.0)
+            elif (wait := self._panels_wait_s(self._drawn_version)) is not None:
+                timeout = wait  # the panels follow the last edit of a stream
             elif self.overlays.paths_stale(self._drawn_version) or self.sidebar.stale():
                 timeout = PATH_PERIOD_S  # draw the throttled paths and report once a drag rests
             else:

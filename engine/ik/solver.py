@@ -19,10 +19,11 @@ Soft tasks compete: weighted least squares over the linearised errors,
     \\quad \\text{s.t.}\\quad J_s \\Delta q = e_s,\\; q_{lo} \\le q + \\Delta q \\le q_{hi}
 
 After the soft iterations, targets that came close are **locked in**: a few more iterations with
-the targets hard, so a reachable target is met exactly rather than traded against balance. If that
-is infeasible (placo raises ``RuntimeError``: "Infeasible QP"), the soft result stands. An
-unreachable target therefore ends at the nearest reachable pose with ``reached = False`` and a
-message; no exception reaches the caller.
+the targets hard, so a reachable target is met exactly rather than traded against balance (a
+start already that close, as in a drag, is locked in at once; iterations end early once a step is
+below ``CONVERGED_STEP_RAD``). If that is infeasible (placo raises ``RuntimeError``: "Infeasible
+QP"), the soft result stands. An unreachable target therefore ends at the nearest reachable pose
+with ``reached = False`` and a message; no exception reaches the caller.
 
 Joints not on the chain from the trunk to the support or to a target are left where they are
 (masked out of the QP) unless ``locked`` says otherwise, so dragging a foot never swings the arms.
@@ -35,12 +36,12 @@ thread pool may call it from anywhere); to solve in parallel, use one solver per
 from __future__ import annotations
 
 import logging
+import math
 import threading
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, replace
 
 import numpy as np
-import pinocchio as pin
 
 from engine.errors import ModelError
 from engine.ik.balance import keep_com_over_sole
@@ -52,7 +53,10 @@ log = logging.getLogger(__name__)
 
 TRUNK = "trunk"
 FEET = ("left_foot", "right_foot")
+_TWO_SQRT2 = 2.0 * math.sqrt(2.0)
 LOCK_IN = (5e-3, 0.1)  # (m, rad): targets this close after the soft iterations are made hard
+LOCK_IN_ITERATIONS = 5  # QP steps with the targets hard
+CONVERGED_STEP_RAD = 1e-5  # a QP step this small (every joint, trunk rad/m) ends the iterations
 
 
 class PoseSolver:
@@ -148,12 +152,13 @@ class PoseSolver:
             upright=trunk_upright and TRUNK not in targets,
             q_posture=q_in,
         )
-        if not self._iterate(prob, iterations, hard_targets=False):
-            notes.append("the QP became infeasible; kept the last feasible pose")
-        elif prob.T_targets and not self._short(prob, LOCK_IN):
-            saved = self._probot.state.q.copy()
-            if not self._iterate(prob, 5, hard_targets=True):
-                self._restore(saved)
+        if not self._locked_in_from_start(prob):
+            if not self._iterate(prob, iterations, hard_targets=False):
+                notes.append("the QP became infeasible; kept the last feasible pose")
+            elif prob.T_targets and not self._short(prob, LOCK_IN):
+                saved = self._probot.state.q.copy()
+                if not self._iterate(prob, LOCK_IN_ITERATIONS, hard_targets=True):
+                    self._restore(saved)
         # the balance task is soft; balance is set only with a support foot (so T_support too)
         if prob.balance is not None and prob.support is not None and prob.T_support is not None:
             note = keep_com_over_sole(self._probot, self.robot, self._names, q_in, prob.support,
@@ -197,8 +202,21 @@ class PoseSolver:
             free |= self._chains[self._frames[name]]
         return free
 
+    def _locked_in_from_start(self, prob: _Problem) -> bool:
+        """A start already within LOCK_IN of every target (a drag's next event) goes straight to
+        the locked-in iterations: they converge to the same constrained optimum as soft-then-hard
+        in fewer QP steps. True if that worked; else the state is back at the start."""
+        if not prob.T_targets or self._short(prob, LOCK_IN):
+            return False
+        saved = self._probot.state.q.copy()
+        if self._iterate(prob, LOCK_IN_ITERATIONS, hard_targets=True) and not self._short(prob):
+            return True
+        self._restore(saved)
+        return False
+
     def _iterate(self, prob: _Problem, iterations: int, *, hard_targets: bool) -> bool:
-        """Run ``iterations`` QP steps; False if one was infeasible.
+        """Run up to ``iterations`` QP steps (fewer once a step is below CONVERGED_STEP_RAD);
+        False if one was infeasible.
 
         Each QP step is first order, so the hard support drifts a little while it moves; near a
         joint limit the next step may be infeasible and cannot take the drift back. Then a repair
@@ -209,7 +227,7 @@ class PoseSolver:
         feasible = True
         for _ in range(iterations):
             try:
-                solver.solve(True)
+                dq = solver.solve(True)
             except RuntimeError as e:
                 log.debug("IK step infeasible (%s)", e)
                 feasible = False
@@ -217,6 +235,8 @@ class PoseSolver:
             self._probot.update_kinematics()
             if self._support_held(prob):
                 good = self._probot.state.q.copy()
+            if np.max(np.abs(dq)) < CONVERGED_STEP_RAD:  # converged (steps shrink ~10× each)
+                break
         if not self._support_held(prob) and not self._repair(prob):
             self._restore(good)
         return feasible
@@ -282,9 +302,10 @@ class PoseSolver:
     def _errors(self, T_targets: Mapping[str, np.ndarray]) -> dict[str, tuple[float, float]]:
         out = {}
         for name, T in T_targets.items():
-            T_now = self._probot.get_T_world_frame(name)
-            dp = float(np.linalg.norm(T_now[:3, 3] - T[:3, 3]))
-            dr = float(np.linalg.norm(pin.log3(T[:3, :3].T @ T_now[:3, :3])))
+            d = self._probot.get_T_world_frame(name)[:3] - T[:3]  # (3, 4)
+            dp = math.sqrt(float(d[:, 3] @ d[:, 3]))
+            # the rotation angle between the two: ‖R_a − R_b‖_F = 2√2 sin(θ/2), exact to π
+            dr = 2.0 * math.asin(min(math.sqrt(float(np.sum(d[:, :3] ** 2))) / _TWO_SQRT2, 1.0))
             out[name] = (dp, dr)
         return out
 

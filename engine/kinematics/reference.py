@@ -141,7 +141,10 @@ def anchor_chain(
     anchors = np.empty((K, 4, 4))
     T_world_trunk = np.empty((K + 1, 4, 4))
     T_world_trunk[0] = T_world_trunk0
+    phases = np.arange(K)
+    T_trunk_anchor = Ts_key_trunk[phases, u]  # (K, 4, 4): each phase's anchor at its start…
+    T_anchor_trunk = invert_transforms(Ts_key_trunk[phases + 1, u])  # …and inverted at its end
     for k in range(K):
-        anchors[k] = T_world_trunk[k] @ Ts_key_trunk[k, u[k]]
-        T_world_trunk[k + 1] = anchors[k] @ invert_transforms(Ts_key_trunk[k + 1, u[k]])
+        np.matmul(T_world_trunk[k], T_trunk_anchor[k], out=anchors[k])
+        np.matmul(anchors[k], T_anchor_trunk[k], out=T_world_trunk[k + 1])
     return anchors, T_world_trunk

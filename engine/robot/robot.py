@@ -155,10 +155,15 @@ class Robot:
 
     def segment_index(self, name: str) -> int:
         """The position of segment ``name`` in the fixed order."""
-        names = self.segment_names
-        if name not in names:
-            raise ModelError(f"unknown segment {name!r}; segments: {names}")
-        return names.index(name)
+        index = self._segment_indices
+        if not isinstance(name, str) or name not in index:
+            raise ModelError(f"unknown segment {name!r}; segments: {self.segment_names}")
+        return index[name]
+
+    @cached_property
+    def _segment_indices(self) -> dict[str, int]:
+        """Segment name → its position in the fixed order."""
+        return {name: i for i, name in enumerate(self.segment_names)}
 
     @cached_property
     def mj_body_ids(self) -> np.ndarray:
@@ -188,6 +193,18 @@ class Robot:
 
     # --- forward kinematics ------------------------------------------------------------------
 
+    @cached_property
+    def _fk_constants(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[int]]:
+        """Per joint: the axis' cross matrix K (J, 3, 3), K² (J, 3, 3), the joint's position in
+        its parent (J, 3) [m] and the parent segment's index (segments in ``segment_names``)."""
+        index = {name: i for i, name in enumerate(self.segment_names)}
+        K = np.array(
+            [_cross_matrix(np.array(j.axis, dtype=float)) for j in self.description.joints]
+        )
+        pos = np.array([j.pos for j in self.description.joints], dtype=float).reshape(-1, 3)
+        parent = [index[j.parent] for j in self.description.joints]
+        return K, K @ K, pos, parent
+
     def segment_poses(self, q: np.ndarray, T_world_trunk: np.ndarray | None = None) -> np.ndarray:
         """World poses of all segments, vectorised over samples.
 
@@ -205,14 +222,16 @@ class Robot:
         if nj != self.n_joints:
             raise ValueError(f"q has {nj} joints, the robot {self.name} has {self.n_joints}")
         T0 = np.eye(4) if T_world_trunk is None else np.asarray(T_world_trunk, dtype=float)
-        T0 = np.broadcast_to(T0, (n, 4, 4))
+        K, KK, pos, parent = self._fk_constants
+        s, c = np.sin(q)[..., None, None], np.cos(q)[..., None, None]
+        local = np.zeros((n, nj, 4, 4))
+        local[..., :3, :3] = np.eye(3) + s * K + (1.0 - c) * KK  # Rodrigues, every joint at once
+        local[..., :3, 3] = pos
+        local[..., 3, 3] = 1.0
         out = np.empty((n, nj + 1, 4, 4))
         out[:, 0] = T0
-        index = {name: i for i, name in enumerate(self.segment_names)}
-        for j, spec in enumerate(self.description.joints):
-            local = _rotations(np.array(spec.axis), q[:, j])  # (N, 4, 4)
-            local[:, :3, 3] = spec.pos
-            out[:, j + 1] = out[:, index[spec.parent]] @ local
+        for j in range(nj):
+            np.matmul(out[:, parent[j]], local[:, j], out=out[:, j + 1])
         return out[0] if single else out
 
     def fk_mujoco(self, qpos: np.ndarray) -> np.ndarray:
@@ -342,14 +361,9 @@ def _check_consistent(desc: RobotDescription, entry: ModelEntry, mj, pm) -> None
         )
 
 
-def _rotations(axis: np.ndarray, angles: np.ndarray) -> np.ndarray:
-    """Homogeneous rotations (N, 4, 4) about unit ``axis`` (3,) by ``angles`` (N,) [rad]."""
-    K = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
-    s, c = np.sin(angles)[:, None, None], np.cos(angles)[:, None, None]
-    out = np.zeros((len(angles), 4, 4))
-    out[:, :3, :3] = np.eye(3) + s * K + (1 - c) * (K @ K)
-    out[:, 3, 3] = 1.0
-    return out
+def _cross_matrix(axis: np.ndarray) -> np.ndarray:
+    """The cross-product matrix (3, 3) of ``axis`` (3,): K @ v = axis × v."""
+    return np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
 
 
 def _ro(a: np.ndarray) -> np.ndarray:

@@ -27,7 +27,7 @@ from studio.session import View
 log = logging.getLogger(__name__)
 
 FORMATS = ("hth-csv", "rcb3", "json")
-REPORT_PERIOD_S = 0.25  # s: while edits stream in, the report is recomputed at most this often
+REPORT_PERIOD_S = 0.25  # s: while edits stream in, the report waits until they rest this long
 SUFFIX = {"hth-csv": ".csv", "rcb3": ".RCB", "json": ".json"}
 DIFFER = 0.10  # played vs designed (duration, χ): a warning above this relative difference
 MEASURE_DELAY_S = 0.8  # s: quiet time after an edit before the export is measured
@@ -111,7 +111,7 @@ class ExportPanel(Panel):
         self.measured = ctx.preview.channel(EXPORT)
         self._shown: tuple[MotionDocument, str] | None = None
         self._latest: MotionDocument | None = None  # the document last given to refresh
-        self._time = -np.inf  # monotonic time [s] of the last report computed
+        self._edit_time = -np.inf  # monotonic time [s] of the last document change seen
         self.format.on_update(lambda e: self._update(self._ctx.session.document))
         self.download.on_click(lambda e: self.send(e.client))
         self.measure.on_click(lambda e: self.measure_now())
@@ -125,11 +125,13 @@ class ExportPanel(Panel):
         self.measured.request_export(self._ctx.session.version, doc, fmt, delay_s)
 
     def refresh(self, view: View) -> None:
-        """Recompute the error report for a changed document, at most every REPORT_PERIOD_S
-        (a drag streams edits); ``stale`` says when the shown report lags the document."""
-        self._latest = view.document
-        if time.monotonic() - self._time >= REPORT_PERIOD_S:
-            self._time = time.monotonic()
+        """Recompute the error report for a changed document: at once after a rest, else once
+        the edits (a drag streams them) rest REPORT_PERIOD_S; ``stale`` says when the shown
+        report lags the document."""
+        now = time.monotonic()
+        rested = now - self._edit_time >= REPORT_PERIOD_S
+        self._latest, self._edit_time = view.document, now
+        if rested:  # the first edit after a rest at once; a stream's last once it rests
             self._update(view.document)
 
     def stale(self) -> bool:
@@ -140,8 +142,7 @@ class ExportPanel(Panel):
 
     def draw(self, t: float, view: View) -> None:
         """Bring a stale report up to date (once the throttle period has passed)."""
-        if self.stale() and time.monotonic() - self._time >= REPORT_PERIOD_S:
-            self._time = time.monotonic()
+        if self.stale() and time.monotonic() - self._edit_time >= REPORT_PERIOD_S:
             self._update(self._latest)
         r = self.measured.result
         shown = self._shown

@@ -251,8 +251,12 @@ class TimelinePanel(Panel):
     def draw(self, t: float, view: View) -> None:
         """Redraw the lanes when the motion, selection, program, simulation or playhead moved."""
         sim = self._sim.result
-        key = (view.version, self.end, id(sim))
-        if key == self._shown:  # the playhead is the slider below: playback sends no strip
+        m, prog = view.motion, view.document.program
+        key = (  # what the lanes show (a pose edit changes none of it; the playhead is a slider)
+            m.tau.tobytes(), tuple(m.support), view.selected, self.end, id(prog),
+            view.program.fresh, id(sim), sim is not None and sim.drawn is m,
+        )  # fmt: skip
+        if key == self._shown:
             return
         self._shown = key
         self.strip.content = strip_html(view, self.end, sim)

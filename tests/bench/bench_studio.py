@@ -2,9 +2,10 @@
 
 1. 200 left-foot drags (0.5 mm steps, as a gizmo streams them) through the same path as the gizmo
    callback (``Session.pose_segment``) until the redraw loop has sent the new pose
-   (``Studio.wait_drawn``: scene + GUI inside ``server.atomic()``, then ``flush()``), server-side
-   wall time per event. Baseline in the same run: a slider event (``set_joint``), the same path
-   without IK.
+   (``Studio.wait_drawn(panels=False)``: the scene inside ``server.atomic()``, then ``flush()``;
+   while edits stream in, the panels follow at most every ``PANEL_PERIOD_S`` = 0.1 s, their
+   refreshes falling on some events: the p95), server-side wall time per event. Baseline in the
+   same run: a slider event (``set_joint``), the same path without IK.
 2. Kinematic playback: redraw-loop frames per second over 3 s with 0 and with 30 websocket clients
    connected to the same document (each drains every message the server sends).
 """
@@ -67,7 +68,7 @@ def _drag_times(studio) -> np.ndarray:
         T[0, 3] += 0.0005 * (i % 40)  # out 2 cm and back, like a drag
         t = time.perf_counter()
         s.pose_segment("left_foot", T, group=("bench",))
-        studio.wait_drawn(s.version)
+        studio.wait_drawn(s.version, panels=False)
         out.append(time.perf_counter() - t)
     s.end_gesture()
     return np.array(out)
@@ -79,7 +80,7 @@ def _slider_times(studio) -> np.ndarray:
     for i in range(N_DRAGS):
         t = time.perf_counter()
         s.set_joint("left_elbow", 0.01 * (i % 50))
-        studio.wait_drawn(s.version)
+        studio.wait_drawn(s.version, panels=False)
         out.append(time.perf_counter() - t)
     return np.array(out)
 
