@@ -10,6 +10,7 @@ import viser
 from engine.kinematics import com_world, kinematic_reference
 from engine.motion import Motion
 from engine.robot import Robot
+from studio.scene import set_node_pose
 
 FEET = ("left_foot", "right_foot")
 COM_COLOR = (230, 60, 40)
@@ -47,20 +48,24 @@ class Overlays:
         self._paths_version = -1
         self._paths_time = 0.0
         self._soles = _sole_corners(robot)
+        self._polygon_points: np.ndarray | None = None  # as last sent (n, 2, 3) [m]
 
     def show(self, Ts_world_segment: np.ndarray, support: str) -> None:
         """Draw CoM, projection and the support polygon for one pose (J+1, 4, 4) [m]."""
         c = com_world(self._robot, Ts_world_segment)
-        self._com.position = c
-        self._com_floor.position = (c[0], c[1], 0.0)
-        self._com_line.points = np.array([[c, (c[0], c[1], 0.0)]], dtype=np.float32)
+        floor = np.array([c[0], c[1], 0.0])
+        set_node_pose(self._com, "position", c)  # a drag streams these: viser's fast path
+        set_node_pose(self._com_floor, "position", floor)
+        self._com_line.points = np.array([[c, floor]], dtype=np.float32)
         corners = self._soles.get(support)
         if corners is None:
-            self._polygon.points = _NO_LINE
-            return
-        T = Ts_world_segment[self._robot.segment_index(support)]
-        p = corners @ T[:3, :3].T + T[:3, 3]
-        self._polygon.points = np.stack([p, np.roll(p, -1, axis=0)], axis=1).astype(np.float32)
+            points = _NO_LINE
+        else:
+            T = Ts_world_segment[self._robot.segment_index(support)]
+            p = corners @ T[:3, :3].T + T[:3, 3]
+            points = np.stack([p, np.roll(p, -1, axis=0)], axis=1).astype(np.float32)
+        if self._polygon_points is None or not np.array_equal(points, self._polygon_points):
+            self._polygon.points = self._polygon_points = points  # the held support: unchanged
 
     def show_paths(self, motion: Motion, version: int) -> None:
         """Draw the feet's reference paths of ``motion`` (recomputed when ``version`` changes)."""

@@ -108,20 +108,21 @@ class PoseSender:
         if skip is not None:
             self._T[skip] = np.nan  # whoever moved it (a drag), the next send puts it back
         for i in np.flatnonzero(moved):
-            _set_pose(self._handles[i], "position", Ts[i, :3, 3])
+            set_node_pose(self._handles[i], "position", Ts[i, :3, 3])
         i_turned = np.flatnonzero(turned)
         if i_turned.size:
             wxyz = viser.transforms.SO3.from_matrix(Ts[i_turned, :3, :3]).wxyz  # (n, 4), one batch
             for i, q in zip(i_turned, wxyz, strict=True):
-                _set_pose(self._handles[i], "wxyz", q)
+                set_node_pose(self._handles[i], "wxyz", q)
 
 
 _POSE_MESSAGES = {"position": "SetPositionMessage", "wxyz": "SetOrientationMessage"}
 
 
-def _set_pose(handle, attr: str, value: np.ndarray) -> None:
-    """``handle.<attr> = value`` without the setter's per-call np.allclose (PoseSender compared
-    already): the same message viser's setter queues (viser 1.1); the public setter otherwise."""
+def set_node_pose(handle, attr: str, value: np.ndarray) -> None:
+    """``handle.<attr> = value`` (``attr``: "position" (3,) [m] or "wxyz" (4,)) without the
+    setter's per-call np.allclose (the caller compared already): the same message viser's setter
+    queues (viser 1.1); the public setter otherwise."""
     impl = getattr(handle, "_impl", None)
     message = getattr(viser._messages, _POSE_MESSAGES[attr], None)
     current = getattr(impl, attr, None)
