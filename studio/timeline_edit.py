@@ -1,4 +1,4 @@
-"""Timeline commands on the session: retime a keyframe by dragging its handle.
+"""Timeline commands on the session: retime a keyframe (drag its handle), select one (a click).
 
 Retiming keyframe k to time t moves only that keyframe: the interval before it (τ_{k−1}) and the
 one after it (τ_k, if k is not the last keyframe) change, every other keyframe keeps its time.
@@ -7,11 +7,18 @@ undo step (studio/history.py coalesces them). viser's multi-slider does not repo
 ends, so :class:`RetimeGestures` decides: retimes of the same keyframe with no other change of
 the session between them and less than GESTURE_IDLE_S apart are one gesture, however slowly a
 loaded browser sends them.
+
+A click on a keyframe (its handle, or its mark on the strip) reaches the server as the text
+"k n" that the page's hook (studio/browser_hooks.py) writes into a hidden box; the page is a
+client like any other, so :func:`select_clicked` takes only that form and a keyframe the motion
+has, and ignores anything else with a log line.
 """
 
 from __future__ import annotations
 
+import logging
 import math
+import re
 import time
 
 import numpy as np
@@ -23,8 +30,11 @@ from studio import validation
 from studio.history import Gesture
 from studio.session import Session
 
+log = logging.getLogger(__name__)
+
 TAU_MIN_S = 0.01  # [s] the shortest interval a retime leaves (the τ field's minimum)
 GESTURE_IDLE_S = 10.0  # [s] a pause this long ends a drag's undo step
+_CLICK = re.compile(r"([0-9]{1,6}) [0-9]{1,16}")  # "k n": keyframe k, the page's n-th click
 
 
 def retimed(motion: Motion, k: int, t_s: float) -> Motion:
@@ -76,3 +86,19 @@ def retime(session: Session, k: int, t_s: float, group: object = None) -> None:
     t = float(t_s)
     group = ("retime", k) if group is None else group
     session.edit_motion(lambda m: retimed(m, k, t), k, group, f"retime keyframe {k}")
+
+
+def select_clicked(session: Session, text: object) -> int | None:
+    """Select the keyframe that a click on the timeline names ("k n", from the page's hook) and
+    return it; anything else, or a keyframe the motion does not have, is ignored (None, logged)."""
+    match = _CLICK.fullmatch(text) if isinstance(text, str) else None
+    if match is None:
+        log.warning('keyframe click ignored: %r is not "k n"', str(text)[:40])
+        return None
+    try:
+        k = validation.key_index(int(match.group(1)), "clicked keyframe", session.motion.n_phases)
+        session.select(k)
+    except MotionError as e:  # a stale page: the motion has fewer keyframes now
+        log.warning("keyframe click ignored: %s", e)
+        return None
+    return k

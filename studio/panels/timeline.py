@@ -1,11 +1,17 @@
 """Timeline panel: the drawn keyframes as handles on one time axis, with lanes beside them.
 
 - *Keyframes*: a multi-slider (viser's) with one handle per drawn keyframe, numbered by its
-  marks; dragging a handle retimes that keyframe (the two neighbouring intervals change,
-  studio/timeline_edit.py) and selects it; one drag is one undo step. Keyframe 0 stays at 0 s.
+  marks; clicking a handle selects that keyframe, dragging it retimes the keyframe (the two
+  neighbouring intervals change, studio/timeline_edit.py) and selects it; one drag is one undo
+  step. Keyframe 0 stays at 0 s. The selected keyframe's handle is ringed.
 - The lanes (an HTML strip on the same axis, its label column as wide as a slider's): the
   support foot of each phase as a coloured band, the board program's keyframes (fresh or stale),
-  the simulated fall as a marker (or "stood"), the playhead and the selected keyframe.
+  the simulated fall as a marker (or "stood"), the playhead and the selected keyframe (a dark
+  line across the lanes); clicking a keyframe's line (±8 px or so) selects it.
+
+viser's multi-slider reports no click, so the page's hook (studio/browser_hooks.py) does: it
+writes "k n" into the panel's hidden *Clicked keyframe* box, and the panel selects k
+(``select_clicked``: a bad or stale value is ignored with a log line).
 
 The playhead itself (scrub, play) is the Playback panel's slider just below, on the same axis.
 Every time shown is of the drawn motion: 0…T [s]; the simulation's settle time past T (the robot
@@ -24,10 +30,11 @@ import viser
 from viser._messages import GuiSliderMark
 
 from engine.motion import Motion
+from studio import browser_hooks
 from studio.panels import Panel, PanelContext
 from studio.preview_service import DOCUMENT
 from studio.session import View
-from studio.timeline_edit import TAU_MIN_S, RetimeGestures, retime
+from studio.timeline_edit import TAU_MIN_S, RetimeGestures, retime, select_clicked
 
 log = logging.getLogger(__name__)
 
@@ -41,6 +48,7 @@ W = 1000.0  # the SVG's user units across the axis
 # 1.1.1: a row's padding, its 7.25 em label column, the track's inset): the lanes line up with
 # the handles (tests/studio/test_browser_timeline.py measures it)
 TRACK_INSET_PX = (118, 10.7)
+HIT_HALF_WIDTH = 12.0  # [SVG units, W across] a keyframe's clickable zone each side of its line
 
 
 def axis_end(duration_s: float) -> float:
@@ -66,10 +74,11 @@ def support_short(segment: str) -> str:
     return {"left_foot": "L", "right_foot": "R"}.get(segment, segment.replace("_", " "))
 
 
-def strip_html(view: View, end: float, sim=None) -> str:
+def strip_html(view: View, end: float, sim=None, hook: tuple[str, str] | None = None) -> str:
     """The lanes as HTML: support bands, the program lane, the simulation lane and an axis, all
-    over 0…``end`` [s], the selected keyframe marked; ``sim`` the document's Simulated (or
-    None)."""
+    over 0…``end`` [s], the selected keyframe marked, each keyframe's line clickable
+    (``data-gs-key``); ``sim`` the document's Simulated (or None); ``hook`` the page ids of the
+    *Keyframes* slider and the click box (for the page's hook and the selected handle's ring)."""
     m, k_sel = view.motion, view.selected
     times = np.asarray(m.times, dtype=float)
     rows = []
@@ -128,6 +137,7 @@ def strip_html(view: View, end: float, sim=None) -> str:
         f'stroke="{"#111" if k == k_sel else "#fff"}" stroke-width="{2 if k == k_sel else 1}"/>'
         for k, tk in enumerate(times)
     )
+    hits = key_hit_zones(times, end, height)
     svg_rows = "".join(
         f'<g transform="translate(0,{20 * i})">{body}</g>' for i, (_, body) in enumerate(rows)
     )
@@ -136,16 +146,39 @@ def strip_html(view: View, end: float, sim=None) -> str:
     )
     svg = (
         f'<svg viewBox="0 0 {W:g} {height}" preserveAspectRatio="none" '
-        f'style="width:100%;height:{height}px;display:block">{svg_rows}{guides}</svg>'
+        f'style="width:100%;height:{height}px;display:block">{svg_rows}{guides}{hits}</svg>'
     )
     left, right = TRACK_INSET_PX
+    attrs, ring = "", ""
+    if hook is not None:
+        attrs = " " + browser_hooks.timeline_attrs(*hook)
+        ring = (  # the selected keyframe's handle (viser draws the k-th one k-th)
+            f'<style>[id="{html.escape(hook[0])}"] .multi-slider-thumb:nth-child({k_sel + 1} of '
+            ".multi-slider-thumb){box-shadow:0 0 0 2px #fff,0 0 0 4px #111}</style>"
+        )
     return (
-        '<div class="gs-timeline" style="display:flex;align-items:flex-start;font-size:0.8em;'
-        'color:#666">'
+        f'<div class="gs-timeline"{attrs} style="display:flex;align-items:flex-start;'
+        f'font-size:0.8em;color:#666">{ring}'
         f'<div style="width:{left}px;flex-shrink:0;padding-left:9px;box-sizing:border-box">'
         f"{labels}</div>"
         f'<div style="flex-grow:1;margin-right:{right}px">{svg}</div></div>'
     )
+
+
+def key_hit_zones(times: np.ndarray, end: float, height: float) -> str:
+    """SVG of one transparent clickable zone per keyframe (``data-gs-key="k"``) around its line
+    at ``times`` [s] over 0…``end``, ``height`` tall, halfway to its neighbours at most."""
+    xs = [_x(float(t), end) for t in times]
+    zones = []
+    for k, x in enumerate(xs):
+        lo = max(x - HIT_HALF_WIDTH, (xs[k - 1] + x) / 2 if k else 0.0)
+        hi = min(x + HIT_HALF_WIDTH, (x + xs[k + 1]) / 2 if k + 1 < len(xs) else W)
+        zones.append(
+            f'<rect data-gs-key="{k}" x="{lo:.1f}" y="0" width="{max(hi - lo, 1.0):.1f}" '
+            f'height="{height}" fill="transparent" style="cursor:pointer"><title>keyframe {k} '
+            f"at {float(times[k]):.2f} s: click to select</title></rect>"
+        )
+    return "".join(zones)
 
 
 def sim_lane(sim, m: Motion, end: float) -> str:
@@ -199,13 +232,22 @@ class TimelinePanel(Panel):
             tuple(_rounded(m.times)),
             min_range=TAU_MIN_S,
             marks=key_marks(m.times),
-            hint="drag a handle to retime that keyframe (its neighbouring τ change); 0 stays",
+            hint="click a handle to select that keyframe; drag it to retime the keyframe (its "
+            "neighbouring τ change); 0 stays",
         )
+        self.clicks = browser_hooks.add_key_clicks(gui)  # hidden by the page's hook
+        self._hook = (browser_hooks.widget_id(self.keys), browser_hooks.widget_id(self.clicks))
         self._gestures = RetimeGestures()
         self._lock = threading.Lock()
         self._sent = tuple(_rounded(m.times))  # the handles' positions as last sent [s]
         self._shown: tuple | None = None
         self.keys.on_update(self._moved)
+        self.clicks.on_update(self._clicked)
+
+    def _clicked(self, event: viser.GuiEvent) -> None:
+        """A click on a keyframe's handle or line (the page's hook): select it."""
+        if event.client is not None:
+            select_clicked(self._ctx.session, self.clicks.value)
 
     def _moved(self, event: viser.GuiEvent) -> None:
         if event.client is None:  # our own echo (refresh)
@@ -255,7 +297,7 @@ class TimelinePanel(Panel):
         if key == self._shown:  # the playhead is the slider below: playback sends no strip
             return
         self._shown = key
-        self.strip.content = strip_html(view, self.end, sim)
+        self.strip.content = strip_html(view, self.end, sim, self._hook)
 
 
 def _rounded(times) -> list[float]:

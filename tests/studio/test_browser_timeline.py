@@ -1,16 +1,19 @@
 """The animator's workspace in a real Chromium at 1280×800 (issue #15): the layout shows the work
-without scrolling, the timeline's keyframe handles retime by a real mouse drag (one undo step),
-and the playhead scrubs. Screenshots go to test-artifacts/.
+without scrolling, the timeline's keyframe handles retime by a real mouse drag (one undo step), a
+click on a handle or on a keyframe's line in the strip selects it, and the playhead scrubs.
+Screenshots go to test-artifacts/.
 """
 
 from __future__ import annotations
 
+import re
 import time
 
 import numpy as np
 import pytest
 
 from studio.app import page_title, start_studio
+from studio.panels.keyframes import key_labels
 from studio.panels.playback import PlaybackPanel
 from studio.panels.timeline import TimelinePanel
 from studio.sidebar import TABS
@@ -57,6 +60,7 @@ def page(tmp_path_factory, studio):
         pg.set_viewport_size(VIEW)
         pg.set_default_timeout(LOAD_MS)
         pg.goto(studio.url, timeout=LOAD_MS)
+        pg.get_by_role("button", name="Undo", exact=True).wait_for(timeout=LOAD_MS)
         pg.locator(".multi-slider-thumb").first.wait_for(timeout=LOAD_MS)
         slider_input(pg, "left_knee").wait_for(timeout=LOAD_MS)
         yield pg
@@ -138,6 +142,32 @@ def test_dragging_a_keyframe_handle_retimes_it_and_one_undo_restores(page, studi
         lambda: abs(_thumb_centre(page, k)[0] - track["x"] - before.times[k] * px_per_s) < 3,
         what="the handle back at its time",
     )
+
+
+def test_clicking_a_keyframe_handle_or_its_line_selects_it(page, studio):
+    s, timeline = studio.session, studio.sidebar[TimelinePanel]
+    before = s.motion
+    label = page.locator("label", has_text=re.compile("^Keyframe$")).get_attribute("for")
+    keyframe_box = page.locator(f'[id="{label}"]')  # the Keyframes panel's selected keyframe
+    thumbs = page.locator(".multi-slider").first.locator(".multi-slider-thumb")
+    for k, how in ((2, "handle"), (6, "line"), (2, "line")):
+        if how == "handle":  # press and release without moving: viser itself sends nothing
+            page.mouse.click(*_thumb_centre(page, k))
+        else:  # the strip's keyframe line, 5 px beside it (in its clickable zone)
+            svg = page.locator(".gs-timeline svg").first.bounding_box()
+            x = svg["x"] + svg["width"] * s.motion.times[k] / timeline.end + 5
+            page.mouse.click(x, svg["y"] + 10)  # on the support lane
+        wait_until(lambda k=k: s.selected == k, what=f"keyframe {k} selected by its {how}")
+        wait_until(
+            lambda k=k: keyframe_box.input_value() == key_labels(s.motion)[k],
+            what=f"the Keyframe list showing #{k}",
+        )
+        ring = thumbs.nth(k).evaluate("e => getComputedStyle(e).boxShadow")
+        assert "rgb(17, 17, 17)" in ring, ring  # the selected handle is ringed
+        assert thumbs.nth(k - 1).evaluate("e => getComputedStyle(e).boxShadow") == "none"
+        if k == 6:
+            shot(page, "studio-timeline-click.png")
+    assert s.motion is before  # a click retimes nothing
 
 
 def test_dragging_the_playhead_scrubs(page, studio):

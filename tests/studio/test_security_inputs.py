@@ -160,3 +160,21 @@ def test_free_keyframes_beyond_the_motion_are_refused_before_expansion(studio):
     notice, took_s = run(studio, script)
     assert f"5000000 is beyond the motion's last index {K}" in str(notice) and took_s < 5
     assert len(studio.jobs.store.list()) == jobs_before
+
+
+def test_a_keyframe_click_from_a_client_selects_only_a_keyframe_the_motion_has(studio):
+    s = studio.session
+    K = s.motion.n_phases
+    s.select(0)
+
+    async def script(c):
+        await c.wait_widgets("Clicked keyframe")
+        for value in (f"{K + 1} 1", "2; drop", "-2 2"):  # what a page could send: ignored
+            await c.set_value("Clicked keyframe", value)
+        await c.receive(0.5)
+        assert s.selected == 0
+        await c.set_value("Clicked keyframe", "2 3")  # what the page's hook sends
+        await c.receive(3.0, until=lambda: s.selected == 2)
+
+    run(studio, script)
+    assert s.selected == 2

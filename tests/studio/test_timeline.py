@@ -15,7 +15,7 @@ from studio.app import page_title, title_html
 from studio.panels.joints import display_signs, joint_label
 from studio.panels.timeline import W, axis_end, strip_html
 from studio.session import Session
-from studio.timeline_edit import TAU_MIN_S, RetimeGestures, retime, retimed
+from studio.timeline_edit import TAU_MIN_S, RetimeGestures, retime, retimed, select_clicked
 
 
 @pytest.fixture(scope="module")
@@ -70,6 +70,35 @@ def test_the_lanes_span_the_drawn_duration_with_support_bands(session):
     x0 = W * v.motion.times[v.selected] / end
     assert f'x1="{x0:.1f}" y1="0" x2="{x0:.1f}" y2="60" stroke="#111"' in text  # selected key
     assert "no program" in text and "not simulated" in text
+
+
+def test_a_keyframe_click_selects_it_and_a_bad_one_is_ignored(session, caplog):
+    before = session.motion
+    assert select_clicked(session, "3 17") == 3 and session.selected == 3
+    K = before.n_phases
+    bad = [f"{K + 1} 18", "-1 19", "3", "3 x", "3 19 ; 5 1", "\uff15 20", " 5 21", 5, None, b"5 1"]
+    for value in bad:  # beyond the motion, not "k n", not text: ignored with a log line
+        version = session.version
+        assert select_clicked(session, value) is None
+        assert session.selected == 3 and session.version == version
+    assert len([r for r in caplog.records if "keyframe click ignored" in r.message]) == len(bad)
+    assert select_clicked(session, "0 22") == 0 and session.motion is before  # no edit
+
+
+def test_the_strip_marks_each_keyframe_for_the_pages_hook(session):
+    session.select(2)
+    v = session.view()
+    end = axis_end(v.motion.duration)
+    text = strip_html(v, end, hook=('k"<', "c"))
+    assert 'data-gs-keys="k&quot;&lt;" data-gs-click="c"' in text  # escaped into attributes
+    assert "nth-child(3 of .multi-slider-thumb)" in text  # the selected handle's ring
+    zones = re.findall(r'<rect data-gs-key="(\d+)" x="([\d.]+)" y="0" width="([\d.]+)"', text)
+    assert [int(k) for k, _, _ in zones] == list(range(v.motion.n_phases + 1))
+    for (k, x, w), t in zip(zones, v.motion.times, strict=True):  # around its line, no overlap
+        assert float(x) <= W * t / end + 0.1 <= float(x) + float(w) + 0.2, k
+    edges = [(float(x), float(x) + float(w)) for _, x, w in zones]
+    assert all(a[1] <= b[0] + 0.1 for a, b in zip(edges, edges[1:], strict=False))
+    assert "data-gs-keys" not in strip_html(v, end)  # no hook: no attributes
 
 
 def test_the_page_title_names_the_motion_safely():
