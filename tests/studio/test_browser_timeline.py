@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 from studio.app import page_title, start_studio
+from studio.browser_hooks import KEY_CLICK_LABEL
 from studio.panels.keyframes import key_labels
 from studio.panels.playback import PlaybackPanel
 from studio.panels.timeline import TimelinePanel
@@ -168,6 +169,7 @@ def test_clicking_a_keyframe_handle_or_its_line_selects_it(page, studio):
         if k == 6:
             shot(page, "studio-timeline-click.png")
     assert s.motion is before  # a click retimes nothing
+    assert not page.get_by_text(KEY_CLICK_LABEL).is_visible()  # the hook's box stays hidden
 
 
 def test_dragging_the_playhead_scrubs(page, studio):
