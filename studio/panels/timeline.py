@@ -295,12 +295,13 @@ class TimelinePanel(Panel):
         sim = self._sim.result
         m, prog = view.motion, view.document.program
         key = (  # what the lanes show (a pose edit changes none of it; the playhead is a slider)
-            m.tau.tobytes(), tuple(m.support), view.selected, self.end, id(prog),
-            view.program.fresh, id(sim), sim is not None and sim.drawn is m,
+            m.tau.tobytes(), tuple(m.support), view.selected, self.end, view.program.fresh,
+            sim is not None and sim.drawn is m,
         )  # fmt: skip
-        if key == self._shown:
+        shown = self._shown
+        if shown is not None and shown[0] == key and shown[1] is prog and shown[2] is sim:
             return
-        self._shown = key
+        self._shown = (key, prog, sim)  # the objects held: compared by identity
         self.strip.content = strip_html(view, self.end, sim, self._hook)
 
 
