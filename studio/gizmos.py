@@ -46,6 +46,7 @@ class Gizmos:
             self.handles[name] = h
         self._segments = [session.robot.segment_index(n) for n in self._targets]
         self._poses = PoseSender(list(self.handles.values()))
+        self._Ts: np.ndarray | None = None  # the gizmos' segment poses (n, 4, 4) [m], last shown
 
     @property
     def dragging(self) -> str | None:
@@ -55,15 +56,24 @@ class Gizmos:
     def set_visible(self, visible: bool, target: str = ALL) -> None:
         """Show the ``target`` limb's gizmo (``ALL``: every one) or none (``visible`` False: while
         the playhead, not a keyframe, is drawn)."""
+        appeared = False
         for name, h in self.handles.items():
             shown = visible and target in (ALL, name)
             if h.visible != shown:
                 h.visible = shown
+                appeared |= shown
+        if appeared and self._Ts is not None:  # a hidden gizmo was not kept on its segment
+            self._send(self._Ts)
 
     def show(self, view: View) -> None:
-        """Put every gizmo (except the one being dragged) on its segment in the selected key."""
-        Ts = view.Ts_world_key[view.selected][self._segments]
-        skip = self._targets.index(self._dragging) if self._dragging in self._targets else None
+        """Put every shown gizmo (except the one being dragged) on its segment in the selected
+        key; a hidden one is put there when it is shown."""
+        self._Ts = view.Ts_world_key[view.selected][self._segments]
+        self._send(self._Ts)
+
+    def _send(self, Ts: np.ndarray) -> None:
+        skip = [i for i, n in enumerate(self._targets) if n == self._dragging]
+        skip += [i for i, h in enumerate(self.handles.values()) if not h.visible]
         self._poses.send(Ts, skip)
 
     def _callback(self, name: str):

@@ -96,17 +96,17 @@ class PoseSender:
         self._handles = list(handles)
         self._T = np.full((len(self._handles), 4, 4), np.nan)  # last sent, [m]
 
-    def send(self, Ts: np.ndarray, skip: int | None = None) -> None:
-        """Pose node i at Ts[i] (n, 4, 4) [m]; node ``skip`` is left alone (and re-sent later)."""
+    def send(self, Ts: np.ndarray, skip: int | list[int] | None = None) -> None:
+        """Pose node i at Ts[i] (n, 4, 4) [m]; the nodes ``skip`` (an index or a list) are left
+        alone (and re-sent by a later send without them)."""
         diff = np.abs(Ts - self._T)  # NaN (never sent) compares as changed below
         moved = ~(diff[:, :3, 3].max(axis=1) <= POSITION_TOL_M)
         turned = ~(diff[:, :3, :3].max(axis=(1, 2)) <= ROTATION_TOL)
-        if skip is not None:
-            moved[skip] = turned[skip] = False
+        skip = [] if skip is None else [skip] if isinstance(skip, int) else list(skip)
+        moved[skip] = turned[skip] = False
         self._T[moved, :3, 3] = Ts[moved, :3, 3]
         self._T[turned, :3, :3] = Ts[turned, :3, :3]
-        if skip is not None:
-            self._T[skip] = np.nan  # whoever moved it (a drag), the next send puts it back
+        self._T[skip] = np.nan  # whoever moved it (a drag), the next send puts it back
         for i in np.flatnonzero(moved):
             set_node_pose(self._handles[i], "position", Ts[i, :3, 3])
         i_turned = np.flatnonzero(turned)

@@ -93,5 +93,18 @@ def test_gizmos_are_sized_to_the_robot_and_one_limb_is_shown(robot):
         assert all(h.visible for h in gizmos.handles.values())
         gizmos.set_visible(False, "all")  # the playhead is shown: none
         assert not any(h.visible for h in gizmos.handles.values())
+        # a hidden gizmo is not posed while hidden (a drag's events skip it) but lands on its
+        # segment when it is shown
+        session = Session(robot, forward_step(robot, 0.03, "left"))
+        gizmos = Gizmos(server, session, lambda: None)
+        gizmos.set_visible(True, "left_foot")
+        gizmos.show(session.view())
+        right = gizmos.handles["right_foot"]
+        T_right = session.segment_pose("right_foot")
+        assert not np.allclose(right.position, T_right[:3, 3])
+        np.testing.assert_allclose(gizmos.handles["left_foot"].position,
+                                   session.segment_pose("left_foot")[:3, 3])  # fmt: skip
+        gizmos.set_visible(True, "right_foot")
+        np.testing.assert_allclose(right.position, T_right[:3, 3])
     finally:
         server.stop()
