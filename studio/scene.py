@@ -6,6 +6,7 @@ import numpy as np
 import trimesh
 import viser
 
+from engine.kinematics.rotations import invert_transforms
 from engine.robot import Robot
 
 ROBOT_COLOR = (70, 90, 120)  # navy: the document's robot
@@ -16,7 +17,10 @@ ROTATION_TOL = 1e-6  # largest change of a rotation matrix entry (≈ rad) that 
 
 
 class RobotView:
-    """The robot's segment meshes as viser scene nodes under ``root``; ``show`` poses them."""
+    """The robot's segment meshes as viser scene nodes under ``root``; ``show`` poses them.
+
+    The nodes nest like the robot (``root/trunk/<child>/…``), each posed in its parent's frame,
+    so a new pose sends the trunk and the joints that turned, not every segment."""
 
     def __init__(
         self,
@@ -34,14 +38,19 @@ class RobotView:
         self._meshes: dict[str, list] = {}
         self._color = color
         mesh_dir = robot.entry.table.parent / "meshes"
-        for seg in robot.description.segments:
-            frame = server.scene.add_frame(f"{root}/{seg.name}", show_axes=False)
+        names = robot.segment_names
+        self._parents = np.array([robot.segment_index(j.parent) for j in robot.description.joints])
+        paths = [f"{root}/{names[0]}"]
+        for name, parent in zip(names[1:], self._parents, strict=True):
+            paths.append(f"{paths[parent]}/{name}")
+        for seg, path in zip(robot.description.segments, paths, strict=True):
+            frame = server.scene.add_frame(path, show_axes=False)
             self._meshes[seg.name] = []
             for k, box in enumerate(seg.boxes):
                 mesh = trimesh.load_mesh(mesh_dir / f"{box.source}.stl")
                 mesh.apply_translation(box.offset)
                 handle = server.scene.add_mesh_simple(
-                    f"{root}/{seg.name}/mesh{k}",
+                    f"{path}/mesh{k}",
                     vertices=np.asarray(mesh.vertices, dtype=np.float32),
                     faces=np.asarray(mesh.faces, dtype=np.uint32),
                     color=color,
@@ -50,9 +59,10 @@ class RobotView:
                 self._meshes[seg.name].append(handle)
             self._frames.append(frame)
         if forward_arrow:
-            self.arrow = _add_forward_arrow(server, robot, f"{root}/{robot.segment_names[0]}")
+            self.arrow = _add_forward_arrow(server, robot, paths[0])
         self._highlighted: tuple[str, ...] = ()
         self._poses = PoseSender(self._frames)
+        self._Ts_world = np.tile(np.eye(4), (len(names), 1, 1))  # as last shown (J+1, 4, 4) [m]
 
     def highlight(self, segments: tuple[str, ...], color: tuple[int, int, int]) -> None:
         """Colour ``segments`` (e.g. the support foot) with ``color``; the others as built."""
@@ -65,12 +75,17 @@ class RobotView:
 
     def show(self, Ts_world_segment: np.ndarray) -> None:
         """Pose every segment: ``Ts_world_segment`` (J+1, 4, 4) in world coordinates [m]."""
+        Ts = np.asarray(Ts_world_segment, dtype=float)
+        local = Ts.copy()  # the trunk in the world, every other segment in its parent's frame
+        local[1:] = invert_transforms(Ts[self._parents]) @ Ts[1:]
         with self._server.atomic():
-            self._poses.send(np.asarray(Ts_world_segment, dtype=float))
+            self._poses.send(local)
+        self._Ts_world = Ts.copy()
 
     def position(self, segment: int = 0) -> np.ndarray:
-        """The drawn position (3,) [m] of segment ``segment`` (0: the trunk), as last sent."""
-        return np.asarray(self._frames[segment].position, dtype=float)
+        """The drawn world position (3,) [m] of segment ``segment`` (0: the trunk), as last
+        shown."""
+        return self._Ts_world[segment, :3, 3].copy()
 
 
 def _add_forward_arrow(server: viser.ViserServer, robot: Robot, trunk: str):

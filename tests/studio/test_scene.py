@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 import viser
 
-from studio.scene import PoseSender
+from engine.robot import load_robot
+from studio.scene import PoseSender, RobotView
 
 
 @pytest.fixture
@@ -68,3 +69,34 @@ def test_a_skipped_node_is_left_alone_and_put_back_on_the_next_send(server, monk
     assert log == [] and frames[1].position[0] == pytest.approx(0.3)
     sender.send(Ts)
     np.testing.assert_allclose(frames[1].position, Ts[1, :3, 3])
+
+
+def _world(frame_handles: list, parents: np.ndarray) -> np.ndarray:
+    """World poses (n, 4, 4) [m] composed from the nested nodes' local poses as sent."""
+    out = []
+    for i, h in enumerate(frame_handles):
+        T = np.eye(4)
+        T[:3, :3] = viser.transforms.SO3(np.asarray(h.wxyz)).as_matrix()
+        T[:3, 3] = h.position
+        out.append(T if i == 0 else out[parents[i - 1]] @ T)
+    return np.array(out)
+
+
+def test_robot_view_nests_the_segments_and_sends_only_the_joints_that_turned(server, monkeypatch):
+    robot = load_robot("khr1")
+    view = RobotView(server, robot)
+    q = np.array(robot.joints.home, dtype=float)
+    trunk = _pose(0.3, 0.05)
+    Ts = robot.segment_poses(q, trunk)
+    view.show(Ts)
+    np.testing.assert_allclose(_world(view._frames, view._parents), Ts, atol=1e-9)
+    np.testing.assert_allclose(view.position(3), Ts[3, :3, 3])
+    log = _sent(server, monkeypatch)
+    j = robot.joints.names.index("left_knee") if "left_knee" in robot.joints.names else 5
+    q[j] += 0.2
+    Ts2 = robot.segment_poses(q, trunk)
+    view.show(Ts2)  # one joint turned, the trunk stayed: one orientation, of that joint's child
+    assert [(type(m).__name__, m.name.rsplit("/", 1)[-1]) for m in log] == [
+        ("SetOrientationMessage", robot.segment_names[j + 1])
+    ]
+    np.testing.assert_allclose(_world(view._frames, view._parents), Ts2, atol=1e-9)
