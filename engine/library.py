@@ -31,12 +31,12 @@ from datetime import UTC, datetime
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from engine.errors import FormatError, LibraryError, StudioError
+from engine import library_set
+from engine.errors import LibraryError, StudioError
 from engine.fileio import write_atomic_files
 from engine.formats.document import document_text, load_document
-from engine.formats.khr1.exchange import SUFFIX_OF, document_upload_poses, export_files
-from engine.formats.khr1.exchange import upload_poses as send_poses
 from engine.formats.khr1.rcb1_protocol import N_SLOTS
+from engine.library_set import SetExport
 from engine.paths import data_dir
 from engine.program import MotionDocument
 
@@ -265,7 +265,17 @@ class Library:
                 index["slots"][name] = slot
             self._write({}, index)
 
-    # --- the whole set ---------------------------------------------------------------------------
+    # --- the whole set (engine/library_set.py) -----------------------------------------------
+
+    def export_set_bytes(
+        self, fmt: str, robots: Callable[[str], Robot], home=None, profile=None
+    ) -> SetExport:
+        """Every motion with a slot exported in ``fmt`` (its fresh program, else its drawn motion)
+        in memory: file ``<slot:02d> <name><suffix>`` → bytes, slots and warnings.
+
+        ``robots`` gives the Robot of a robot name (e.g. ``engine.robot.load_robot``).
+        """
+        return library_set.export_set_bytes(self, fmt, robots, home, profile)
 
     def export_set(
         self,
@@ -275,27 +285,9 @@ class Library:
         home=None,
         profile=None,
     ) -> list[Path]:
-        """Export every motion with a slot (its fresh program, else its drawn motion) into
-        ``folder`` as ``<slot> <name><suffix>``, all files or none; returns them.
-
-        ``robots`` gives the Robot of a robot name (e.g. ``engine.robot.load_robot``).
-        """
-        from engine.enhance.program import check_export  # noqa: PLC0415 - the enhancer is heavy
-
-        folder = Path(folder)
-        if not folder.is_dir():
-            raise LibraryError(f"export folder {folder} does not exist")
-        files: dict[Path, bytes] = {}
-        for slot, name in self._slotted().items():
-            doc = self.open(name)
-            robot = robots(doc.drawn.robot)
-            check = check_export(robot, doc, fmt, profile, home)
-            for line in check.warnings:
-                log.warning("%s: %s", name, line)
-            target = folder / f"{slot:02d} {name}{SUFFIX_OF.get(fmt, '')}"
-            out, _ = export_files(check.motion, robot, fmt, target, home, profile, slot, True)
-            files.update(out)
-        return write_atomic_files(files, FormatError)
+        """Export every motion with a slot into ``folder`` as :meth:`export_set_bytes` makes
+        them, all files or none; returns them."""
+        return library_set.export_set(self, fmt, folder, robots, home, profile)
 
     def upload_set(
         self,
@@ -308,23 +300,9 @@ class Library:
     ) -> dict[int, int]:
         """Upload every motion with a slot into its RCB-1 slot over ``port``; slot → poses sent.
         Every motion is quantised before the first frame is sent."""
-        plan = []
-        for slot, name in self._slotted().items():
-            doc = self.open(name)
-            plan.append((slot, document_upload_poses(doc, robots(doc.drawn.robot), home, profile)))
-        done = {}
-        for slot, poses in plan:
-            send_poses(port, poses, slot, verify=verify, timeout_s=timeout_s)
-            done[slot] = int(poses.values.shape[0])
-        return done
+        return library_set.upload_set(self, port, robots, home, profile, verify, timeout_s)
 
     # --- internals -------------------------------------------------------------------------------
-
-    def _slotted(self) -> dict[int, str]:
-        slots = self.slots()
-        if not slots:
-            raise LibraryError("no motion of the library has a board slot; assign slots first")
-        return slots
 
     def _path(self, name: str) -> Path:
         return self.root / "motions" / f"{name}.json"
@@ -354,9 +332,12 @@ class Library:
             raise LibraryError(f"{path}: not a library index (format {FORMAT!r} expected)")
         slots = data.get("slots", {})
         if not isinstance(slots, dict) or any(
-            isinstance(s, bool) or not isinstance(s, int) for s in slots.values()
+            isinstance(s, bool) or not isinstance(s, int) or not 0 <= s < N_SLOTS
+            for s in slots.values()
         ):
-            raise LibraryError(f"{path}: slots must map names to slot numbers")
+            raise LibraryError(f"{path}: slots must map names to slot numbers 0…{N_SLOTS - 1}")
+        if len(set(slots.values())) != len(slots):  # so a set has at most one motion per slot
+            raise LibraryError(f"{path}: two motions hold the same board slot")
         trash = data.get("trash", {})
         if not isinstance(trash, dict):
             raise LibraryError(f"{path}: trash must be an object")

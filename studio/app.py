@@ -47,7 +47,12 @@ class Studio:
     and the ``sidebar`` of panels."""
 
     def __init__(
-        self, server: viser.ViserServer, robot: Robot, session: Session, data_dir=None
+        self,
+        server: viser.ViserServer,
+        robot: Robot,
+        session: Session,
+        data_dir=None,
+        board_port: str | None = None,
     ) -> None:
         self.server, self.robot, self.session = server, robot, session
         self._dirty = threading.Event()
@@ -70,8 +75,9 @@ class Studio:
         self._title_shown: str | None = None
         self._title = server.gui.add_html("")  # sets the browser tab's title (see page_title)
         ctx = PanelContext(
-            server, session, robot, self.request_redraw, self.preview, self.jobs, data_dir
-        )
+            server, session, robot, self.request_redraw, self.preview, self.jobs, data_dir,
+            board_port,
+        )  # fmt: skip
         self.sidebar = Sidebar(ctx)
         browser_hooks.install(
             server, lambda: session.end_gesture(held=False)
@@ -218,11 +224,13 @@ def start_studio(
     motion_path: str | None = None,
     demo: bool = False,
     access: security.Access | None = None,
+    board_port: str | None = None,
 ) -> Studio:
     """Start a studio on ``host:port`` (0: a free port) editing ``motion``; returns it running.
 
     ``access`` (default: a random token, the studio's own origins) says who may connect; the URL
-    to open, token included, is ``studio.url``.
+    to open, token included, is ``studio.url``. ``board_port`` is the serial port *Upload set to
+    board* uses (None: that button is disabled); only the command line names it, never a page.
     """
     access = access or security.Access.make(host)
     if not security.is_loopback(host):
@@ -240,7 +248,7 @@ def start_studio(
     except guards.GuardError:
         server.stop()
         raise
-    studio = Studio(server, r, session, data_dir)
+    studio = Studio(server, r, session, data_dir, board_port)
     studio.guards = client_guards
     studio.url = access.url(server.get_port())
     log.info("studio on %s (autosave %s)", studio.url, autosave_path)

@@ -161,6 +161,12 @@ class LibraryCommands:
             self.library.set_slot(name, slot)
         self._changed()
 
+    def save_back(self) -> None:
+        """Save the document to the library motion being edited, if it changed since (the set's
+        export and upload then send what the animator sees)."""
+        with self._lock:
+            self._save_back()
+
     # --- new from generator, whole-motion edits --------------------------------------------------
 
     def generate(self, req: GaitRequest) -> None:

@@ -33,6 +33,11 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--allow-origin", action="append", default=[], metavar="ORIGIN",
         help="also accept websockets from this origin (scheme://host:port; repeatable)",
     )  # fmt: skip
+    p.add_argument(
+        "--board-port", metavar="PORT", type=_port,
+        help="serial port of the robot's RCB-1 boards for the Library's *Upload set to board*, "
+        "e.g. /dev/ttyUSB0 (a page can never choose one; without it uploads are off)",
+    )  # fmt: skip
     # jobs hook: local enhancer workers live as long as the studio (engine/jobs/local_workers.py)
     p.add_argument(
         "--workers",
@@ -42,6 +47,13 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     add_robot_options(p)
     p.set_defaults(func=cmd_serve)
+
+
+def _port(text: str) -> str:
+    """A serial port's name or path as given (not empty, no control characters)."""
+    if not text.strip() or any(ord(c) < 32 for c in text) or len(text) > 4096:
+        raise argparse.ArgumentTypeError(f"not a serial port: {text[:40]!r}")
+    return text
 
 
 def cmd_serve(args: argparse.Namespace) -> int:
@@ -69,6 +81,7 @@ def cmd_serve(args: argparse.Namespace) -> int:
             motion_path=args.motion,
             demo=args.demo,
             access=access,
+            board_port=args.board_port,
         )
     finally:
         if workers is not None:

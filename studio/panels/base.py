@@ -36,8 +36,9 @@ log = logging.getLogger(__name__)
 class PanelContext:
     """What every panel is built from: the server (shared GUI and scene), the session (the one
     document, commands only), the robot, ``wake`` (ask the redraw loop for a redraw soon), the
-    studio's one dynamics ``preview`` service, its ``jobs`` (the job store view) and its
-    ``data_dir`` (None: ``$GAITSTUDIO_DATA``, else the user's; the motion library lives there)."""
+    studio's one dynamics ``preview`` service, its ``jobs`` (the job store view), its
+    ``data_dir`` (None: ``$GAITSTUDIO_DATA``, else the user's; the motion library lives there)
+    and its ``board_port`` (the serial port of `serve --board-port`; None: no uploads)."""
 
     server: viser.ViserServer
     session: Session
@@ -46,6 +47,7 @@ class PanelContext:
     preview: PreviewService
     jobs: JobsView
     data_dir: str | Path | None = None
+    board_port: str | None = None
 
     def run(self, client: viser.ClientHandle | None, command: Callable, *args) -> None:
         """Run a session command; a StudioError becomes a notice to ``client`` (or everyone)."""

@@ -1,18 +1,21 @@
 """Library panel: the motion library (list, open, save, new, duplicate, rename, delete and restore,
-board slots) and *New from generator* (walk, turn, side step, forward step; mirror, reverse).
+board slots), the *Board set* (export every slotted motion as one .zip, upload them to the board)
+and *New from generator* (walk, turn, side step, forward step; mirror, reverse).
 
-Callbacks only send commands to :class:`studio.library_commands.LibraryCommands` (through
-``PanelContext.run``: a refusal becomes a notice); the panel redraws its list when the library
-changes and its title when the session does.
+Callbacks only send commands to :class:`studio.library_commands.LibraryCommands` and
+:class:`studio.library_set.SetCommands` (through ``PanelContext.run``: a refusal becomes a
+notice); the upload runs on its own thread and reports back as a notice. The panel redraws its
+list when the library changes and its title when the session does.
 """
 
 from __future__ import annotations
 
 import viser
 
-from engine.errors import LibraryError
+from engine.errors import LibraryError, StudioError
 from engine.library import Entry
 from studio.library_commands import GAITS, GaitRequest, LibraryCommands
+from studio.library_set import NO_PORT_HINT, SET_FORMATS, SetCommands, Uploaded
 from studio.panels import Panel, PanelContext, notify
 from studio.session import View
 
@@ -28,6 +31,7 @@ class LibraryPanel(Panel):
         self._ctx = ctx
         self._entries: dict[str, Entry] = {}
         self.commands = LibraryCommands(ctx.session, directory=ctx.data_dir)
+        self.set_commands = SetCommands(self.commands, ctx.robot, ctx.board_port)
         gui = ctx.server.gui
         with gui.add_folder("Library"):
             self.status = gui.add_markdown("")
@@ -42,6 +46,20 @@ class LibraryPanel(Panel):
             self.restore = gui.add_button("Restore deleted", hint="the last deleted motion")
             self.slot = gui.add_dropdown("Board slot", SLOTS, hint="RCB-1 motion slot 0…39")
             self.set_slot = gui.add_button("Set slot", hint="assign the slot to the motion")
+            with gui.add_folder("Board set", expand_by_default=True):
+                self.set_format = gui.add_dropdown(
+                    "Set format", SET_FORMATS, initial_value="hth-csv",
+                    hint="the format of every file (as `gaitstudio library export -f`)",
+                )  # fmt: skip
+                self.export_set = gui.add_button(
+                    "Export set", hint="every motion with a slot, as '<slot> <name>' in one .zip"
+                )
+                port = ctx.board_port
+                self.upload_set = gui.add_button(
+                    "Upload set to board", disabled=port is None,
+                    hint=NO_PORT_HINT if port is None else f"every motion with a slot, over {port}",
+                )  # fmt: skip
+                self.set_status = gui.add_markdown("")
             with gui.add_folder("New from generator", expand_by_default=True):
                 self.gait = gui.add_dropdown("Gait", GAITS, initial_value="walk")
                 self.steps = gui.add_number("Steps", 4, min=1, max=20, step=1)
@@ -86,6 +104,8 @@ class LibraryPanel(Panel):
         self.mirror.on_click(act(c.mirror))
         self.reverse.on_click(act(c.reverse))
         self.motion.on_update(lambda e: self._show_slot())
+        self.export_set.on_click(lambda e: self._export_set(e.client))
+        self.upload_set.on_click(lambda e: self._upload_set(e.client))
 
     def _selected(self) -> str:
         if self.motion.value == NO_MOTION:
@@ -102,6 +122,40 @@ class LibraryPanel(Panel):
                    f"{entry.name!r} is in the trash: Restore deleted brings it back")  # fmt: skip
 
         self._ctx.run(client, delete)
+
+    def _export_set(self, client: viser.ClientHandle | None) -> None:
+        def export() -> None:
+            z = self.set_commands.export_zip(str(self.set_format.value))
+            if client is not None:
+                client.send_file_download(z.name, z.data, save_immediately=True)
+            text = f"{z.name}: {len(z.export.files)} file(s) of {len(z.export.slots)} motion(s)"
+            self.set_status.content = text
+            notify(self._ctx.server, client, "Set exported", text)
+            if z.export.warnings:
+                notify(self._ctx.server, client, "Export warnings",
+                       "\n".join(z.export.warnings), color="yellow")  # fmt: skip
+
+        self._ctx.run(client, export)
+
+    def _upload_set(self, client: viser.ClientHandle | None) -> None:
+        def done(result: Uploaded) -> None:  # from the upload's thread
+            self.upload_set.disabled = False
+            self.set_status.content = result.text()
+            if result.error is None:
+                notify(self._ctx.server, client, "Set uploaded", result.text())
+            else:
+                notify(self._ctx.server, client, "Not uploaded", result.text(), color="red")
+
+        def start() -> None:
+            self.upload_set.disabled = True  # before the thread starts: done() enables it again
+            self.set_status.content = f"uploading the set over {self.set_commands.board_port}…"
+            try:
+                self.set_commands.start_upload(done)
+            except StudioError:
+                self.upload_set.disabled, self.set_status.content = False, ""
+                raise
+
+        self._ctx.run(client, start)
 
     def _assign_slot(self) -> None:
         value = self.slot.value
