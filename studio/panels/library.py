@@ -59,7 +59,7 @@ class LibraryPanel(Panel):
                     "Upload set to board", disabled=port is None,
                     hint=NO_PORT_HINT if port is None else f"every motion with a slot, over {port}",
                 )  # fmt: skip
-                self.set_status = gui.add_markdown("")
+                self.set_status = gui.add_markdown("" if port else f"*Upload: {NO_PORT_HINT}*")
             with gui.add_folder("New from generator", expand_by_default=True):
                 self.gait = gui.add_dropdown("Gait", GAITS, initial_value="walk")
                 self.steps = gui.add_number("Steps", 4, min=1, max=20, step=1)

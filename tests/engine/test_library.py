@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from app.cli import main
+from engine import library_set
 from engine.errors import LibraryError
 from engine.formats.khr1.quantise import quantise_motion
 from engine.formats.khr1.rcb1_serial import read_slot
@@ -131,3 +132,20 @@ def test_library_command(tmp_path, capsys):
     assert main([*d, "library", "list"]) == 0
     text = capsys.readouterr().out
     assert "3 motion(s)" in text and "bow 2" in text and "wave" in text
+
+
+def test_the_set_is_bounded_by_its_slots_and_its_size(lib, khr1, monkeypatch):
+    index = lib.root / "index.json"
+    lib.new("other", MotionDocument(sway_motion(khr1, 3, seed=3)), khr1)
+    lib.set_slot("sway", 3)
+    text = index.read_text()
+    for bad, expected in (('"sway": 40', "slot numbers 0…39"), ('"sway": 3, "other": 3', "same")):
+        index.write_text(text.replace('"sway": 3', bad))
+        with pytest.raises(LibraryError, match=expected):
+            lib.export_set_bytes("hth-csv", load_robot)
+    index.write_text(text)
+    exported = lib.export_set_bytes("hth-csv", load_robot)
+    assert list(exported.files) == ["03 sway.csv"] and exported.slots == {3: "sway"}
+    monkeypatch.setattr(library_set, "MAX_SET_BYTES", len(exported.files["03 sway.csv"]) - 1)
+    with pytest.raises(LibraryError, match="exceed .* at slot 3 \\('sway'\\)"):
+        lib.export_set_bytes("hth-csv", load_robot)

@@ -1,15 +1,22 @@
 """The motion library and *New from generator* end-to-end in a real Chromium (issue #15's
 must-show): new, generate a 4-step walk, save it, duplicate, rename, delete (and restore), open
-another and back; then simulate the walk in the browser: it stands. Screenshots in
+another and back; then simulate the walk in the browser: it stands. The board set: *Export set*
+is refused without a slot, then slots are set on two motions and its .zip holds exactly what
+`Library.export_set` writes; *Upload set to board* is off without `--board-port`. Screenshots in
 test-artifacts/. Waits are generous: the machine may be loaded."""
 
 from __future__ import annotations
 
+import io
 import re
+import zipfile
+from pathlib import Path
 
 import pytest
 
+from engine.robot import load_robot
 from studio.app import start_studio
+from studio.library_set import NO_PORT_HINT
 from studio.panels.dynamics import DynamicsPanel
 from studio.panels.library import LibraryPanel
 from tests.studio.test_browser import CHROMIUM, chromium_context, click, wait_until
@@ -114,3 +121,46 @@ def test_library_new_duplicate_rename_delete_open_and_a_generated_walk_stands(pa
     assert "stood" in status_text(page)
     page.get_by_text(re.compile("stood")).first.scroll_into_view_if_needed()
     shot(page, "studio-walk-stands.png")
+
+
+def test_export_set_downloads_what_the_cli_writes_and_upload_needs_a_board_port(
+    page, studio, tmp_path
+):
+    s, panel = studio.session, studio.sidebar[LibraryPanel]
+    lib, commands = panel.commands.library, panel.commands
+    for name in lib.slots().values():
+        commands.set_slot(name, None)
+    commands.save_as("set A")
+    s.set_joint("left_knee", -0.4)
+    commands.save_as("set B")  # two motions that differ
+    probe = page.locator("label").filter(has_text=re.compile("^Set format$")).first
+    if not probe.is_visible():
+        page.get_by_text("Library", exact=True).first.click()
+    probe.wait_for(state="visible", timeout=LOAD_S * 1000)
+
+    click(page, "Export set")  # no slot yet: refused, nothing sent
+    page.get_by_text(re.compile("no motion of the library has a board slot")).first.wait_for()
+    upload = page.get_by_role("button", name="Upload set to board", exact=True)
+    assert upload.is_disabled() and panel.upload_set.hint == NO_PORT_HINT
+
+    for name, slot in (("set A", "3"), ("set B", "12")):
+        choose(page, "Library motion", name)
+        choose(page, "Board slot", slot)
+        wait_until(lambda v=slot: panel.slot.value == v, timeout_s=60, what="the chosen slot")
+        click(page, "Set slot")
+        wait_until(lambda n=name, v=slot: lib.slots().get(int(v)) == n, timeout_s=60,
+                   what=f"slot {slot} of {name!r}")  # fmt: skip
+    choose(page, "Set format", "rcb1-upload")
+    wait_until(lambda: panel.set_format.value == "rcb1-upload", timeout_s=60, what="the format")
+    with page.expect_download(timeout=LOAD_S * 1000) as download:
+        click(page, "Export set")
+    assert download.value.suggested_filename == "gaitstudio-set-rcb1-upload.zip"
+    data = Path(download.value.path()).read_bytes()
+    written = lib.export_set("rcb1-upload", tmp_path, load_robot)
+    with zipfile.ZipFile(io.BytesIO(data)) as z:
+        got = {n: z.read(n) for n in z.namelist()}
+    assert list(got) == ["03 set A.rcb1", "12 set B.rcb1"]
+    assert got == {p.name: p.read_bytes() for p in written}
+    assert got["03 set A.rcb1"] != got["12 set B.rcb1"]
+    page.get_by_text(re.compile("2 file\\(s\\) of 2 motion\\(s\\)")).first.wait_for()
+    shot(page, "studio-library-set.png")
