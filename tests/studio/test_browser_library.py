@@ -145,6 +145,7 @@ def test_export_set_downloads_what_the_cli_writes_and_upload_needs_a_board_port(
 
     for name, slot in (("set A", "3"), ("set B", "12")):
         choose(page, "Library motion", name)
+        wait_until(lambda n=name: panel.motion.value == n, timeout_s=60, what="the motion")
         choose(page, "Board slot", slot)
         wait_until(lambda v=slot: panel.slot.value == v, timeout_s=60, what="the chosen slot")
         click(page, "Set slot")
