@@ -121,7 +121,11 @@ class SetCommands:
             done(result)
 
         thread = threading.Thread(target=work, name="studio-upload-set", daemon=True)
-        thread.start()
+        try:
+            thread.start()
+        except BaseException:  # no thread (e.g. out of threads): the next press may try again
+            self._uploading.release()
+            raise
         return thread
 
     def _robots(self) -> Callable[[str], Robot]:
