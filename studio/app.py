@@ -1,5 +1,6 @@
 """The studio: one Session, its services (the one dynamics preview, the job store view), the
-sidebar of panels, the scene, and the one redraw loop (inside atomic())."""
+sidebar of panels, the scene, and the one redraw loop (inside atomic()). One process may run
+several studios, one per workspace (studio/workspaces.py), each on its own viser server."""
 
 from __future__ import annotations
 
@@ -15,6 +16,7 @@ import viser
 
 from engine.gaits.step import forward_step
 from engine.kinematics import key_support, kinematic_reference
+from engine.library import Library
 from engine.motion import Motion, phase_of
 from engine.paths import data_dir as resolve_data_dir
 from engine.program import MotionDocument
@@ -28,11 +30,13 @@ from studio.panels import PanelContext
 from studio.panels.compare import ComparePanel
 from studio.panels.dynamics import DynamicsPanel
 from studio.panels.ik import IKPanel
+from studio.panels.library import LibraryPanel
 from studio.panels.playback import PlaybackPanel
 from studio.preview_service import PreviewService
 from studio.scene import SUPPORT_COLOR, RobotView
 from studio.session import Session
 from studio.sidebar import Sidebar
+from studio.workspaces import Workspaces, workspace_autosave_file
 
 log = logging.getLogger(__name__)
 
@@ -47,9 +51,15 @@ class Studio:
     and the ``sidebar`` of panels."""
 
     def __init__(
-        self, server: viser.ViserServer, robot: Robot, session: Session, data_dir=None
+        self,
+        server: viser.ViserServer,
+        robot: Robot,
+        session: Session,
+        data_dir=None,
+        workspaces: Workspaces | None = None,
     ) -> None:
         self.server, self.robot, self.session = server, robot, session
+        self.workspaces = workspaces  # the process's studios (None: this one alone)
         self._dirty = threading.Event()
         self._drawn = threading.Condition()
         self._drawn_version = -1
@@ -69,9 +79,8 @@ class Studio:
         self.jobs.robot = robot  # jobs carry the studio's model (overlay, --set values)
         self._title_shown: str | None = None
         self._title = server.gui.add_html("")  # sets the browser tab's title (see page_title)
-        ctx = PanelContext(
-            server, session, robot, self.request_redraw, self.preview, self.jobs, data_dir
-        )
+        ctx = PanelContext(server, session, robot, self.request_redraw, self.preview, self.jobs,
+                           data_dir, workspaces)  # fmt: skip
         self.sidebar = Sidebar(ctx)
         browser_hooks.install(
             server, lambda: session.end_gesture(held=False)
@@ -81,6 +90,7 @@ class Studio:
         )
         self._epoch = session.epoch
         self.ik, self.playback = self.sidebar[IKPanel], self.sidebar[PlaybackPanel]
+        self.library_commands = self.sidebar[LibraryPanel].commands
         session.subscribe(self.request_redraw)
         self.draw()
         self._thread = threading.Thread(target=self._loop, name="studio-redraw", daemon=True)
@@ -156,7 +166,10 @@ class Studio:
         return track[i], v.motion.support[int(phase_of(v.motion, np.array([t]))[0])]
 
     def stop(self) -> None:
-        """Stop the redraw loop, the panels, the services and the server."""
+        """Stop the redraw loop, the panels, the services and the server (the main studio: every
+        other workspace first)."""
+        if self.workspaces is not None and self.workspaces.main is self:
+            self.workspaces.stop_all()
         self._stop = True
         self._dirty.set()
         self.sidebar.stop()
@@ -234,16 +247,39 @@ def start_studio(
     if motion is None:
         motion = initial_motion(r, motion_path, demo, autosave_path)
     session = Session(r, motion, autosave=documents.Autosaver(autosave_path))
+    library = Library(resolve_data_dir(data_dir, create=False) / "library")
+    workspaces = Workspaces(
+        lambda name, ws: _start_workspace(name, ws, r, access, data_dir), library
+    )
+    studio = _serve(session, r, access, port, data_dir, workspaces)
+    workspaces.add(studio)
+    log.info("studio on %s (autosave %s)", studio.url, autosave_path)
+    return studio
+
+
+def _serve(session, robot, access, port, data_dir, workspaces) -> Studio:
+    """A studio on ``session`` behind ``access`` on ``port`` (0: a free one), guards installed."""
     server = security.start_viser(access, port, label="gaitstudio", verbose=False)
     try:
         client_guards = guards.install(server, documents.MAX_UPLOAD_BYTES)  # before any widget
     except guards.GuardError:
         server.stop()
         raise
-    studio = Studio(server, r, session, data_dir)
+    studio = Studio(server, robot, session, data_dir, workspaces)
     studio.guards = client_guards
     studio.url = access.url(server.get_port())
-    log.info("studio on %s (autosave %s)", studio.url, autosave_path)
+    return studio
+
+
+def _start_workspace(name: str, workspaces: Workspaces, robot: Robot, access, data_dir) -> Studio:
+    """A workspace: a studio on a free port (the same access) editing library motion ``name``,
+    autosaving to a file of its own."""
+    doc = workspaces.library.open(name, robot)
+    path = workspace_autosave_file(data_dir, robot.name, name)
+    session = Session(robot, doc, autosave=documents.Autosaver(path))
+    studio = _serve(session, robot, access, 0, data_dir, workspaces)
+    studio.library_commands.adopt(name)
+    log.info("workspace %r on %s (autosave %s)", name, studio.url, path)
     return studio
 
 

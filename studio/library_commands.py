@@ -17,6 +17,7 @@ import threading
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from engine import motion_edit as edit
 from engine.errors import LibraryError, MotionError
@@ -28,6 +29,9 @@ from engine.paths import data_dir
 from engine.program import MotionDocument
 from studio import documents
 from studio.session import Session
+
+if TYPE_CHECKING:
+    from studio.workspaces import Workspaces
 
 log = logging.getLogger(__name__)
 
@@ -64,14 +68,23 @@ def generate(robot, req: GaitRequest) -> Motion:
 
 
 class LibraryCommands:
-    """Library and generator commands over ``session``; ``library`` defaults to the data dir's."""
+    """Library and generator commands over ``session``; ``library`` defaults to the data dir's
+    (the ``workspaces``' shared one when given: their lock, one editor per motion)."""
 
-    def __init__(self, session: Session, library: Library | None = None, directory=None) -> None:
+    def __init__(
+        self,
+        session: Session,
+        library: Library | None = None,
+        directory=None,
+        workspaces: Workspaces | None = None,
+    ) -> None:
         self.session = session
-        self.library = library or Library(data_dir(directory, create=False) / "library")
+        self.workspaces = workspaces
+        shared = workspaces.library if workspaces is not None else None
+        self.library = library or shared or Library(data_dir(directory, create=False) / "library")
         self.current: str | None = None  # the library motion being edited, if any
         self._saved: MotionDocument | None = None  # the document as last saved to ``current``
-        self._lock = threading.RLock()
+        self._lock = workspaces.lock if workspaces is not None else threading.RLock()
         self._listeners: list[Callable[[], None]] = []
         self.version = 0
 
@@ -99,6 +112,7 @@ class LibraryCommands:
     def save_as(self, name: str) -> None:
         """Save the session's document as library motion ``name`` (new or replacing it)."""
         with self._lock:
+            self._check_free(name)
             doc = self.session.document
             self.library.save(name, doc, self.session.robot)
             self.current, self._saved = name, doc
@@ -115,6 +129,7 @@ class LibraryCommands:
     def open(self, name: str) -> None:
         """Open library motion ``name`` for editing (one undoable step)."""
         with self._lock:
+            self._check_free(name)
             doc = self.library.open(name, self.session.robot)
             self._open_document(doc, name)
         self._changed()
@@ -129,6 +144,7 @@ class LibraryCommands:
     def rename(self, name: str, new_name: str) -> None:
         """Rename library motion ``name``; the open one keeps being saved under its new name."""
         with self._lock:
+            self._check_free(name)
             self._save_back()
             self.library.rename(name, new_name)
             if self.current == name:
@@ -138,6 +154,7 @@ class LibraryCommands:
     def delete(self, name: str) -> TrashEntry:
         """Move library motion ``name`` to the trash (restore brings it back)."""
         with self._lock:
+            self._check_free(name)
             if self.current == name:
                 self._save_back()
                 self.current, self._saved = None, None
@@ -161,6 +178,32 @@ class LibraryCommands:
             self.library.set_slot(name, slot)
         self._changed()
 
+    # --- workspaces -----------------------------------------------------------------------------
+
+    def open_in_new_tab(self, name: str) -> tuple[str, bool]:
+        """The URL of a workspace editing library motion ``name`` (started now: True; the one
+        already editing it, maybe this one: False)."""
+        if self.workspaces is None:
+            raise LibraryError("this studio has no workspaces: open the motion here")
+        self.library.open(name, self.session.robot)  # LibraryError if there is none
+        return self.workspaces.open(name)
+
+    def adopt(self, name: str) -> None:
+        """The session's document is library motion ``name`` as just opened (a new workspace)."""
+        with self._lock:
+            self.current, self._saved = name, self.session.document
+        self._changed()
+
+    def save_back(self) -> None:
+        """Save the document back to the library motion it came from if it was edited."""
+        with self._lock:
+            self._save_back()
+
+    def changed_elsewhere(self) -> None:
+        """Another workspace changed the library: the listeners redraw."""
+        for listener in list(self._listeners):
+            listener()
+
     # --- new from generator, whole-motion edits --------------------------------------------------
 
     def generate(self, req: GaitRequest) -> None:
@@ -180,6 +223,10 @@ class LibraryCommands:
         self._replace_drawn(edit.reverse_motion(self.session.motion), "reversed")
 
     # --- internals -------------------------------------------------------------------------------
+
+    def _check_free(self, name: str) -> None:
+        if self.workspaces is not None:
+            self.workspaces.check_free(name, self.session)
 
     def _replace_drawn(self, motion: Motion, how: str) -> None:
         """A whole-motion edit: the drawn motion replaced, its (now unfit) program dropped."""
@@ -208,5 +255,6 @@ class LibraryCommands:
 
     def _changed(self) -> None:
         self.version += 1
-        for listener in list(self._listeners):
-            listener()
+        self.changed_elsewhere()
+        if self.workspaces is not None:
+            self.workspaces.library_changed(self)

@@ -20,6 +20,7 @@ from abc import ABC, abstractmethod
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import viser
 
@@ -29,6 +30,9 @@ from studio.jobs_view import JobsView
 from studio.preview_service import PreviewService
 from studio.session import Session, View
 
+if TYPE_CHECKING:
+    from studio.workspaces import Workspaces
+
 log = logging.getLogger(__name__)
 
 
@@ -36,8 +40,9 @@ log = logging.getLogger(__name__)
 class PanelContext:
     """What every panel is built from: the server (shared GUI and scene), the session (the one
     document, commands only), the robot, ``wake`` (ask the redraw loop for a redraw soon), the
-    studio's one dynamics ``preview`` service, its ``jobs`` (the job store view) and its
-    ``data_dir`` (None: ``$GAITSTUDIO_DATA``, else the user's; the motion library lives there)."""
+    studio's one dynamics ``preview`` service, its ``jobs`` (the job store view), its
+    ``data_dir`` (None: ``$GAITSTUDIO_DATA``, else the user's; the motion library lives there)
+    and the process's ``workspaces`` (studio/workspaces.py; None: this studio opens no others)."""
 
     server: viser.ViserServer
     session: Session
@@ -46,6 +51,7 @@ class PanelContext:
     preview: PreviewService
     jobs: JobsView
     data_dir: str | Path | None = None
+    workspaces: Workspaces | None = None
 
     def run(self, client: viser.ClientHandle | None, command: Callable, *args) -> None:
         """Run a session command; a StudioError becomes a notice to ``client`` (or everyone)."""

@@ -15,6 +15,7 @@ from engine.library import Entry
 from studio.library_commands import GAITS, GaitRequest, LibraryCommands
 from studio.panels import Panel, PanelContext, notify
 from studio.session import View
+from studio.workspaces import tab_link_html
 
 NO_MOTION = "(library empty)"
 NO_SLOT = "none"
@@ -27,13 +28,17 @@ class LibraryPanel(Panel):
     def __init__(self, ctx: PanelContext) -> None:
         self._ctx = ctx
         self._entries: dict[str, Entry] = {}
-        self.commands = LibraryCommands(ctx.session, directory=ctx.data_dir)
+        self.commands = LibraryCommands(
+            ctx.session, directory=ctx.data_dir, workspaces=ctx.workspaces
+        )
         gui = ctx.server.gui
         with gui.add_folder("Library"):
             self.status = gui.add_markdown("")
             self.motion = gui.add_dropdown("Library motion", (NO_MOTION,))
             self.name = gui.add_text("Motion name", "", hint="for Save, New, Duplicate, Rename")
             self.open = gui.add_button("Open motion", hint="edit the selected library motion")
+            self.open_tab = gui.add_button("Open in new tab", hint="edit it in a tab of its own")
+            self.tab_link = gui.add_html("")  # the link to the new tab (studio/workspaces.py)
             self.save = gui.add_button("Save to library", hint="save the document as the name")
             self.new = gui.add_button("New motion", hint="a new library motion of that name")
             self.duplicate = gui.add_button("Duplicate motion", hint="copy it as the name")
@@ -80,6 +85,7 @@ class LibraryPanel(Panel):
         self.duplicate.on_click(act(lambda: c.duplicate(self._selected(), self._typed())))
         self.rename.on_click(act(lambda: c.rename(self._selected(), self._typed())))
         self.delete.on_click(lambda e: self._delete(e.client))
+        self.open_tab.on_click(lambda e: self._open_in_new_tab(e.client))
         self.restore.on_click(act(c.restore_last))
         self.set_slot.on_click(act(self._assign_slot))
         self.generate.on_click(act(lambda: c.generate(self._request())))
@@ -102,6 +108,17 @@ class LibraryPanel(Panel):
                    f"{entry.name!r} is in the trash: Restore deleted brings it back")  # fmt: skip
 
         self._ctx.run(client, delete)
+
+    def _open_in_new_tab(self, client: viser.ClientHandle | None) -> None:
+        def open_tab() -> None:
+            name = self._selected()
+            url, started = self.commands.open_in_new_tab(name)
+            self.tab_link.content = tab_link_html(name, url)
+            where = "a new tab" if started else "the tab already editing it"
+            notify(self._ctx.server, client, "Open in new tab",
+                   f"{name!r} is in {where}: follow the link below the button")  # fmt: skip
+
+        self._ctx.run(client, open_tab)
 
     def _assign_slot(self) -> None:
         value = self.slot.value
