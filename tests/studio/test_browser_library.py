@@ -1,18 +1,31 @@
 """The motion library and *New from generator* end-to-end in a real Chromium (issue #15's
 must-show): new, generate a 4-step walk, save it, duplicate, rename, delete (and restore), open
-another and back; then simulate the walk in the browser: it stands. Screenshots in
-test-artifacts/. Waits are generous: the machine may be loaded."""
+another and back; then simulate the walk in the browser: it stands. And *Open in new tab*: a
+library motion in a workspace of its own (studio/workspaces.py), opened from the link in a second
+page, edited there without touching the main studio's document. Screenshots in test-artifacts/.
+Waits are generous: the machine may be loaded."""
 
 from __future__ import annotations
 
 import re
 
+import numpy as np
 import pytest
 
-from studio.app import start_studio
+from engine.gaits.step import forward_step
+from engine.program import MotionDocument
+from studio.app import page_title, start_studio
 from studio.panels.dynamics import DynamicsPanel
 from studio.panels.library import LibraryPanel
-from tests.studio.test_browser import CHROMIUM, chromium_context, click, wait_until
+from tests.studio.test_browser import (
+    CHROMIUM,
+    chromium_context,
+    click,
+    joint,
+    reveal,
+    set_slider,
+    wait_until,
+)
 from tests.studio.test_browser_jobs import fill, shot, status_text
 
 pytestmark = [
@@ -114,3 +127,41 @@ def test_library_new_duplicate_rename_delete_open_and_a_generated_walk_stands(pa
     assert "stood" in status_text(page)
     page.get_by_text(re.compile("stood")).first.scroll_into_view_if_needed()
     shot(page, "studio-walk-stands.png")
+
+
+def test_open_in_new_tab_edits_another_motion_in_a_studio_of_its_own(page, studio):
+    s, commands, robot = studio.session, studio.library_commands, studio.robot
+    for name, foot in (("kick left", "left"), ("kick right", "right")):
+        commands.library.save(name, MotionDocument(forward_step(robot, 0.02, foot)), robot)
+    commands.changed_elsewhere()  # saved behind the studio's back: the list redraws
+    before, selected = s.document, s.selected
+    reveal(page, page.locator("label").filter(has_text=re.compile("^Library motion$")).first)
+    choose(page, "Library motion", "kick right")
+    click(page, "Open in new tab")
+    link = page.get_by_role("link", name=re.compile("kick right"))
+    link.wait_for(timeout=LOAD_S * 1000)
+    tab = studio.workspaces.editor_of("kick right")
+    assert tab is not None and tab is not studio and link.get_attribute("href") == tab.url
+    assert link.get_attribute("target") == "_blank"
+
+    with page.context.expect_page(timeout=LOAD_S * 1000) as opened:
+        link.click()
+    page2 = opened.value
+    page2.set_default_timeout(LOAD_S * 1000)
+    page2.get_by_role("button", name="Undo", exact=True).wait_for(timeout=LOAD_S * 1000)
+    assert page2.url == tab.url
+    wait_until(lambda: page2.title() == "gaitstudio — kick right", timeout_s=60, what="title")
+    assert page.title() == page_title(s.motion.name) != page2.title()
+
+    # an edit in the second page goes to the workspace's own document only
+    set_slider(page2, "right_shoulder_roll", 40)
+    wait_until(lambda: abs(np.degrees(joint(tab, "right_shoulder_roll", 0)) - 40) < 1e-9,
+               timeout_s=60, what="the edit in the new tab")  # fmt: skip
+    assert s.document is before and s.selected == selected
+    assert (
+        commands.library.open("kick right").drawn.theta.tolist()
+        != tab.session.motion.theta.tolist()
+    )
+    shot(page, "studio-open-in-new-tab.png")  # the main tab: its own motion, the link
+    shot(page2, "studio-new-tab.png")
+    page2.close()
