@@ -60,6 +60,7 @@ class Studio:
     ) -> None:
         self.server, self.robot, self.session = server, robot, session
         self.workspaces = workspaces  # the process's studios (None: this one alone)
+        self.autosave_path: Path | None = None  # where its session autosaves (start_studio)
         self._dirty = threading.Event()
         self._drawn = threading.Condition()
         self._drawn_version = -1
@@ -252,6 +253,7 @@ def start_studio(
         lambda name, ws: _start_workspace(name, ws, r, access, data_dir), library
     )
     studio = _serve(session, r, access, port, data_dir, workspaces)
+    studio.autosave_path = autosave_path
     workspaces.add(studio)
     log.info("studio on %s (autosave %s)", studio.url, autosave_path)
     return studio
@@ -275,9 +277,10 @@ def _start_workspace(name: str, workspaces: Workspaces, robot: Robot, access, da
     """A workspace: a studio on a free port (the same access) editing library motion ``name``,
     autosaving to a file of its own."""
     doc = workspaces.library.open(name, robot)
-    path = workspace_autosave_file(data_dir, robot.name, name)
+    path = workspaces.autosave_path(workspace_autosave_file(data_dir, robot.name, name))
     session = Session(robot, doc, autosave=documents.Autosaver(path))
     studio = _serve(session, robot, access, 0, data_dir, workspaces)
+    studio.autosave_path = path
     studio.library_commands.adopt(name)
     log.info("workspace %r on %s (autosave %s)", name, studio.url, path)
     return studio

@@ -1,5 +1,5 @@
 """The studio's library and generator commands: the motion library of the data dir and *New from
-generator*, over the one shared Session (studio/session.py).
+generator*, over the studio's one shared Session (studio/session.py).
 
 GUI callbacks (studio/panels/library.py) call these commands only. Opening a library motion,
 generating one, mirroring or reversing the whole motion replaces the session's document by
@@ -7,6 +7,8 @@ generating one, mirroring or reversing the whole motion replaces the session's d
 replaced, a document opened from (or saved to) the library that has been edited since is saved
 back to its entry, so no edit is lost by opening another motion. Each command takes a lock;
 library errors (bad or taken names, slots) are LibraryError and reach the browser as a notice.
+With workspaces (studio/workspaces.py) every workspace's commands share one lock and one Library,
+and a motion another workspace edits cannot be opened, saved over, renamed or deleted here.
 """
 
 from __future__ import annotations

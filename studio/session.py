@@ -1,11 +1,11 @@
 """The studio's one shared document: a MotionDocument (the drawn motion and, optionally, its
 board program), the selected keyframe, undo/redo and a lock.
 
-Every browser tab edits the same Session. GUI callbacks (run on viser's thread pool) only call the
-commands below; each command takes the lock, replaces the immutable document with an edited copy
-(engine/motion_edit.py edits the drawn motion), records the previous state for undo, and then
-tells the listeners (the one redraw path in studio/app.py) outside the lock. An edit of the drawn
-motion keeps the program attached: it is then *stale* (engine/program.py ``program_status``).
+Every tab of a studio (a workspace: studio/workspaces.py) edits its Session. GUI callbacks (run
+on viser's thread pool) only call the commands below; each command takes the lock, replaces the
+immutable document with an edited copy (engine/motion_edit.py edits the drawn motion), records the
+previous state for undo, then tells the listeners (the one redraw path in studio/app.py) outside
+the lock. An edited drawn motion keeps its program attached, then *stale* (engine/program.py).
 """
 
 from __future__ import annotations

@@ -142,6 +142,17 @@ class Workspaces:
         log.info("workspace for %r on %s", name, studio.url)
         return studio.url, True
 
+    def autosave_path(self, path: Path) -> Path:
+        """``path``, or ``path`` with -2, -3, … before its suffix while a running studio
+        autosaves there (a motion reopened after its first workspace moved to another)."""
+        with self.lock:
+            used = {getattr(st, "autosave_path", None) for st in self._studios}
+        candidate, n = path, 1
+        while candidate in used:
+            n += 1
+            candidate = path.with_name(f"{path.stem}-{n}{path.suffix}")
+        return candidate
+
     def library_changed(self, source: Any) -> None:
         """Tell every other studio's library commands that the library changed."""
         for st in self.studios():

@@ -27,6 +27,18 @@ def _port(url: str) -> int:
     return urlsplit(url).port
 
 
+def _guarded_like_the_main(main, url: str, token: str) -> None:
+    """A workspace's server: the same token, its own origin only (not the main studio's)."""
+    port = _port(url)
+    ws = f"ws://127.0.0.1:{port}/?token={token}"
+    assert handshake(ws, origin=f"http://127.0.0.1:{port}") == 101
+    assert handshake(ws, origin=f"http://127.0.0.1:{_port(main.url)}") == 403
+    assert handshake(f"ws://127.0.0.1:{port}/") == 403
+    with pytest.raises(urllib.error.HTTPError) as e:
+        urllib.request.urlopen(f"http://127.0.0.1:{port}/", timeout=10)
+    assert e.value.code == 403
+
+
 def test_two_workspaces_edit_two_library_motions_apart(tmp_path):
     data = tmp_path / "data"
     main = start_studio(port=0, demo=True, data_dir=data)
@@ -83,15 +95,7 @@ def test_two_workspaces_edit_two_library_motions_apart(tmp_path):
         assert lib.open("b").drawn.theta[1, j] == pytest.approx(-0.25)
         assert lib.open("a").drawn.theta[0, j] != pytest.approx(-0.5)
 
-        # the new servers: the same token, their own origin only (not the main studio's)
-        port_a = _port(url_a)
-        ws_a = f"ws://127.0.0.1:{port_a}/?token={token}"
-        assert handshake(ws_a, origin=f"http://127.0.0.1:{port_a}") == 101
-        assert handshake(ws_a, origin=f"http://127.0.0.1:{_port(main.url)}") == 403
-        assert handshake(f"ws://127.0.0.1:{port_a}/") == 403
-        with pytest.raises(urllib.error.HTTPError) as e:
-            urllib.request.urlopen(f"http://127.0.0.1:{port_a}/", timeout=10)
-        assert e.value.code == 403
+        _guarded_like_the_main(main, url_a, token)
 
         # the bound (the main studio counts)
         registry.open("c")
@@ -105,6 +109,11 @@ def test_two_workspaces_edit_two_library_motions_apart(tmp_path):
         assert lib.open("a").drawn.theta[0, j] == pytest.approx(-0.5)
         main.library_commands.open("a")  # no longer edited elsewhere
         url_d, _ = registry.open("d")
+        wd = registry.editor_of("d")
+        wd.library_commands.new("e")  # it moved on: "d" may open again, autosaving elsewhere
+        url_d2, started = registry.open("d")
+        assert started and url_d2 != url_d
+        assert registry.editor_of("d").autosave_path != wd.autosave_path
     finally:
         main.stop()
     assert registry.studios() == [main]  # the main studio's stop stopped every workspace
