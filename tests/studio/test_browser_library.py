@@ -9,11 +9,10 @@ from __future__ import annotations
 
 import re
 
-import numpy as np
 import pytest
 
-from engine.gaits.step import forward_step
 from engine.program import MotionDocument
+from studio import documents
 from studio.app import page_title, start_studio
 from studio.panels.dynamics import DynamicsPanel
 from studio.panels.library import LibraryPanel
@@ -21,9 +20,6 @@ from tests.studio.test_browser import (
     CHROMIUM,
     chromium_context,
     click,
-    joint,
-    reveal,
-    set_slider,
     wait_until,
 )
 from tests.studio.test_browser_jobs import fill, shot, status_text
@@ -131,11 +127,11 @@ def test_library_new_duplicate_rename_delete_open_and_a_generated_walk_stands(pa
 
 def test_open_in_new_tab_edits_another_motion_in_a_studio_of_its_own(page, studio):
     s, commands, robot = studio.session, studio.library_commands, studio.robot
-    for name, foot in (("kick left", "left"), ("kick right", "right")):
-        commands.library.save(name, MotionDocument(forward_step(robot, 0.02, foot)), robot)
+    for name in ("kick left", "kick right"):
+        commands.library.save(name, MotionDocument(documents.new_motion(robot)), robot)
     commands.changed_elsewhere()  # saved behind the studio's back: the list redraws
     before, selected = s.document, s.selected
-    reveal(page, page.locator("label").filter(has_text=re.compile("^Library motion$")).first)
+    page.get_by_role("tab", name="Library", exact=True).click()  # one click, not every tab
     choose(page, "Library motion", "kick right")
     click(page, "Open in new tab")
     link = page.get_by_role("link", name=re.compile("kick right"))
@@ -153,15 +149,12 @@ def test_open_in_new_tab_edits_another_motion_in_a_studio_of_its_own(page, studi
     wait_until(lambda: page2.title() == "gaitstudio — kick right", timeout_s=60, what="title")
     assert page.title() == page_title(s.motion.name) != page2.title()
 
-    # an edit in the second page goes to the workspace's own document only
-    set_slider(page2, "right_shoulder_roll", 40)
-    wait_until(lambda: abs(np.degrees(joint(tab, "right_shoulder_roll", 0)) - 40) < 1e-9,
-               timeout_s=60, what="the edit in the new tab")  # fmt: skip
+    # an edit in the second page (a keyframe inserted) goes to the workspace's document only
+    keys = len(tab.session.motion.theta)
+    click(page2, "Insert after")
+    wait_until(lambda: len(tab.session.motion.theta) == keys + 1, timeout_s=60,
+               what="the keyframe inserted in the new tab")  # fmt: skip
     assert s.document is before and s.selected == selected
-    assert (
-        commands.library.open("kick right").drawn.theta.tolist()
-        != tab.session.motion.theta.tolist()
-    )
-    shot(page, "studio-open-in-new-tab.png")  # the main tab: its own motion, the link
+    assert len(commands.library.open("kick right").drawn.theta) == keys  # saved on Save/close
     shot(page2, "studio-new-tab.png")
     page2.close()
