@@ -2,7 +2,9 @@
 must-show): new, generate a 4-step walk, save it, duplicate, rename, delete (and restore), open
 another and back; then simulate the walk in the browser: it stands. The board set: *Export set*
 is refused without a slot, then slots are set on two motions and its .zip holds exactly what
-`Library.export_set` writes; *Upload set to board* is off without `--board-port`. Screenshots in
+`Library.export_set` writes; *Upload set to board* is off without `--board-port`. And *Open in
+new tab*: a library motion in a workspace of its own (studio/workspaces.py), opened from the link
+in a second page, edited there without touching the main studio's document. Screenshots in
 test-artifacts/. Waits are generous: the machine may be loaded."""
 
 from __future__ import annotations
@@ -14,12 +16,19 @@ from pathlib import Path
 
 import pytest
 
+from engine.program import MotionDocument
 from engine.robot import load_robot
-from studio.app import start_studio
+from studio import documents
+from studio.app import page_title, start_studio
 from studio.library_set import NO_PORT_HINT
 from studio.panels.dynamics import DynamicsPanel
 from studio.panels.library import LibraryPanel
-from tests.studio.test_browser import CHROMIUM, chromium_context, click, wait_until
+from tests.studio.test_browser import (
+    CHROMIUM,
+    chromium_context,
+    click,
+    wait_until,
+)
 from tests.studio.test_browser_jobs import fill, shot, status_text
 
 pytestmark = [
@@ -165,3 +174,38 @@ def test_export_set_downloads_what_the_cli_writes_and_upload_needs_a_board_port(
     assert got["03 set A.rcb1"] != got["12 set B.rcb1"]
     page.get_by_text(re.compile("2 file\\(s\\) of 2 motion\\(s\\)")).first.wait_for()
     shot(page, "studio-library-set.png")
+
+
+def test_open_in_new_tab_edits_another_motion_in_a_studio_of_its_own(page, studio):
+    s, commands, robot = studio.session, studio.library_commands, studio.robot
+    for name in ("kick left", "kick right"):
+        commands.library.save(name, MotionDocument(documents.new_motion(robot)), robot)
+    commands.changed_elsewhere()  # saved behind the studio's back: the list redraws
+    before, selected = s.document, s.selected
+    page.get_by_role("tab", name="Library", exact=True).click()  # one click, not every tab
+    choose(page, "Library motion", "kick right")
+    click(page, "Open in new tab")
+    link = page.get_by_role("link", name=re.compile("kick right"))
+    link.wait_for(timeout=LOAD_S * 1000)
+    tab = studio.workspaces.editor_of("kick right")
+    assert tab is not None and tab is not studio and link.get_attribute("href") == tab.url
+    assert link.get_attribute("target") == "_blank"
+
+    with page.context.expect_page(timeout=LOAD_S * 1000) as opened:
+        link.click()
+    page2 = opened.value
+    page2.set_default_timeout(LOAD_S * 1000)
+    page2.get_by_role("button", name="Undo", exact=True).wait_for(timeout=LOAD_S * 1000)
+    assert page2.url == tab.url
+    wait_until(lambda: page2.title() == "gaitstudio — kick right", timeout_s=60, what="title")
+    assert page.title() == page_title(s.motion.name) != page2.title()
+
+    # an edit in the second page (a keyframe inserted) goes to the workspace's document only
+    keys = len(tab.session.motion.theta)
+    click(page2, "Insert after")
+    wait_until(lambda: len(tab.session.motion.theta) == keys + 1, timeout_s=60,
+               what="the keyframe inserted in the new tab")  # fmt: skip
+    assert s.document is before and s.selected == selected
+    assert len(commands.library.open("kick right").drawn.theta) == keys  # saved on Save/close
+    shot(page2, "studio-new-tab.png")
+    page2.close()
