@@ -34,8 +34,9 @@ def solve(
     T_world_trunk = Ts_world_segment[robot.segment_index("trunk")]
     targets = {segment: np.asarray(T_world_target, dtype=float)}
     result = solver.solve(
-        np.asarray(q, dtype=float), T_world_trunk, support, targets, com=com, trunk_upright=upright
-    )
+        np.asarray(q, dtype=float), T_world_trunk, support, targets, com=com,
+        trunk_upright=upright, interactive=True,
+    )  # fmt: skip
     if not result.reached:
         log.info("IK for %s did not reach its target: %s", segment, result.message)
     return result

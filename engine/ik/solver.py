@@ -19,11 +19,12 @@ Soft tasks compete: weighted least squares over the linearised errors,
     \\quad \\text{s.t.}\\quad J_s \\Delta q = e_s,\\; q_{lo} \\le q + \\Delta q \\le q_{hi}
 
 After the soft iterations, targets that came close are **locked in**: a few more iterations with
-the targets hard, so a reachable target is met exactly rather than traded against balance (a
-start already that close, as in a drag, is locked in at once; iterations end early once a step is
-below ``CONVERGED_STEP_RAD``). If that is infeasible (placo raises ``RuntimeError``: "Infeasible
-QP"), the soft result stands. An unreachable target therefore ends at the nearest reachable pose
-with ``reached = False`` and a message; no exception reaches the caller.
+the targets hard, so a reachable target is met exactly rather than traded against balance (in an
+``interactive`` solve, a gizmo drag's, a start already that close is locked in at once and
+iterations end once a step is below ``CONVERGED_STEP_RAD``). If that is infeasible (placo raises
+``RuntimeError``: "Infeasible QP"), the soft result stands. An unreachable target therefore ends
+at the nearest reachable pose with ``reached = False`` and a message; no exception reaches the
+caller.
 
 Joints not on the chain from the trunk to the support or to a target are left where they are
 (masked out of the QP) unless ``locked`` says otherwise, so dragging a foot never swings the arms.
@@ -107,6 +108,7 @@ class PoseSolver:
         iterations: int = 10,
         locked: Iterable[str] | None = None,
         position_only: Iterable[str] = (),
+        interactive: bool = False,
     ) -> IKResult:
         """Pose the robot so that ``targets`` are met with ``support`` held still.
 
@@ -122,6 +124,10 @@ class PoseSolver:
             iterations: soft QP iterations (each followed by forward kinematics).
             locked: joint names not to move; None locks every joint off the support/target chains.
             position_only: targets whose orientation is left free (e.g. a hand of a 3-DoF arm).
+            interactive: a gizmo's stream of small moves: iterations end once a step is below
+                CONVERGED_STEP_RAD, and a start already within LOCK_IN of the targets is locked
+                in at once (the same pose to ~1e-5 rad in fewer QP steps); off, every iteration
+                runs (generated motions stay reproducible to the bit).
 
         Returns:
             The posed robot; an unreachable target gives reached=False and a message.
@@ -129,10 +135,10 @@ class PoseSolver:
         q0, T0 = self._check_inputs(q, T_world_trunk, support, targets, iterations)
         with self._lock:
             return self._solve(q0, T0, support, targets, com, trunk_upright, iterations, locked,
-                               position_only)  # fmt: skip
+                               position_only, interactive)  # fmt: skip
 
     def _solve(self, q0, T0, support, targets, com, trunk_upright, iterations, locked,
-               position_only) -> IKResult:  # fmt: skip
+               position_only, interactive=False) -> IKResult:  # fmt: skip
         notes = []
         q_in = np.clip(q0, self._lower, self._upper)
         if np.any(q_in != q0):
@@ -151,6 +157,7 @@ class PoseSolver:
             else None,
             upright=trunk_upright and TRUNK not in targets,
             q_posture=q_in,
+            interactive=bool(interactive),
         )
         if not self._locked_in_from_start(prob):
             if not self._iterate(prob, iterations, hard_targets=False):
@@ -206,7 +213,7 @@ class PoseSolver:
         """A start already within LOCK_IN of every target (a drag's next event) goes straight to
         the locked-in iterations: they converge to the same constrained optimum as soft-then-hard
         in fewer QP steps. True if that worked; else the state is back at the start."""
-        if not prob.T_targets or self._short(prob, LOCK_IN):
+        if not prob.interactive or not prob.T_targets or self._short(prob, LOCK_IN):
             return False
         saved = self._probot.state.q.copy()
         if self._iterate(prob, LOCK_IN_ITERATIONS, hard_targets=True) and not self._short(prob):
@@ -215,8 +222,8 @@ class PoseSolver:
         return False
 
     def _iterate(self, prob: _Problem, iterations: int, *, hard_targets: bool) -> bool:
-        """Run up to ``iterations`` QP steps (fewer once a step is below CONVERGED_STEP_RAD);
-        False if one was infeasible.
+        """Run ``iterations`` QP steps (an interactive solve: fewer once a step is below
+        CONVERGED_STEP_RAD); False if one was infeasible.
 
         Each QP step is first order, so the hard support drifts a little while it moves; near a
         joint limit the next step may be infeasible and cannot take the drift back. Then a repair
@@ -235,7 +242,9 @@ class PoseSolver:
             self._probot.update_kinematics()
             if self._support_held(prob):
                 good = self._probot.state.q.copy()
-            if np.max(np.abs(dq)) < CONVERGED_STEP_RAD:  # converged (steps shrink ~10× each)
+            if (
+                prob.interactive and np.max(np.abs(dq)) < CONVERGED_STEP_RAD
+            ):  # converged (steps shrink ~10× each)
                 break
         if not self._support_held(prob) and not self._repair(prob):
             self._restore(good)
@@ -359,6 +368,7 @@ class _Problem:
     balance: str | None
     upright: bool
     q_posture: np.ndarray
+    interactive: bool = False  # a gizmo drag: stop once converged, lock in a close start at once
 
 
 def _check_pose(what: str, T: np.ndarray) -> np.ndarray:
