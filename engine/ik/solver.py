@@ -19,12 +19,10 @@ Soft tasks compete: weighted least squares over the linearised errors,
     \\quad \\text{s.t.}\\quad J_s \\Delta q = e_s,\\; q_{lo} \\le q + \\Delta q \\le q_{hi}
 
 After the soft iterations, targets that came close are **locked in**: a few more iterations with
-the targets hard, so a reachable target is met exactly rather than traded against balance (in an
-``interactive`` solve, a gizmo drag's, a start already that close is locked in at once and
-iterations end once a step is below ``CONVERGED_STEP_RAD``). If that is infeasible (placo raises
-``RuntimeError``: "Infeasible QP"), the soft result stands. An unreachable target therefore ends
-at the nearest reachable pose with ``reached = False`` and a message; no exception reaches the
-caller.
+the targets hard, so a reachable target is met exactly rather than traded against balance (an
+``interactive`` solve locks a close start in at once and stops once a step is below
+``CONVERGED_STEP_RAD``). If that is infeasible (placo: "Infeasible QP"), the soft result stands:
+an unreachable target ends at the nearest reachable pose, ``reached = False`` and a message.
 
 Joints not on the chain from the trunk to the support or to a target are left where they are
 (masked out of the QP) unless ``locked`` says otherwise, so dragging a foot never swings the arms.
@@ -48,13 +46,13 @@ from engine.errors import ModelError
 from engine.ik.balance import keep_com_over_sole
 from engine.ik.placo_robot import quiet_placo_robot
 from engine.ik.result import IKResult, IKWeights
+from engine.kinematics.rotations import angle_between
 from engine.robot import Robot
 
 log = logging.getLogger(__name__)
 
 TRUNK = "trunk"
 FEET = ("left_foot", "right_foot")
-_TWO_SQRT2 = 2.0 * math.sqrt(2.0)
 LOCK_IN = (5e-3, 0.1)  # (m, rad): targets this close after the soft iterations are made hard
 LOCK_IN_ITERATIONS = 5  # QP steps with the targets hard
 CONVERGED_STEP_RAD = 1e-5  # a QP step this small (every joint, trunk rad/m) ends the iterations
@@ -124,10 +122,7 @@ class PoseSolver:
             iterations: soft QP iterations (each followed by forward kinematics).
             locked: joint names not to move; None locks every joint off the support/target chains.
             position_only: targets whose orientation is left free (e.g. a hand of a 3-DoF arm).
-            interactive: a gizmo's stream of small moves: iterations end once a step is below
-                CONVERGED_STEP_RAD, and a start already within LOCK_IN of the targets is locked
-                in at once (the same pose to ~1e-5 rad in fewer QP steps); off, every iteration
-                runs (generated motions stay reproducible to the bit).
+            interactive: a gizmo drag's solve: fewer QP steps to the same pose (~1e-5 rad).
 
         Returns:
             The posed robot; an unreachable target gives reached=False and a message.
@@ -210,9 +205,8 @@ class PoseSolver:
         return free
 
     def _locked_in_from_start(self, prob: _Problem) -> bool:
-        """A start already within LOCK_IN of every target (a drag's next event) goes straight to
-        the locked-in iterations: they converge to the same constrained optimum as soft-then-hard
-        in fewer QP steps. True if that worked; else the state is back at the start."""
+        """Lock a close start (a drag's next event) in at once: the soft-then-hard optimum in
+        fewer steps. True if that worked; else the state is back at the start."""
         if not prob.interactive or not prob.T_targets or self._short(prob, LOCK_IN):
             return False
         saved = self._probot.state.q.copy()
@@ -222,8 +216,8 @@ class PoseSolver:
         return False
 
     def _iterate(self, prob: _Problem, iterations: int, *, hard_targets: bool) -> bool:
-        """Run ``iterations`` QP steps (an interactive solve: fewer once a step is below
-        CONVERGED_STEP_RAD); False if one was infeasible.
+        """Run ``iterations`` QP steps (fewer once converged, if interactive); False if one was
+        infeasible.
 
         Each QP step is first order, so the hard support drifts a little while it moves; near a
         joint limit the next step may be infeasible and cannot take the drift back. Then a repair
@@ -309,14 +303,9 @@ class PoseSolver:
         return solver
 
     def _errors(self, T_targets: Mapping[str, np.ndarray]) -> dict[str, tuple[float, float]]:
-        out = {}
-        for name, T in T_targets.items():
-            d = self._probot.get_T_world_frame(name)[:3] - T[:3]  # (3, 4)
-            dp = math.sqrt(float(d[:, 3] @ d[:, 3]))
-            # the rotation angle between the two: ‖R_a − R_b‖_F = 2√2 sin(θ/2), exact to π
-            dr = 2.0 * math.asin(min(math.sqrt(float(np.sum(d[:, :3] ** 2))) / _TWO_SQRT2, 1.0))
-            out[name] = (dp, dr)
-        return out
+        """Per target: (position error [m], rotation angle [rad])."""
+        ds = {n: self._probot.get_T_world_frame(n)[:3] - T[:3] for n, T in T_targets.items()}
+        return {n: (math.hypot(*d[:, 3]), angle_between(d[:, :3])) for n, d in ds.items()}
 
     def _short(
         self, prob: _Problem, tolerance: tuple[float, float] | None = None

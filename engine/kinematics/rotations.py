@@ -11,6 +11,8 @@ computed from the skew part where that is well conditioned and from the symmetri
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 _NEAR_PI_COS = -0.9  # below this cos θ the axis is taken from the symmetric part
@@ -25,6 +27,12 @@ def invert_transforms(T_a_b: np.ndarray) -> np.ndarray:
     out[..., :3, 3] = -np.einsum("...ij,...j->...i", R_b_a, T_a_b[..., :3, 3])
     out[..., 3, 3] = 1.0
     return out
+
+
+def angle_between(dR: np.ndarray) -> float:
+    """The angle [rad] between two rotations R_a, R_b (3, 3) from dR = R_a − R_b, via
+    ‖dR‖_F = 2√2 sin(θ/2): to 1e-9 relative up to 3 rad, ~1e-8 rad at π."""
+    return 2.0 * math.asin(min(math.sqrt(float(np.sum(dR**2))) / (2.0 * math.sqrt(2.0)), 1.0))
 
 
 def rotation_z(yaw: np.ndarray | float) -> np.ndarray:

@@ -6,6 +6,7 @@ import mujoco
 import numpy as np
 
 from engine.kinematics.rotations import (
+    angle_between,
     exp_so3,
     invert_transforms,
     log_so3,
@@ -73,3 +74,10 @@ def test_quaternions_rebuild_the_rotation_in_mujoco():
         m = np.zeros(9)
         mujoco.mju_quat2Mat(m, qi)
         np.testing.assert_allclose(m.reshape(3, 3), Ri, atol=1e-12)
+
+
+def test_angle_between_two_rotations_from_zero_to_pi():
+    for angle in (0.0, 1e-9, 1e-4, 0.3, 2.0, np.pi - 1e-6, np.pi):
+        R_a, R_b = rotation_z(0.7), rotation_z(0.7 + angle)
+        tol = 1e-9 * angle + 1e-15 if angle < 3.0 else 1e-7  # asin is flat near π
+        assert abs(angle_between(R_a - R_b) - angle) <= tol
