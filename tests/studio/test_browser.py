@@ -35,6 +35,11 @@ M = np.diag([1.0, -1.0, 1.0])
 _ROBOT = load_robot("khr1-21")
 SHOWN_SIGN = dict(zip(_ROBOT.joints.names, display_signs(_ROBOT).tolist(), strict=True))
 LOAD_MS = 180_000  # [ms] the first render alone can take ~35 s on a loaded machine
+# The 3D view's render resolution in the tests (viser's ``fixedDpr`` page parameter): Chromium
+# renders WebGL in software here, and half the resolution (a quarter of the pixels) makes the
+# browser tests ~3× faster on 2 cores. Only the canvas is affected: the page's layout (CSS
+# pixels), its text and the bounding-box checks are the same.
+RENDER_DPR = 0.5
 
 pytestmark = [
     pytest.mark.browser,
@@ -71,10 +76,15 @@ def context(tmp_path_factory):
     yield from chromium_context(tmp_path_factory)
 
 
+def page_url(url: str) -> str:
+    """The studio's ``url`` (token included) with the tests' 3D render resolution."""
+    return f"{url}{'&' if '?' in url else '?'}fixedDpr={RENDER_DPR}"
+
+
 def _open(context, studio):
     page = context.new_page()
     page.set_default_timeout(LOAD_MS)  # software WebGL on a loaded machine: a busy page
-    page.goto(studio.url, timeout=LOAD_MS)
+    page.goto(page_url(studio.url), timeout=LOAD_MS)
     page.get_by_text("Keyframes").first.wait_for(timeout=LOAD_MS)
     slider_input(page, "left_knee").wait_for(timeout=LOAD_MS)
     return page

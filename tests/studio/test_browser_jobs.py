@@ -33,6 +33,7 @@ from tests.studio.test_browser import (
     CHROMIUM,
     chromium_context,
     click,
+    page_url,
     reveal,
     select_keyframe,
     set_slider,
@@ -89,7 +90,7 @@ def _wait_loaded(page) -> None:
 def page(context, studio):
     pg = context.new_page()
     pg.set_default_timeout(LOAD_MS)  # clicks and waits without their own timeout
-    pg.goto(studio.url, timeout=LOAD_MS)
+    pg.goto(page_url(studio.url), timeout=LOAD_MS)
     _wait_loaded(pg)
     return pg
 
@@ -251,8 +252,23 @@ def test_cancel_a_second_job(page, studio, worker):
     job_id = launch(page, studio, {**JOB_FORM, "Max iterations": "60"})
     store = studio.jobs.store
     wait_until(lambda: len(store.history(job_id)) >= 1, timeout_s=90, what="the job running")
+    assert studio.sidebar[JobsPanel].selected == job_id
     click(page, "Cancel job")
-    wait_until(lambda: store.get(job_id).state == JobState.CANCELLED, timeout_s=60, what="cancel")
+    # the click reaches the server (the request is stored), then the worker stops at its next
+    # batch; a loaded 2-core machine can take long for either, the assertions say which failed
+    wait_until(
+        lambda: (j := store.get(job_id)).cancel_requested or j.state.terminal,
+        timeout_s=120,
+        what="the cancel request stored",
+    )
+    job = store.get(job_id)
+    assert job.cancel_requested, (
+        f"job {job_id} {job.state} without a cancel request; shown: "
+        f"{studio.sidebar[JobsPanel].selected}, refused: {'Not cancelled' in status_text(page)}"
+    )
+    wait_until(lambda: store.get(job_id).state.terminal, timeout_s=180, what="the job's end")
+    job = store.get(job_id)
+    assert job.state == JobState.CANCELLED, (job.state, job.error, len(store.history(job_id)))
     wait_until(lambda: f"job {job_id} cancelled" in status_text(page), what="cancelled shown")
     assert len(store.history(job_id)) < 60
     # show the finished first job again, from the browser's list

@@ -17,6 +17,7 @@ from tests.studio.test_browser import (
     CHROMIUM,
     chromium_context,
     click,
+    page_url,
     wait_until,
 )
 from tests.studio.test_browser_jobs import fill, shot, status_text
@@ -41,7 +42,7 @@ def page(tmp_path_factory, studio):
     for context in chromium_context(tmp_path_factory, height=1400):
         pg = context.new_page()
         pg.set_default_timeout(LOAD_S * 1000)
-        pg.goto(studio.url, timeout=LOAD_S * 1000)
+        pg.goto(page_url(studio.url), timeout=LOAD_S * 1000)
         pg.get_by_role("button", name="Undo", exact=True).wait_for(timeout=LOAD_S * 1000)
         yield pg
 

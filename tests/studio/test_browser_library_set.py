@@ -4,22 +4,16 @@ is refused without a slot, then slots are set on two motions and its .zip holds 
 tab*: a library motion in a workspace of its own (studio/workspaces.py), opened from the link in a
 second page, edited there without touching the main studio's document. The studio and page
 fixtures are test_browser_library.py's (one studio per module). Screenshots in test-artifacts/.
-
-Extended suite: these two flows take ≈ 100 s each under `make test`'s two workers, which would
-push it past its 20-minute budget, so they run only with GAITSTUDIO_EXTENDED_TESTS=1
-(`GAITSTUDIO_EXTENDED_TESTS=1 make test`). `make test` covers both features without a browser:
-tests/studio/test_workspaces.py (real servers and websockets) and tests/studio/test_library_set.py
-(a real `serve --board-port` process against the pty board emulator)."""
+Without a browser, tests/studio/test_workspaces.py (real servers and websockets) and
+tests/studio/test_library_set.py (a real `serve --board-port` process against the pty board
+emulator) cover the same features."""
 
 from __future__ import annotations
 
 import io
-import os
 import re
 import zipfile
 from pathlib import Path
-
-import pytest
 
 from engine.program import MotionDocument
 from engine.robot import load_robot
@@ -31,14 +25,7 @@ from tests.studio.test_browser import click, wait_until
 from tests.studio.test_browser_jobs import shot
 from tests.studio.test_browser_library import LOAD_S, choose, page, pytestmark, studio
 
-__all__ = ["page", "studio"]  # the fixtures this module uses
-pytestmark = [
-    *pytestmark,
-    pytest.mark.skipif(
-        not os.environ.get("GAITSTUDIO_EXTENDED_TESTS"),
-        reason="extended suite: GAITSTUDIO_EXTENDED_TESTS=1 (keeps make test within 20 minutes)",
-    ),
-]
+__all__ = ["page", "pytestmark", "studio"]  # the fixtures and marks this module uses
 
 
 def test_export_set_downloads_what_the_cli_writes_and_upload_needs_a_board_port(

@@ -33,6 +33,7 @@ from tests.studio.test_browser import (
     CHROMIUM,
     chromium_context,
     click,
+    page_url,
     reveal,
     select_keyframe,
     set_slider,
@@ -82,7 +83,7 @@ def context(tmp_path_factory):
 def page(context, studio):
     pg = context.new_page()
     pg.set_default_timeout(LOAD_S * 1000)
-    pg.goto(studio.url, timeout=LOAD_S * 1000)
+    pg.goto(page_url(studio.url), timeout=LOAD_S * 1000)
     pg.get_by_text("Dynamics").first.wait_for(timeout=LOAD_S * 1000)
     pg.get_by_role("button", name="Undo", exact=True).wait_for(timeout=LOAD_S * 1000)
     return pg

@@ -16,7 +16,13 @@ import pytest
 from engine.robust import robust_measure
 from studio.app import start_studio
 from studio.panels.dynamics import DynamicsPanel
-from tests.studio.test_browser import CHROMIUM, chromium_context, click, wait_until
+from tests.studio.test_browser import (
+    CHROMIUM,
+    chromium_context,
+    click,
+    page_url,
+    wait_until,
+)
 from tests.studio.test_browser_jobs import field, shot, status_text
 
 pytestmark = [
@@ -40,7 +46,7 @@ def page(tmp_path_factory, studio):
     for ctx in chromium_context(tmp_path_factory, height=1400):
         pg = ctx.new_page()
         pg.set_default_timeout(LOAD_S * 1000)
-        pg.goto(studio.url, timeout=LOAD_S * 1000)
+        pg.goto(page_url(studio.url), timeout=LOAD_S * 1000)
         pg.get_by_role("button", name="Undo", exact=True).wait_for()
         yield pg
 

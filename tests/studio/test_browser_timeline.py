@@ -24,6 +24,7 @@ from tests.studio.test_browser import (
     LOAD_MS,
     chromium_context,
     click,
+    page_url,
     playhead,
     playhead_s,
     slider_input,
@@ -60,7 +61,7 @@ def page(tmp_path_factory, studio):
         pg = ctx.new_page()
         pg.set_viewport_size(VIEW)
         pg.set_default_timeout(LOAD_MS)
-        pg.goto(studio.url, timeout=LOAD_MS)
+        pg.goto(page_url(studio.url), timeout=LOAD_MS)
         pg.get_by_role("button", name="Undo", exact=True).wait_for(timeout=LOAD_MS)
         pg.locator(".multi-slider-thumb").first.wait_for(timeout=LOAD_MS)
         slider_input(pg, "left_knee").wait_for(timeout=LOAD_MS)

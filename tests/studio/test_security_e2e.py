@@ -28,7 +28,7 @@ import viser
 from engine.formats.native import motion_to_dict
 from engine.gaits.step import forward_step
 from engine.robot import load_robot
-from tests.studio.test_browser import CHROMIUM_ARGS
+from tests.studio.test_browser import CHROMIUM_ARGS, page_url
 from tests.studio.wsclient import Client
 
 CHROMIUM = Path("/usr/bin/chromium")
@@ -173,7 +173,7 @@ def context(tmp_path_factory):
 @pytest.fixture(scope="module")
 def page(context, served):
     page = context.new_page()
-    page.goto(served.url)
+    page.goto(page_url(served.url))
     page.get_by_text("Keyframes").first.wait_for(timeout=90_000)
     return page
 
