@@ -17,6 +17,7 @@ COM_COLOR = (230, 60, 40)
 POLYGON_COLOR = (40, 170, 80)
 PATH_COLORS = {"left_foot": (40, 110, 230), "right_foot": (230, 150, 30)}
 PATH_RATE_HZ = 25.0
+_NEXT_CORNER = np.array([1, 2, 3, 0])  # each sole corner's successor (_sole_corners: 4)
 PATH_PERIOD_S = 0.25  # s: during a drag the feet paths refresh at most this often
 _NO_LINE = np.zeros((1, 2, 3), dtype=np.float32)
 OVERLAY_ROOT = "/overlays"  # every overlay (analysis, ghost, enhanced) is a node under it
@@ -63,7 +64,7 @@ class Overlays:
         else:
             T = Ts_world_segment[self._robot.segment_index(support)]
             p = corners @ T[:3, :3].T + T[:3, 3]
-            points = np.stack([p, np.roll(p, -1, axis=0)], axis=1).astype(np.float32)
+            points = np.stack([p, p[_NEXT_CORNER]], axis=1).astype(np.float32)
         if self._polygon_points is None or not np.array_equal(points, self._polygon_points):
             self._polygon.points = self._polygon_points = points  # the held support: unchanged
 

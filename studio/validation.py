@@ -20,6 +20,7 @@ from engine.errors import EnhanceError, MotionError
 
 MAX_TEXT_CHARS = 4096  # the longest index list or joint list accepted [characters]
 POSE_TARGET_MAX_M = 5.0  # a gizmo target farther than this from the origin is refused [m]
+_I3 = np.eye(3)
 
 # The *Enhance* form's numeric fields: (low, high, whole number). The widgets in
 # studio/panels/enhance.py have the same bounds where they have one (tests check they agree);
@@ -130,7 +131,7 @@ def target(T: Any) -> np.ndarray:
         raise MotionError(f"a target pose is a finite 4×4 matrix, got shape {a.shape}")
     R = a[:3, :3]
     far = np.linalg.norm(a[:3, 3]) > POSE_TARGET_MAX_M
-    if far or not np.allclose(R @ R.T, np.eye(3), atol=1e-4):
+    if far or not np.abs(R @ R.T - _I3).max() <= 1e-4:  # a rotation (orthonormal) to 1e-4
         raise MotionError(
             f"a target pose is a rotation and a position within {POSE_TARGET_MAX_M:g} m"
         )

@@ -10,6 +10,7 @@ import numpy as np
 from engine.robot import Robot
 
 BISECTIONS = 12  # the stop is found to 1/4096 of the way from the start to the solved pose
+_NEXT4 = np.array([1, 2, 3, 0])  # the next corner of a 4-cornered sole
 
 
 def sole_polygon(robot: Robot, support: str, T_world_support: np.ndarray) -> np.ndarray:
@@ -22,13 +23,14 @@ def sole_polygon(robot: Robot, support: str, T_world_support: np.ndarray) -> np.
     local = np.array([[c[0] + sx * h[0], c[1] + sy * h[1], c[2] - h[2]] for sx, sy in signs])
     world = local @ T_world_support[:3, :3].T + T_world_support[:3, 3]
     xy = world[:, :2]
-    area = np.sum(xy[:, 0] * np.roll(xy[:, 1], -1) - np.roll(xy[:, 0], -1) * xy[:, 1])
+    nxt = xy[_NEXT4]  # each corner's successor
+    area = np.sum(xy[:, 0] * nxt[:, 1] - nxt[:, 0] * xy[:, 1])
     return xy if area > 0 else xy[::-1]
 
 
 def inside(polygon: np.ndarray, point: np.ndarray) -> bool:
     """Whether ``point`` (2,) lies in the convex counter-clockwise ``polygon`` (n, 2) (edges in)."""
-    edges = np.roll(polygon, -1, axis=0) - polygon
+    edges = polygon[(np.arange(len(polygon)) + 1) % len(polygon)] - polygon
     rel = np.asarray(point, dtype=float)[None, :2] - polygon
     return bool(np.all(edges[:, 0] * rel[:, 1] - edges[:, 1] * rel[:, 0] >= -1e-12))
 

@@ -307,11 +307,12 @@ class PoseSolver:
         ds = {n: self._probot.get_T_world_frame(n)[:3] - T[:3] for n, T in T_targets.items()}
         return {n: (math.hypot(*d[:, 3]), angle_between(d[:, :3])) for n, d in ds.items()}
 
-    def _short(
-        self, prob: _Problem, tolerance: tuple[float, float] | None = None
-    ) -> dict[str, tuple[float, float]]:
-        """The targets off by more than ``tolerance`` (m, rad; default the solver's)."""
-        errors = self._errors(prob.T_targets)
+    def _short(self, prob: _Problem, tolerance: tuple[float, float] | None = None,
+               errors: dict[str, tuple[float, float]] | None = None,
+               ) -> dict[str, tuple[float, float]]:  # fmt: skip
+        """The targets off by more than ``tolerance`` (m, rad; default the solver's), from their
+        ``errors`` (default: measured now)."""
+        errors = self._errors(prob.T_targets) if errors is None else errors
         tp, tr = tolerance or self.tolerance
         return {
             n: (dp, dr)
@@ -321,7 +322,7 @@ class PoseSolver:
 
     def _result(self, prob: _Problem, notes: list[str]) -> IKResult:
         errors = self._errors(prob.T_targets)
-        short = self._short(prob)
+        short = self._short(prob, errors=errors)
         if prob.support is not None and prob.T_support is not None:
             errors[prob.support] = e = self._errors({prob.support: prob.T_support})[prob.support]
             if e[0] > self.tolerance[0] or e[1] > self.tolerance[1]:
