@@ -1,5 +1,6 @@
 """The motion library: many named motion documents in the data directory, each with an optional
-RCB-1 board slot, a trash to recover deleted ones, and the whole set exported or uploaded at once.
+RCB-1 board slot and a trash to recover deleted ones (the whole set is exported or uploaded at once
+by engine/library_set.py).
 
 Layout (docs/library.md)::
 
@@ -25,18 +26,15 @@ import logging
 import os
 import re
 import threading
-from collections.abc import Callable
 from dataclasses import dataclass, replace
 from datetime import UTC, datetime
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from engine import library_set
 from engine.errors import LibraryError, StudioError
 from engine.fileio import write_atomic_files
 from engine.formats.document import document_text, load_document
 from engine.formats.khr1.rcb1_protocol import N_SLOTS
-from engine.library_set import SetExport
 from engine.paths import data_dir
 from engine.program import MotionDocument
 
@@ -264,43 +262,6 @@ class Library:
             if slot is not None:
                 index["slots"][name] = slot
             self._write({}, index)
-
-    # --- the whole set (engine/library_set.py) -----------------------------------------------
-
-    def export_set_bytes(
-        self, fmt: str, robots: Callable[[str], Robot], home=None, profile=None
-    ) -> SetExport:
-        """Every motion with a slot exported in ``fmt`` (its fresh program, else its drawn motion)
-        in memory: file ``<slot:02d> <name><suffix>`` → bytes, slots and warnings.
-
-        ``robots`` gives the Robot of a robot name (e.g. ``engine.robot.load_robot``).
-        """
-        return library_set.export_set_bytes(self, fmt, robots, home, profile)
-
-    def export_set(
-        self,
-        fmt: str,
-        folder: str | os.PathLike,
-        robots: Callable[[str], Robot],
-        home=None,
-        profile=None,
-    ) -> list[Path]:
-        """Export every motion with a slot into ``folder`` as :meth:`export_set_bytes` makes
-        them, all files or none; returns them."""
-        return library_set.export_set(self, fmt, folder, robots, home, profile)
-
-    def upload_set(
-        self,
-        port: str,
-        robots: Callable[[str], Robot],
-        home=None,
-        profile=None,
-        verify: bool = True,
-        timeout_s: float = 0.25,
-    ) -> dict[int, int]:
-        """Upload every motion with a slot into its RCB-1 slot over ``port``; slot → poses sent.
-        Every motion is quantised before the first frame is sent."""
-        return library_set.upload_set(self, port, robots, home, profile, verify, timeout_s)
 
     # --- internals -------------------------------------------------------------------------------
 

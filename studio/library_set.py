@@ -2,11 +2,11 @@
 board*, over the studio's :class:`studio.library_commands.LibraryCommands`.
 
 *Export set* exports every slotted motion as ``gaitstudio library export`` writes them
-(``Library.export_set_bytes``: the same file names and bytes) and bundles them into one .zip built
-in memory, never on disk. *Upload set to board* sends them over the serial port the studio was
-started with (``gaitstudio serve --board-port PORT``): a browser never names a port (a page is a
-client like any other, docs/security.md). The upload runs on its own thread, one at a time; the
-GUI callback that starts it returns at once and the result comes back through a callback.
+(``engine.library_set.export_set_bytes``: the same file names and bytes) and bundles them into one
+.zip built in memory, never on disk. *Upload set to board* sends them over the serial port the
+studio was started with (``gaitstudio serve --board-port PORT``): a browser never names a port (a
+page is a client like any other, docs/security.md). The upload runs on its own thread, one at a
+time; the GUI callback that starts it returns at once and the result comes back through a callback.
 """
 
 from __future__ import annotations
@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 from engine.errors import LibraryError, StudioError
 from engine.formats.khr1.exchange import FORMATS
-from engine.library_set import SetExport, set_slots
+from engine.library_set import SetExport, export_set_bytes, set_slots, upload_set
 from engine.robot import Robot, load_robot
 from studio.library_commands import LibraryCommands
 
@@ -87,7 +87,7 @@ class SetCommands:
                 f"unknown set format {str(fmt)[:40]!r}; formats: {list(SET_FORMATS)}"
             )
         self.commands.save_back()
-        exported = self.commands.library.export_set_bytes(fmt, self._robots())
+        exported = export_set_bytes(self.commands.library, fmt, self._robots())
         return SetZip(f"gaitstudio-set-{fmt}.zip", zip_files(exported.files), exported)
 
     def start_upload(self, done: Callable[[Uploaded], None]) -> threading.Thread:
@@ -108,7 +108,7 @@ class SetCommands:
 
         def work() -> None:
             try:
-                sent = self.commands.library.upload_set(port, self._robots())
+                sent = upload_set(self.commands.library, port, self._robots())
                 result = Uploaded({s: (slots.get(s, "?"), n) for s, n in sent.items()})
             except StudioError as e:
                 log.info("upload of the set to %s failed: %s", port, e)

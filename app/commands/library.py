@@ -15,6 +15,7 @@ import numpy as np
 from app.inputs import check_writable, load_document_and_robot, robot_by_name, seconds
 from app.output import print_json, print_table
 from app.robot_options import add_robot_options, robot_for
+from engine import library_set
 from engine.errors import LibraryError
 from engine.fileio import write_atomic
 from engine.formats.document import document_text
@@ -182,8 +183,8 @@ def cmd_slot(args: argparse.Namespace) -> int:
 
 def cmd_export(args: argparse.Namespace) -> int:
     """Export every slotted motion into the folder, all files or none."""
-    files = _library(args).export_set(args.format, args.output, _robots(args), args.home,
-                                      args.profile)  # fmt: skip
+    files = library_set.export_set(_library(args), args.format, args.output, _robots(args),
+                                   args.home, args.profile)  # fmt: skip
     for f in files:
         sys.stdout.write(f"wrote {f}\n")
     return 0
@@ -191,8 +192,8 @@ def cmd_export(args: argparse.Namespace) -> int:
 
 def cmd_upload(args: argparse.Namespace) -> int:
     """Upload every slotted motion into its slot."""
-    done = _library(args).upload_set(args.port, _robots(args), args.home, args.profile,
-                                     not args.no_verify, args.timeout)  # fmt: skip
+    done = library_set.upload_set(_library(args), args.port, _robots(args), args.home,
+                                  args.profile, not args.no_verify, args.timeout)  # fmt: skip
     for slot, n in done.items():
         sys.stdout.write(f"uploaded {n} poses to slot {slot}\n")
     return 0

@@ -92,17 +92,17 @@ def test_slots_are_unique(lib, khr1):
 def test_the_whole_set_exports_together_and_uploads_into_its_slots(lib, khr1, tmp_path):
     lib.new("other", MotionDocument(sway_motion(khr1, 3, seed=3)), khr1)
     with pytest.raises(LibraryError, match="no motion of the library has a board slot"):
-        lib.export_set("hth-csv", tmp_path, load_robot)
+        library_set.export_set(lib, "hth-csv", tmp_path, load_robot)
     lib.set_slot("sway", 3)
     lib.set_slot("other", 12)
     out = tmp_path / "out"
     out.mkdir()
-    files = lib.export_set("rcb1-upload", out, load_robot)
+    files = library_set.export_set(lib, "rcb1-upload", out, load_robot)
     assert sorted(p.name for p in files) == ["03 sway.rcb1", "12 other.rcb1"]
     with pytest.raises(LibraryError, match="does not exist"):
-        lib.export_set("hth-csv", tmp_path / "missing", load_robot)
+        library_set.export_set(lib, "hth-csv", tmp_path / "missing", load_robot)
     with PtyBoard() as board:
-        done = lib.upload_set(board.port, load_robot)
+        done = library_set.upload_set(lib, board.port, load_robot)
         back = {slot: read_slot(board.port, slot) for slot in (3, 12)}
     for slot, name in ((3, "sway"), (12, "other")):
         _, report = quantise_motion(lib.open(name).drawn, khr1, "rcb1-upload")
@@ -142,10 +142,10 @@ def test_the_set_is_bounded_by_its_slots_and_its_size(lib, khr1, monkeypatch):
     for bad, expected in (('"sway": 40', "slot numbers 0…39"), ('"sway": 3, "other": 3', "same")):
         index.write_text(text.replace('"sway": 3', bad))
         with pytest.raises(LibraryError, match=expected):
-            lib.export_set_bytes("hth-csv", load_robot)
+            library_set.export_set_bytes(lib, "hth-csv", load_robot)
     index.write_text(text)
-    exported = lib.export_set_bytes("hth-csv", load_robot)
+    exported = library_set.export_set_bytes(lib, "hth-csv", load_robot)
     assert list(exported.files) == ["03 sway.csv"] and exported.slots == {3: "sway"}
     monkeypatch.setattr(library_set, "MAX_SET_BYTES", len(exported.files["03 sway.csv"]) - 1)
     with pytest.raises(LibraryError, match="exceed .* at slot 3 \\('sway'\\)"):
-        lib.export_set_bytes("hth-csv", load_robot)
+        library_set.export_set_bytes(lib, "hth-csv", load_robot)

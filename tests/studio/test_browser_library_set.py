@@ -15,6 +15,7 @@ import re
 import zipfile
 from pathlib import Path
 
+from engine import library_set
 from engine.program import MotionDocument
 from engine.robot import load_robot
 from studio import documents
@@ -62,7 +63,7 @@ def test_export_set_downloads_what_the_cli_writes_and_upload_needs_a_board_port(
         click(page, "Export set")
     assert download.value.suggested_filename == "gaitstudio-set-rcb1-upload.zip"
     data = Path(download.value.path()).read_bytes()
-    written = lib.export_set("rcb1-upload", tmp_path, load_robot)
+    written = library_set.export_set(lib, "rcb1-upload", tmp_path, load_robot)
     with zipfile.ZipFile(io.BytesIO(data)) as z:
         got = {n: z.read(n) for n in z.namelist()}
     assert list(got) == ["03 set A.rcb1", "12 set B.rcb1"]

@@ -16,6 +16,7 @@ import zipfile
 import numpy as np
 import pytest
 
+from engine import library_set
 from engine.errors import FormatError, LibraryError
 from engine.formats.khr1.quantise import quantise_motion
 from engine.formats.khr1.rcb1_serial import read_slot
@@ -71,7 +72,9 @@ def test_refused_without_a_port_or_a_slot_and_a_dead_port_is_reported(tmp_path, 
     z = dead.export_zip("hth-csv")  # the zip holds exactly what the CLI's export writes
     out = tmp_path / "out"
     out.mkdir()
-    written = {p.name: p.read_bytes() for p in lib.export_set("hth-csv", out, load_robot)}
+    written = {
+        p.name: p.read_bytes() for p in library_set.export_set(lib, "hth-csv", out, load_robot)
+    }
     with zipfile.ZipFile(io.BytesIO(z.data)) as archive:
         assert {n: archive.read(n) for n in archive.namelist()} == written
     assert (
