@@ -134,11 +134,23 @@ def set_slider(page, label: str, value: float) -> None:
     if label in SHOWN_SIGN:
         value = shown_angle(label, value)
         reveal(page, page.get_by_text(limb_of(label), exact=True).first)
-        if not box.is_visible():  # a collapsed limb folder (arms, head): open it
+        if not _shows(box, timeout_ms=2_000):  # a collapsed limb folder (arms, head): open it
             page.get_by_text(limb_of(label), exact=True).first.click()
     box.wait_for(state="visible", timeout=10_000)
     box.fill(f"{value:g}")
     box.press("Enter")
+
+
+def _shows(locator, timeout_ms: float) -> bool:
+    """Whether ``locator`` is visible within ``timeout_ms`` (a tab just clicked renders its
+    content a moment later: an open folder must not be taken for a collapsed one)."""
+    from playwright.sync_api import TimeoutError as PlaywrightTimeout  # noqa: PLC0415 - optional
+
+    try:
+        locator.wait_for(state="visible", timeout=timeout_ms)
+    except PlaywrightTimeout:
+        return False
+    return True
 
 
 def playhead(page):
@@ -337,6 +349,7 @@ def test_hostile_upload_shows_a_notice_and_keeps_the_document(page, studio):
 def test_second_tab_sees_an_edit_made_in_the_first(page, context, studio):
     second = _open(context, studio)
     try:
+        page.bring_to_front()  # the edit is made in the first tab, the one in front
         set_slider(page, "left_ankle_roll", 7.5)
         wait_until(lambda: abs(np.degrees(joint(studio, "left_ankle_roll")) - 7.5) < 1e-9)
         wait_until(
