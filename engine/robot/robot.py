@@ -197,7 +197,7 @@ class Robot:
     def _fk_constants(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[int]]:
         """Per joint: the axis' cross matrix K (J, 3, 3), K² (J, 3, 3), the joint's position in
         its parent (J, 3) [m] and the parent segment's index (segments in ``segment_names``)."""
-        index = {name: i for i, name in enumerate(self.segment_names)}
+        index = self._segment_indices
         K = np.array(
             [_cross_matrix(np.array(j.axis, dtype=float)) for j in self.description.joints]
         )
