@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import trimesh
 import viser
@@ -126,15 +128,35 @@ class PoseSender:
             set_node_pose(self._handles[i], "position", Ts[i, :3, 3])
         i_turned = np.flatnonzero(turned)
         if i_turned.size:
-            wxyz = viser.transforms.SO3.from_matrix(Ts[i_turned, :3, :3]).wxyz  # (n, 4), one batch
-            for i, q in zip(i_turned, wxyz, strict=True):
+            for i, q in zip(i_turned, wxyz_of(Ts[i_turned, :3, :3]), strict=True):
                 set_node_pose(self._handles[i], "wxyz", q)
+
+
+def wxyz_of(Rs: np.ndarray) -> list[tuple[float, float, float, float]]:
+    """Unit quaternions [w x y z], w ≥ 0, of a few rotations (n, 3, 3): scalar arithmetic, ~6×
+    faster than a numpy batch for the handful a pose change turns (the engine's
+    ``quaternion_wxyz`` is the vectorised one). Each from the row of 4 q qᵀ of its largest
+    component, so none is ill-conditioned."""
+    out = []
+    for (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) in np.asarray(Rs, dtype=float).tolist():
+        tr = r00 + r11 + r22
+        if tr >= max(r00, r11, r22):
+            q = (1.0 + tr, r21 - r12, r02 - r20, r10 - r01)
+        elif r00 >= r11 and r00 >= r22:
+            q = (r21 - r12, 1.0 + r00 - r11 - r22, r01 + r10, r02 + r20)
+        elif r11 >= r22:
+            q = (r02 - r20, r01 + r10, 1.0 - r00 + r11 - r22, r12 + r21)
+        else:
+            q = (r10 - r01, r02 + r20, r12 + r21, 1.0 - r00 - r11 + r22)
+        n = math.copysign(math.sqrt(sum(v * v for v in q)), q[0])
+        out.append((q[0] / n, q[1] / n, q[2] / n, q[3] / n))
+    return out
 
 
 _POSE_MESSAGES = {"position": "SetPositionMessage", "wxyz": "SetOrientationMessage"}
 
 
-def set_node_pose(handle, attr: str, value: np.ndarray) -> None:
+def set_node_pose(handle, attr: str, value: np.ndarray | tuple[float, ...]) -> None:
     """``handle.<attr> = value`` (``attr``: "position" (3,) [m] or "wxyz" (4,)) without the
     setter's per-call np.allclose (the caller compared already): the same message viser's setter
     queues (viser 1.1); the public setter otherwise."""

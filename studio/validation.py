@@ -17,10 +17,10 @@ from typing import Any
 import numpy as np
 
 from engine.errors import EnhanceError, MotionError
+from engine.kinematics.rotations import is_rotation
 
 MAX_TEXT_CHARS = 4096  # the longest index list or joint list accepted [characters]
 POSE_TARGET_MAX_M = 5.0  # a gizmo target farther than this from the origin is refused [m]
-_I3 = np.eye(3)
 
 # The *Enhance* form's numeric fields: (low, high, whole number). The widgets in
 # studio/panels/enhance.py have the same bounds where they have one (tests check they agree);
@@ -129,9 +129,8 @@ def target(T: Any) -> np.ndarray:
         raise MotionError(f"a target pose is a 4×4 matrix: {e}") from None
     if a.shape != (4, 4) or not np.all(np.isfinite(a)):
         raise MotionError(f"a target pose is a finite 4×4 matrix, got shape {a.shape}")
-    R = a[:3, :3]
     far = np.linalg.norm(a[:3, 3]) > POSE_TARGET_MAX_M
-    if far or not np.abs(R @ R.T - _I3).max() <= 1e-4:  # a rotation (orthonormal) to 1e-4
+    if far or not is_rotation(a[:3, :3], 1e-4):  # orthonormal to 1e-4, det > 0
         raise MotionError(
             f"a target pose is a rotation and a position within {POSE_TARGET_MAX_M:g} m"
         )

@@ -46,16 +46,17 @@ from engine.errors import ModelError
 from engine.ik.balance import keep_com_over_sole
 from engine.ik.placo_robot import quiet_placo_robot
 from engine.ik.result import IKResult, IKWeights
-from engine.kinematics.rotations import angle_between
+from engine.ik.tasks import TRUNK, QPTasks, shape_of
+from engine.kinematics.rotations import is_rotation, pose_error
 from engine.robot import Robot
 
 log = logging.getLogger(__name__)
 
-TRUNK = "trunk"
 FEET = ("left_foot", "right_foot")
 LOCK_IN = (5e-3, 0.1)  # (m, rad): targets this close after the soft iterations are made hard
 LOCK_IN_ITERATIONS = 5  # QP steps with the targets hard
 CONVERGED_STEP_RAD = 1e-5  # a QP step this small (every joint, trunk rad/m) ends the iterations
+QP_CACHE = 4  # problem shapes whose placo QP is kept for the next solve (a drag: 1–2)
 
 
 class PoseSolver:
@@ -88,6 +89,7 @@ class PoseSolver:
         }
         self._chains = _chains(robot)
         self._lock = threading.Lock()
+        self._qps: dict[tuple, QPTasks] = {}  # shape → its QP, oldest first
 
     @property
     def frame_names(self) -> list[str]:
@@ -270,42 +272,26 @@ class PoseSolver:
         return dp <= self.tolerance[0] and dr <= self.tolerance[1]
 
     def _build(self, prob: _Problem, hard_targets: bool):
-        """A placo KinematicsSolver holding ``prob``'s tasks."""
-        w = self.weights
-        solver = self._placo.KinematicsSolver(self._probot)
-        solver.enable_joint_limits(True)
-        solver.enable_velocity_limits(False)
-        solver.mask_fbase(not prob.base_free)
-        for name in self._names:
-            if name not in prob.free:
-                solver.mask_dof(name)
-        if prob.support is not None and prob.T_support is not None:
-            task = solver.add_frame_task(prob.support, prob.T_support)
-            task.configure(f"support:{prob.support}", "hard", 1.0, 1.0)
-        prio = "hard" if hard_targets else "soft"
-        for name, T in prob.T_targets.items():
-            if name in prob.position_only:
-                task = solver.add_position_task(name, T[:3, 3])
-                task.configure(f"target:{name}", prio, w.target_position)
-            else:
-                task = solver.add_frame_task(name, T)
-                task.configure(f"target:{name}", prio, w.target_position, w.target_orientation)
-        if prob.balance is not None:
-            task = solver.add_com_task(self._probot.get_T_world_frame(prob.balance)[:3, 3])
-            task.configure("com", "soft", w.com)
-            task.mask.set_axises("xy")
-        if prob.upright:
-            task = solver.add_orientation_task(TRUNK, _upright(self._probot.get_T_world_fbase()))
-            task.configure("trunk", "soft", w.trunk)
-        posture = solver.add_joints_task()
-        posture.set_joints({n: float(v) for n, v in zip(self._names, prob.q_posture, strict=True)})
-        posture.configure("posture", "soft", w.posture)
-        return solver
+        """A placo KinematicsSolver holding ``prob``'s tasks: for an interactive solve the one of
+        its shape, re-aimed (engine/ik/tasks.py; the last few shapes are kept), else a new one
+        (so that other solves give the same answer whatever was solved before)."""
+        key = shape_of(prob, hard_targets, self.weights)
+        tasks = self._qps.pop(key, None) if prob.interactive else None
+        if tasks is None:
+            tasks = QPTasks(self._placo, self._probot, self._names, prob, hard_targets,
+                            self.weights)  # fmt: skip
+        else:
+            tasks.aim(prob)
+        if not prob.interactive:
+            return tasks.solver
+        self._qps[key] = tasks  # the most recent last
+        while len(self._qps) > QP_CACHE:
+            self._qps.pop(next(iter(self._qps)))
+        return tasks.solver
 
     def _errors(self, T_targets: Mapping[str, np.ndarray]) -> dict[str, tuple[float, float]]:
         """Per target: (position error [m], rotation angle [rad])."""
-        ds = {n: self._probot.get_T_world_frame(n)[:3] - T[:3] for n, T in T_targets.items()}
-        return {n: (math.hypot(*d[:, 3]), angle_between(d[:, :3])) for n, d in ds.items()}
+        return {n: pose_error(self._probot.get_T_world_frame(n), T) for n, T in T_targets.items()}
 
     def _short(self, prob: _Problem, tolerance: tuple[float, float] | None = None,
                errors: dict[str, tuple[float, float]] | None = None,
@@ -363,20 +349,11 @@ class _Problem:
 
 def _check_pose(what: str, T: np.ndarray) -> np.ndarray:
     T = np.asarray(T, dtype=float)
-    if T.shape != (4, 4) or not np.all(np.isfinite(T)):
+    if T.shape != (4, 4) or not math.isfinite(T.sum()):
         raise ValueError(f"{what} must be a finite (4, 4) transform, got shape {T.shape}")
-    R = T[:3, :3]
-    if np.abs(R.T @ R - np.eye(3)).max() > 1e-6 or np.linalg.det(R) < 0:
+    if not is_rotation(T[:3, :3]):
         raise ValueError(f"{what}: the rotation part is not a rotation matrix")
     return T
-
-
-def _upright(T_world_trunk: np.ndarray) -> np.ndarray:
-    """The rotation (3, 3) with the trunk's current yaw and no roll or pitch."""
-    x = T_world_trunk[:3, 0]
-    yaw = np.arctan2(x[1], x[0])
-    c, s = np.cos(yaw), np.sin(yaw)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
 def _balance_point(robot: Robot, support: str) -> str:

@@ -35,6 +35,25 @@ def angle_between(dR: np.ndarray) -> float:
     return 2.0 * math.asin(min(math.sqrt(float(np.sum(dR**2))) / (2.0 * math.sqrt(2.0)), 1.0))
 
 
+def pose_error(T_a: np.ndarray, T_b: np.ndarray) -> tuple[float, float]:
+    """(distance [m], angle [rad]) between two poses (4, 4) (or their top (3, 4) rows); the angle
+    as ``angle_between``. Scalar arithmetic: for one pair, ~5× faster than the numpy calls."""
+    d = (np.asarray(T_a, dtype=float)[:3] - np.asarray(T_b, dtype=float)[:3]).tolist()
+    dp = math.sqrt(d[0][3] ** 2 + d[1][3] ** 2 + d[2][3] ** 2)
+    frob2 = sum(v * v for row in d for v in row[:3])
+    return dp, 2.0 * math.asin(min(math.sqrt(frob2) / (2.0 * math.sqrt(2.0)), 1.0))
+
+
+def is_rotation(R: np.ndarray, tol: float = 1e-6) -> bool:
+    """Whether R (3, 3) is a rotation: orthonormal to ``tol`` (each entry of RᵀR − I) and
+    det R > 0. Scalar arithmetic, for one matrix on a hot path."""
+    a, b, c = np.asarray(R, dtype=float)[:3, :3].tolist()
+    dot = lambda u, v: u[0] * v[0] + u[1] * v[1] + u[2] * v[2]  # noqa: E731
+    defect = (dot(a, a) - 1.0, dot(b, b) - 1.0, dot(c, c) - 1.0, dot(a, b), dot(a, c), dot(b, c))
+    det = dot(a, (b[1] * c[2] - b[2] * c[1], b[2] * c[0] - b[0] * c[2], b[0] * c[1] - b[1] * c[0]))
+    return max(map(abs, defect)) <= tol and det > 0.0
+
+
 def rotation_z(yaw: np.ndarray | float) -> np.ndarray:
     """Rotations (..., 3, 3) about world z by ``yaw`` (...) [rad]."""
     yaw = np.asarray(yaw, dtype=float)

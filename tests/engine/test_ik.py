@@ -158,3 +158,23 @@ def test_concurrent_calls_give_the_serial_answers(setup):
         futures = [pool.submit(solver.solve, q, T, "right_foot", {"left_foot": t}) for t in targets]
         parallel = [f.result().q for f in futures]
     np.testing.assert_array_equal(np.array(parallel), np.array(serial))
+
+
+def test_a_drag_reusing_its_qp_matches_fresh_solves(setup):
+    """Interactive solves re-aim the QP of their shape (engine/ik/tasks.py): over a drag out and
+    back (one unreachable event among them) every pose is a fresh QP's to 1e-9 rad."""
+    robot, _, q, T = setup
+    reused, fresh = PoseSolver(robot), PoseSolver(robot)
+    start = robot.segment_poses(q, T)[robot.segment_index("left_foot")]
+    qa, Ta, qb, Tb = q, T, q, T
+    for i in range(30):
+        target = start.copy()
+        target[0, 3] += 0.001 * (i % 15)
+        target[1, 3] += 0.2 if i == 20 else 0.0  # out of reach: stops short
+        a = reused.solve(qa, Ta, "right_foot", {"left_foot": target}, interactive=True)
+        fresh._qps.clear()
+        b = fresh.solve(qb, Tb, "right_foot", {"left_foot": target}, interactive=True)
+        np.testing.assert_allclose(a.q, b.q, rtol=0, atol=1e-9, err_msg=f"event {i}")
+        assert a.reached == b.reached == (i != 20)
+        qa, Ta, qb, Tb = a.q, a.T_world_trunk, b.q, b.T_world_trunk
+    assert 0 < len(reused._qps) <= 4
