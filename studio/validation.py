@@ -18,6 +18,7 @@ import numpy as np
 
 from engine.errors import EnhanceError, MotionError
 from engine.kinematics.rotations import is_rotation
+from engine.robust.ranges import ROBUST_MAX
 
 MAX_TEXT_CHARS = 4096  # the longest index list or joint list accepted [characters]
 POSE_TARGET_MAX_M = 5.0  # a gizmo target farther than this from the origin is refused [m]
@@ -32,6 +33,9 @@ ENHANCE_FIELDS: dict[str, tuple[float, float, bool]] = {
     "head_weight": (0.0, 1e3, False),
     "ftol": (0.0, 1.0, False),
     "subdivide": (0, 8, True),  # 0: automatic parts per interval
+    "robust": (0, ROBUST_MAX, True),  # perturbed models per gradient; 0: the nominal model
+    "robust_seed": (0, 2**31 - 1, True),
+    "robust_lambda": (0.0, 10.0, False),  # weight of χ's spread over the models
 }
 ENHANCE_CHOICES = {"method": ("lm", "nlcg"), "limb": ("all", "legs", "arms", "head")}
 

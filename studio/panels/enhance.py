@@ -12,6 +12,7 @@ from typing import Any
 from engine.budgets import limits_of
 from engine.errors import EnhanceError, StudioError
 from engine.robot import Robot
+from engine.robust.ranges import ROBUST_MAX
 from studio import validation
 from studio.panels import Panel, PanelContext, notify
 
@@ -59,6 +60,9 @@ def settings_from_form(
         "export_aware": bool(form["export_aware"]),
         "ftol": float(form["ftol"]),
         "subdivide": max(1, int(form.get("subdivide", AUTO_PARTS))),
+        "robust": int(form.get("robust", 0)),
+        "robust_seed": int(form.get("robust_seed", 0)),
+        "robust_lambda": float(form.get("robust_lambda", 0.0)),
         "weights": {
             "position": 1.0,
             "orientation": 0.1,
@@ -157,6 +161,31 @@ class EnhancePanel(Panel):
                 step=1,
                 hint="program parts per drawn interval; 0: automatic (as many as help and fit)",
             )
+            self.robust = gui.add_number(
+                "Robust: models",
+                0,
+                min=0,
+                max=ROBUST_MAX,
+                step=1,
+                hint="0: fit the nominal model; N: minimise the mean χ over N perturbed models "
+                "(friction, masses, servos, floor tilt; each iteration costs N× the simulations)",
+            )
+            self.robust_seed = gui.add_number(
+                "Robust: seed",
+                0,
+                min=0,
+                max=2**31 - 1,
+                step=1,
+                hint="which N models are drawn (the same seed, the same models)",
+            )
+            self.robust_lambda = gui.add_number(
+                "Robust: spread weight",
+                0.0,
+                min=0.0,
+                max=10.0,
+                step=0.1,
+                hint="λ in mean χ + λ·(spread of χ over the models); 0: the mean only",
+            )
             self.ftol = gui.add_number(
                 "Stop below rel. gain",
                 1e-4,
@@ -171,7 +200,7 @@ class EnhancePanel(Panel):
         """The form's current values."""
         names = ("method", "max_iter", "time_limit", "free_keyframes", "limb", "joints")
         names += ("free_intervals", "feet_weight", "head_weight", "export_aware", "ftol")
-        names += ("subdivide",)
+        names += ("subdivide", "robust", "robust_seed", "robust_lambda")
         return {n: getattr(self, n).value for n in names}
 
     def launch_job(self, client=None) -> int | None:

@@ -4,6 +4,7 @@ HTML report and `gaitstudio jobs report`; export bytes; accepting a result."""
 from __future__ import annotations
 
 import json
+import math
 import re
 import threading
 
@@ -87,6 +88,20 @@ def test_form_values_become_enhancer_settings(robot):
     assert prepare(arm_motion(robot), refined)[1]["subdivide"] == 3
     with pytest.raises(EnhanceError, match="subdivide"):
         settings_from_form(robot, {**FORM, "subdivide": -1})
+
+
+def test_the_robust_fields_become_a_robust_enhancement(robot):
+    nominal = settings_from_form(robot, FORM)  # a form without the fields: the nominal model
+    assert nominal["robust"] == 0 and nominal["robust_lambda"] == 0.0
+    form = {**FORM, "robust": 3, "robust_seed": 7, "robust_lambda": 0.5}
+    s = settings_from_form(robot, form)
+    assert (s["robust"], s["robust_seed"], s["robust_lambda"]) == (3, 7, 0.5)
+    _, full = prepare(arm_motion(robot), s)  # what a job stores: valid as is
+    assert (full["robust"], full["robust_seed"], full["robust_lambda"]) == (3, 7, 0.5)
+    for field, bad in (("robust", 513), ("robust", 1.5), ("robust_seed", -1),
+                       ("robust_lambda", math.inf)):  # fmt: skip
+        with pytest.raises(EnhanceError, match=field):
+            settings_from_form(robot, {**form, field: bad})
 
 
 def test_form_parsing_and_refusals(robot):
