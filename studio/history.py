@@ -23,15 +23,6 @@ S = TypeVar("S")
 COALESCE_S = 30.0
 
 
-@dataclass(frozen=True)
-class Gesture:
-    """An undo group for one gesture the GUI cannot see end (a timeline handle's drag): its
-    edits form one undo step however slowly they arrive; ``serial`` tells gestures apart."""
-
-    kind: str
-    serial: int
-
-
 @dataclass
 class _Step(Generic[S]):
     state: S  # the undo stack: the state before the step; the redo stack: the state after it
@@ -63,7 +54,7 @@ class History(Generic[S]):
         last = self._undo[-1] if self._undo else None
         self._redo.clear()
         if group is not None and last is not None and last.group == group:
-            if last.held or isinstance(group, Gesture) or now - last.stamp < COALESCE_S:
+            if last.held or now - last.stamp < COALESCE_S:
                 last.stamp, last.label = now, label
                 return
         self._undo.append(_Step(before, label, group, now, held))

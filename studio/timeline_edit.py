@@ -6,7 +6,8 @@ A drag streams many retimes of one keyframe; they share one undo group, so the w
 undo step (studio/history.py coalesces them). viser's multi-slider does not report where a drag
 ends, so :class:`RetimeGestures` decides: retimes of the same keyframe with no other change of
 the session between them and less than GESTURE_IDLE_S apart are one gesture, however slowly a
-loaded browser sends them.
+loaded browser sends them (and the page's mouse-up closes the group, as every gesture's:
+studio/history.py).
 
 A click on a keyframe (its handle, or its mark on the strip) reaches the server as the text
 "k n" that the page's hook (studio/browser_hooks.py) writes into a hidden box; the page is a
@@ -27,7 +28,6 @@ from engine import motion_edit as edit
 from engine.errors import MotionError
 from engine.motion import Motion
 from studio import validation
-from studio.history import Gesture
 from studio.session import Session
 
 log = logging.getLogger(__name__)
@@ -60,14 +60,14 @@ class RetimeGestures:
         self._serial = 0
         self._last: tuple[int, int, float] | None = None  # (keyframe, version after, time [s])
 
-    def group(self, session: Session, k: int) -> Gesture:
+    def group(self, session: Session, k: int) -> tuple[str, int]:
         """The undo group of retiming keyframe k now: the last one's if it continues it."""
         now = time.monotonic()
         last = self._last
         if last is None or last[:2] != (k, session.version) or now - last[2] > GESTURE_IDLE_S:
             self._serial += 1
         self._last = (k, -1, now)
-        return Gesture("retime", self._serial)
+        return ("retime", self._serial)
 
     def done(self, session: Session, k: int) -> None:
         """Note the session's version after retiming keyframe k (the gesture may go on)."""
