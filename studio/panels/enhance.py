@@ -12,7 +12,6 @@ from typing import Any
 from engine.budgets import limits_of
 from engine.errors import EnhanceError, StudioError
 from engine.robot import Robot
-from engine.robust.ranges import ROBUST_MAX
 from studio import validation
 from studio.panels import Panel, PanelContext, notify
 
@@ -20,6 +19,50 @@ log = logging.getLogger(__name__)
 
 LIMBS = ("all", "legs", "arms", "head")
 AUTO_PARTS = 0  # the form's "Parts per interval" for automatic (as `gaitstudio enhance` chooses)
+
+# The form's numbers: field → (label, default, step, hint); their bounds are the server's
+# (studio/validation.py ENHANCE_FIELDS), so widget and check cannot disagree.
+NUMBERS: dict[str, tuple[str, float, float, str]] = {
+    "max_iter": (
+        "Max iterations", 20, 1,
+        "the most optimiser iterations (each simulates the motion several times)",
+    ),
+    "time_limit": ("Time limit (s)", 0.0, 1.0, "stop after this many seconds of work; 0: no limit"),
+    "feet_weight": (
+        "Feet weight", 1.0, 0.1, "how much the feet's error counts in χ (1 = as the other segments)"
+    ),
+    "head_weight": (
+        "Head weight", 1.0, 0.1, "how much the head's error counts in χ (1 = as the other segments)"
+    ),
+    "subdivide": (
+        "Parts per interval", AUTO_PARTS, 1,
+        "program parts per drawn interval; 0: automatic (as many as help and fit)",
+    ),
+    "robust": (
+        "Robust: models", 0, 1,
+        "0: fit the nominal model; N: minimise the mean χ over N perturbed models (friction, "
+        "masses, servos, floor tilt; each iteration costs N× the simulations)",
+    ),
+    "robust_seed": (
+        "Robust: seed", 0, 1, "which N models are drawn (the same seed, the same models)"
+    ),
+    "robust_lambda": (
+        "Robust: spread weight", 0.0, 0.1,
+        "λ in mean χ + λ·(spread of χ over the models); 0: the mean only",
+    ),
+    "ftol": (
+        "Stop below rel. gain", 1e-4, 1e-4,
+        "ftol: stop when an iteration improves χ by less than this fraction; "
+        "0: use the whole budget",
+    ),
+}  # fmt: skip
+
+
+def _number(gui, name: str):
+    """The number widget of form field ``name`` (NUMBERS), bounded as the server checks it."""
+    label, default, step, hint = NUMBERS[name]
+    low, high, _ = validation.ENHANCE_FIELDS[name]
+    return gui.add_number(label, default, min=low, max=high, step=step, hint=hint)
 
 
 def parse_indices(text: str, what: str, highest: int = 1000) -> tuple[int, ...] | None:
@@ -96,21 +139,8 @@ class EnhancePanel(Panel):
                 hint="lm: Levenberg–Marquardt (fast near a solution); nlcg: nonlinear conjugate "
                 "gradients (cheaper per iteration)",
             )
-            self.max_iter = gui.add_number(
-                "Max iterations",
-                20,
-                min=0,
-                max=500,
-                step=1,
-                hint="the most optimiser iterations (each simulates the motion several times)",
-            )
-            self.time_limit = gui.add_number(
-                "Time limit (s)",
-                0.0,
-                min=0.0,
-                step=1.0,
-                hint="stop after this many seconds of work; 0: no limit",
-            )
+            self.max_iter = _number(gui, "max_iter")
+            self.time_limit = _number(gui, "time_limit")
             self.free_keyframes = gui.add_text(
                 "Free keyframes",
                 "",
@@ -132,20 +162,8 @@ class EnhancePanel(Panel):
                 "",
                 hint="which intervals τ may change: empty = all, 'none', or e.g. '2, 5-6'",
             )
-            self.feet_weight = gui.add_number(
-                "Feet weight",
-                1.0,
-                min=0.0,
-                step=0.1,
-                hint="how much the feet's error counts in χ (1 = as the other segments)",
-            )
-            self.head_weight = gui.add_number(
-                "Head weight",
-                1.0,
-                min=0.0,
-                step=0.1,
-                hint="how much the head's error counts in χ (1 = as the other segments)",
-            )
+            self.feet_weight = _number(gui, "feet_weight")
+            self.head_weight = _number(gui, "head_weight")
             # the defaults of `gaitstudio enhance` and `jobs submit`: export-aware (where the robot
             # has a board channel map), automatic parts
             self.export_aware = gui.add_checkbox(
@@ -153,47 +171,11 @@ class EnhancePanel(Panel):
                 ctx.robot.description.has_channel_map,
                 hint="optimise what the board plays: whole degrees and its timing (hth-csv)",
             )
-            self.subdivide = gui.add_number(
-                "Parts per interval",
-                AUTO_PARTS,
-                min=0,
-                max=8,
-                step=1,
-                hint="program parts per drawn interval; 0: automatic (as many as help and fit)",
-            )
-            self.robust = gui.add_number(
-                "Robust: models",
-                0,
-                min=0,
-                max=ROBUST_MAX,
-                step=1,
-                hint="0: fit the nominal model; N: minimise the mean χ over N perturbed models "
-                "(friction, masses, servos, floor tilt; each iteration costs N× the simulations)",
-            )
-            self.robust_seed = gui.add_number(
-                "Robust: seed",
-                0,
-                min=0,
-                max=2**31 - 1,
-                step=1,
-                hint="which N models are drawn (the same seed, the same models)",
-            )
-            self.robust_lambda = gui.add_number(
-                "Robust: spread weight",
-                0.0,
-                min=0.0,
-                max=10.0,
-                step=0.1,
-                hint="λ in mean χ + λ·(spread of χ over the models); 0: the mean only",
-            )
-            self.ftol = gui.add_number(
-                "Stop below rel. gain",
-                1e-4,
-                min=0.0,
-                step=1e-4,
-                hint="ftol: stop when an iteration improves χ by less than this fraction; "
-                "0: use the whole budget",
-            )
+            self.subdivide = _number(gui, "subdivide")
+            self.robust = _number(gui, "robust")
+            self.robust_seed = _number(gui, "robust_seed")
+            self.robust_lambda = _number(gui, "robust_lambda")
+            self.ftol = _number(gui, "ftol")
         self.launch.on_click(lambda e: self.launch_job(e.client))
 
     def form(self) -> dict[str, Any]:

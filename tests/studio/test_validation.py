@@ -72,7 +72,7 @@ def test_the_server_limits_are_the_widgets_limits(tmp_path):
         for name, (low, high, _) in validation.ENHANCE_FIELDS.items():
             widget = getattr(e, name)
             assert widget.min == low, name
-            assert widget.max in (None, high), name  # where the widget has a max, it is ours
+            assert widget.max == high, name  # the widgets take their bounds from the server's
         assert e.max_iter.max == 500 and e.subdivide.max == 8
         assert tuple(e.method.options) == validation.ENHANCE_CHOICES["method"]
     finally:
