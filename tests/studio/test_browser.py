@@ -81,13 +81,29 @@ def page_url(url: str) -> str:
     return f"{url}{'&' if '?' in url else '?'}fixedDpr={RENDER_DPR}"
 
 
-def _open(context, studio):
+def open_page(context, studio, *ready, viewport: dict | None = None):
+    """A new page of ``context`` on ``studio`` (render resolution RENDER_DPR; ``viewport`` size
+    if given), loaded: the Undo button (always shown) and every locator ``ready(page)`` gives are
+    there. Waits and clicks without a timeout of their own get LOAD_MS (software WebGL on a
+    loaded machine)."""
     page = context.new_page()
-    page.set_default_timeout(LOAD_MS)  # software WebGL on a loaded machine: a busy page
+    if viewport is not None:
+        page.set_viewport_size(viewport)
+    page.set_default_timeout(LOAD_MS)
     page.goto(page_url(studio.url), timeout=LOAD_MS)
-    page.get_by_text("Keyframes").first.wait_for(timeout=LOAD_MS)
-    slider_input(page, "left_knee").wait_for(timeout=LOAD_MS)
+    page.get_by_role("button", name="Undo", exact=True).wait_for(timeout=LOAD_MS)
+    for locator in ready:
+        locator(page).wait_for(timeout=LOAD_MS)
     return page
+
+
+def _open(context, studio):
+    return open_page(
+        context,
+        studio,
+        lambda pg: pg.get_by_text("Keyframes").first,
+        lambda pg: slider_input(pg, "left_knee"),
+    )
 
 
 @pytest.fixture(scope="module")

@@ -31,9 +31,10 @@ from tests.jobs.procs import arm_motion, kill_started, start_worker
 from tests.studio.test_browser import (
     ARTIFACTS,
     CHROMIUM,
+    LOAD_MS,
     chromium_context,
     click,
-    page_url,
+    open_page,
     reveal,
     select_keyframe,
     set_slider,
@@ -78,9 +79,6 @@ def context(tmp_path_factory):
     yield from chromium_context(tmp_path_factory, height=1100)
 
 
-LOAD_MS = 180_000  # a loaded machine's software WebGL can keep the page busy for ~35 s and more
-
-
 def _wait_loaded(page) -> None:
     page.get_by_text("Dynamics").first.wait_for(timeout=LOAD_MS)
     page.get_by_role("button", name="Undo", exact=True).wait_for(timeout=LOAD_MS)  # always shown
@@ -88,11 +86,7 @@ def _wait_loaded(page) -> None:
 
 @pytest.fixture(scope="module")
 def page(context, studio):
-    pg = context.new_page()
-    pg.set_default_timeout(LOAD_MS)  # clicks and waits without their own timeout
-    pg.goto(page_url(studio.url), timeout=LOAD_MS)
-    _wait_loaded(pg)
-    return pg
+    return open_page(context, studio, lambda pg: pg.get_by_text("Dynamics").first)
 
 
 def field(page, label: str):

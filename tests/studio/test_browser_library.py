@@ -15,9 +15,10 @@ from studio.panels.dynamics import DynamicsPanel
 from studio.panels.library import LibraryPanel
 from tests.studio.test_browser import (
     CHROMIUM,
+    LOAD_MS,
     chromium_context,
     click,
-    page_url,
+    open_page,
     wait_until,
 )
 from tests.studio.test_browser_jobs import fill, shot, status_text
@@ -26,8 +27,6 @@ pytestmark = [
     pytest.mark.browser,
     pytest.mark.skipif(not CHROMIUM.exists(), reason="/usr/bin/chromium missing (`make browser`)"),
 ]
-
-LOAD_S = 180.0
 
 
 @pytest.fixture(scope="module")
@@ -40,11 +39,7 @@ def studio(tmp_path_factory):
 @pytest.fixture(scope="module")
 def page(tmp_path_factory, studio):
     for context in chromium_context(tmp_path_factory, height=1400):
-        pg = context.new_page()
-        pg.set_default_timeout(LOAD_S * 1000)
-        pg.goto(page_url(studio.url), timeout=LOAD_S * 1000)
-        pg.get_by_role("button", name="Undo", exact=True).wait_for(timeout=LOAD_S * 1000)
-        yield pg
+        yield open_page(context, studio)
 
 
 def choose(page, label: str, option: str) -> None:
@@ -59,7 +54,7 @@ def test_library_new_duplicate_rename_delete_open_and_a_generated_walk_stands(pa
     probe = page.locator("label").filter(has_text=re.compile("^Motion name$")).first
     if not probe.is_visible():
         page.get_by_text("Library", exact=True).first.click()
-    probe.wait_for(state="visible", timeout=LOAD_S * 1000)
+    probe.wait_for(state="visible", timeout=LOAD_MS)
 
     # new: an empty library motion, opened
     fill(page, "Motion name", "first")

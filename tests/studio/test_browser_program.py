@@ -31,9 +31,10 @@ from studio.panels.program import ProgramPanel
 from tests.jobs.procs import kill_started, start_worker
 from tests.studio.test_browser import (
     CHROMIUM,
+    LOAD_MS,
     chromium_context,
     click,
-    page_url,
+    open_page,
     reveal,
     select_keyframe,
     set_slider,
@@ -47,7 +48,6 @@ pytestmark = [
 ]
 
 ROOT = Path(__file__).resolve().parents[2]
-LOAD_S = 180.0  # the first render alone can take ~35 s on a loaded machine
 # two hip joints of keyframe 4, τ fixed: a few simulations per iteration of the 4.3 s step
 JOB_FORM = {"Max iterations": "2", "Free keyframes": "4", "Free intervals": "none"}
 FREE_JOINTS = "left_hip_pitch, right_hip_pitch"
@@ -81,12 +81,7 @@ def context(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def page(context, studio):
-    pg = context.new_page()
-    pg.set_default_timeout(LOAD_S * 1000)
-    pg.goto(page_url(studio.url), timeout=LOAD_S * 1000)
-    pg.get_by_text("Dynamics").first.wait_for(timeout=LOAD_S * 1000)
-    pg.get_by_role("button", name="Undo", exact=True).wait_for(timeout=LOAD_S * 1000)
-    return pg
+    return open_page(context, studio, lambda pg: pg.get_by_text("Dynamics").first)
 
 
 def keyframe_options(page) -> int:
@@ -162,7 +157,7 @@ def test_job_accept_program_simulate_matches_cli_then_edit_stales(
 
     # save from the browser; the real CLI simulates the saved file: the same χ, the program
     page.get_by_role("button", name="Save", exact=True).scroll_into_view_if_needed()
-    with page.expect_download(timeout=LOAD_S * 1000) as download:
+    with page.expect_download(timeout=LOAD_MS) as download:
         click(page, "Save")
     saved = tmp_path / "saved.json"
     saved.write_bytes(Path(download.value.path()).read_bytes())

@@ -20,7 +20,7 @@ from tests.studio.test_browser import (
     CHROMIUM,
     chromium_context,
     click,
-    page_url,
+    open_page,
     wait_until,
 )
 from tests.studio.test_browser_jobs import field, shot, status_text
@@ -30,7 +30,6 @@ pytestmark = [
     pytest.mark.skipif(not CHROMIUM.exists(), reason="/usr/bin/chromium missing (`make browser`)"),
 ]
 
-LOAD_S = 180.0
 MODELS = 6
 
 
@@ -44,11 +43,7 @@ def studio(tmp_path_factory):
 @pytest.fixture(scope="module")
 def page(tmp_path_factory, studio):
     for ctx in chromium_context(tmp_path_factory, height=1400):
-        pg = ctx.new_page()
-        pg.set_default_timeout(LOAD_S * 1000)
-        pg.goto(page_url(studio.url), timeout=LOAD_S * 1000)
-        pg.get_by_role("button", name="Undo", exact=True).wait_for()
-        yield pg
+        yield open_page(ctx, studio)
 
 
 def test_check_robustness_shows_fall_rate_and_landing_spread(page, studio):

@@ -21,10 +21,9 @@ from studio.sidebar import TABS
 from tests.studio.test_browser import (
     ARTIFACTS,
     CHROMIUM,
-    LOAD_MS,
     chromium_context,
     click,
-    page_url,
+    open_page,
     playhead,
     playhead_s,
     slider_input,
@@ -58,14 +57,8 @@ def studio(tmp_path_factory):
 @pytest.fixture(scope="module")
 def page(tmp_path_factory, studio):
     for ctx in chromium_context(tmp_path_factory):
-        pg = ctx.new_page()
-        pg.set_viewport_size(VIEW)
-        pg.set_default_timeout(LOAD_MS)
-        pg.goto(page_url(studio.url), timeout=LOAD_MS)
-        pg.get_by_role("button", name="Undo", exact=True).wait_for(timeout=LOAD_MS)
-        pg.locator(".multi-slider-thumb").first.wait_for(timeout=LOAD_MS)
-        slider_input(pg, "left_knee").wait_for(timeout=LOAD_MS)
-        yield pg
+        thumb = lambda p: p.locator(".multi-slider-thumb").first  # noqa: E731
+        yield open_page(ctx, studio, thumb, lambda p: slider_input(p, "left_knee"), viewport=VIEW)
 
 
 def shot(page, name: str) -> None:
