@@ -22,9 +22,9 @@ from studio import documents
 from studio.app import page_title
 from studio.library_set import NO_PORT_HINT
 from studio.panels.library import LibraryPanel
-from tests.studio.test_browser import click, wait_until
+from tests.studio.test_browser import LOAD_MS, click, wait_until
 from tests.studio.test_browser_jobs import shot
-from tests.studio.test_browser_library import LOAD_S, choose, page, pytestmark, studio
+from tests.studio.test_browser_library import choose, page, pytestmark, studio
 
 __all__ = ["page", "pytestmark", "studio"]  # the fixtures and marks this module uses
 
@@ -42,7 +42,7 @@ def test_export_set_downloads_what_the_cli_writes_and_upload_needs_a_board_port(
     probe = page.locator("label").filter(has_text=re.compile("^Set format$")).first
     if not probe.is_visible():
         page.get_by_text("Library", exact=True).first.click()
-    probe.wait_for(state="visible", timeout=LOAD_S * 1000)
+    probe.wait_for(state="visible", timeout=LOAD_MS)
 
     click(page, "Export set")  # no slot yet: refused, nothing sent
     page.get_by_text(re.compile("no motion of the library has a board slot")).first.wait_for()
@@ -59,7 +59,7 @@ def test_export_set_downloads_what_the_cli_writes_and_upload_needs_a_board_port(
                    what=f"slot {slot} of {name!r}")  # fmt: skip
     choose(page, "Set format", "rcb1-upload")
     wait_until(lambda: panel.set_format.value == "rcb1-upload", timeout_s=60, what="the format")
-    with page.expect_download(timeout=LOAD_S * 1000) as download:
+    with page.expect_download(timeout=LOAD_MS) as download:
         click(page, "Export set")
     assert download.value.suggested_filename == "gaitstudio-set-rcb1-upload.zip"
     data = Path(download.value.path()).read_bytes()
@@ -83,16 +83,16 @@ def test_open_in_new_tab_edits_another_motion_in_a_studio_of_its_own(page, studi
     choose(page, "Library motion", "kick right")
     click(page, "Open in new tab")
     link = page.get_by_role("link", name=re.compile("kick right"))
-    link.wait_for(timeout=LOAD_S * 1000)
+    link.wait_for(timeout=LOAD_MS)
     tab = studio.workspaces.editor_of("kick right")
     assert tab is not None and tab is not studio and link.get_attribute("href") == tab.url
     assert link.get_attribute("target") == "_blank"
 
-    with page.context.expect_page(timeout=LOAD_S * 1000) as opened:
+    with page.context.expect_page(timeout=LOAD_MS) as opened:
         link.click()
     page2 = opened.value
-    page2.set_default_timeout(LOAD_S * 1000)
-    page2.get_by_role("button", name="Undo", exact=True).wait_for(timeout=LOAD_S * 1000)
+    page2.set_default_timeout(LOAD_MS)
+    page2.get_by_role("button", name="Undo", exact=True).wait_for(timeout=LOAD_MS)
     assert page2.url == tab.url
     wait_until(lambda: page2.title() == "gaitstudio — kick right", timeout_s=60, what="title")
     assert page.title() == page_title(s.motion.name) != page2.title()

@@ -179,7 +179,11 @@ def _scene(name: str) -> np.ndarray:
 def test_the_ghost_is_orange_over_the_robot_and_new_clears_it(page, studio):
     s = studio.session
     dyn = studio.sidebar[DynamicsPanel]
+    earlier = dyn.preview.result
     click(page, "Simulate")
+    # this click's result (an earlier test's "simulated in" may still be on the page)
+    wait_until(lambda: dyn.preview.result is not earlier and not dyn.preview.busy, timeout_s=120,
+               what="the simulation's result")  # fmt: skip
     page.get_by_text(re.compile("simulated in")).first.wait_for(timeout=120_000)
     click(page, "Side")
     studio.wait_drawn()
