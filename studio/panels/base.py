@@ -88,5 +88,6 @@ class Panel(ABC):
 
 def notify(server, client, title: str, body: str, color: str = "blue") -> None:
     """Show a notice to one client (or all clients when ``client`` is None)."""
-    target = client if client is not None else server
-    target.add_notification(title, body, color=color, auto_close_seconds=8.0)
+    targets = [client] if client is not None else list(server.get_clients().values())
+    for target in targets:  # viser's notifications are per client
+        target.add_notification(title, body, color=color, auto_close_seconds=8.0)

@@ -186,14 +186,15 @@ class EnhancePanel(Panel):
         return {n: getattr(self, n).value for n in names}
 
     def launch_job(self, client=None) -> int | None:
-        """Queue an enhancement of the current motion; returns the job id (None if refused)."""
+        """Queue the making of a program of the current document (warm-started from its program
+        if it has one, as `gaitstudio enhance` of a file with one); the job id (None: refused)."""
         try:
-            motion = self._ctx.session.motion
-            settings = settings_from_form(self._ctx.robot, self.form(), motion.n_phases)
+            doc = self._ctx.session.document  # its program, if any, is the job's warm start
+            settings = settings_from_form(self._ctx.robot, self.form(), doc.drawn.n_phases)
             # the form's parts (0: automatic, as the CLI) and export-awareness as shown
             parts = int(self.subdivide.value) or None
             board = {"parts": parts, "export_aware": settings["export_aware"]}
-            job = self._jobs.submit(motion, settings, **board)
+            job = self._jobs.submit(doc, settings, **board)
         except (StudioError, ValueError) as e:
             log.info("job refused: %s", e)
             notify(self._ctx.server, client, "Job not queued", str(e), color="red")

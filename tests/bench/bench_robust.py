@@ -1,8 +1,10 @@
 """Benchmark: robust enhancement (issue #14) against the nominal one, judged on fresh models.
 
 Each case enhances one drawn motion twice with the same settings (``lm``, leg joints free, the
-intervals fixed): on the nominal model, and robustly on N models drawn with seed 1
-(``EnhanceSettings(robust=N)``: the mean χ over the N models, a fall in any one a fall). Both
+intervals fixed): on the nominal model, and then robustly on N models drawn with seed 1
+(``EnhanceSettings(robust=N)``: the mean χ over the N models, a fall in any one a fall),
+starting from the nominal result for half its iterations (from the drawn motion the robust run
+stalls: README). Both
 results, and the drawn motion, are then played on M *fresh* perturbed models (seed 1001, none of
 the N) with ``engine.robust.robust_measure``: χ median / p90, fall rate, landing p90.
 
@@ -83,10 +85,19 @@ def run_case(robot, key: str, cfg: dict) -> dict:
     runs = {}
     for label, s in (
         ("nominal", settings),
-        ("robust", settings.replace(robust=cfg["n"], robust_seed=TRAIN_SEED)),
+        (
+            "robust",
+            settings.replace(
+                robust=cfg["n"], robust_seed=TRAIN_SEED, max_iter=max(1, cfg["max_iter"] // 2)
+            ),
+        ),  # fmt: skip
     ):
+        # the robust run starts where the nominal one ended (as `enhance --robust N` of a file
+        # with a program does), for half as many iterations: from the drawn motion it stalls
+        # near the fall of some model
+        start = runs["nominal"]["result"].motion if label == "robust" else None
         t0 = time.perf_counter()
-        res = enhance(robot, drawn, s)
+        res = enhance(robot, drawn, s, start=start)
         wall = time.perf_counter() - t0
         runs[label] = {
             "result": res,

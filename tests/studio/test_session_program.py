@@ -139,3 +139,27 @@ def test_save_open_and_autosave_keep_the_program(session, result, robot, tmp_pat
     back = documents.load_autosave(path, robot)
     assert back is not None and back.program is not None
     assert back.program.drawn_hash == result.program.drawn_hash
+
+
+def test_a_job_launched_from_the_studio_starts_from_the_documents_program(robot, drawn, result,
+                                                                          tmp_path):  # fmt: skip
+    """As `gaitstudio enhance` of a file with a program: the job stores the program as its warm
+    start (e.g. a robust run after a nominal one)."""
+    from studio.app import start_studio  # noqa: PLC0415 - a real studio, only for this test
+    from studio.panels.enhance import EnhancePanel  # noqa: PLC0415
+
+    st = start_studio(port=0, motion=drawn, data_dir=tmp_path)
+    try:
+        st.session.accept_program(result)
+        panel = st.sidebar[EnhancePanel]
+        panel.robust.value = 2
+        job_id = panel.launch_job()
+        assert job_id is not None
+        job = panel._jobs.store.get(job_id)
+        np.testing.assert_allclose(job.motion.theta, st.session.motion.theta, atol=1e-12)
+        program = job.program  # the warm start
+        assert program is not None
+        np.testing.assert_allclose(program.motion.theta, result.program.motion.theta, atol=1e-12)
+        assert job.settings["robust"] == 2
+    finally:
+        st.stop()
