@@ -331,10 +331,18 @@ def test_report_download(page, studio):
 
 def test_killed_worker_job_is_requeued_then_finished(page, studio, worker, data_dir):
     s = studio.session
+    if s.document.program is not None:  # a job starts from the program: this one from the drawing
+        click(page, "Undo")  # (the accept of the test before)
+        wait_until(lambda: s.document.program is None, what="the accept undone")
     document = s.motion
     job_id = launch(page, studio, {**JOB_FORM, "Max iterations": "6"})
     store = studio.jobs.store
-    wait_until(lambda: len(store.history(job_id)) >= 2, timeout_s=90, what="the job running")
+    try:
+        wait_until(lambda: len(store.history(job_id)) >= 2, timeout_s=90, what="the job running")
+    except AssertionError:
+        job = store.get(job_id)
+        raise AssertionError(f"job {job_id} not running its 2nd iteration: {job.state}, "
+                             f"{job.error!r}, history {len(store.history(job_id))}") from None
     victim = worker.pop()
     victim.send_signal(signal.SIGKILL)
     victim.wait()
