@@ -341,8 +341,10 @@ def test_killed_worker_job_is_requeued_then_finished(page, studio, worker, data_
         wait_until(lambda: len(store.history(job_id)) >= 2, timeout_s=90, what="the job running")
     except AssertionError:
         job = store.get(job_id)
-        raise AssertionError(f"job {job_id} not running its 2nd iteration: {job.state}, "
-                             f"{job.error!r}, history {len(store.history(job_id))}") from None
+        raise AssertionError(
+            f"job {job_id} not running its 2nd iteration: {job.state}, "
+            f"{job.error!r}, history {len(store.history(job_id))}"
+        ) from None
     victim = worker.pop()
     victim.send_signal(signal.SIGKILL)
     victim.wait()
