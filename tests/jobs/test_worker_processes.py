@@ -127,7 +127,8 @@ def test_cancelled_queued_job_never_runs(tmp_path, robot):
 
 def _stop(proc) -> None:
     proc.send_signal(signal.SIGTERM)
-    assert proc.wait(60) == 0
+    # 120 s: once, under the whole suite's load on 2 cores, a serve took over 60 s to stop
+    assert proc.wait(120) == 0
 
 
 def test_stopping_and_restarting_serve_keeps_every_job_and_history(tmp_path, robot):
