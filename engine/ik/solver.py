@@ -275,15 +275,16 @@ class PoseSolver:
         """A placo KinematicsSolver holding ``prob``'s tasks: for an interactive solve the one of
         its shape, re-aimed (engine/ik/tasks.py; the last few shapes are kept), else a new one
         (so that other solves give the same answer whatever was solved before)."""
+        if not prob.interactive:
+            return QPTasks(self._placo, self._probot, self._names, prob, hard_targets,
+                           self.weights).solver  # fmt: skip
         key = shape_of(prob, hard_targets, self.weights)
-        tasks = self._qps.pop(key, None) if prob.interactive else None
+        tasks = self._qps.pop(key, None)
         if tasks is None:
             tasks = QPTasks(self._placo, self._probot, self._names, prob, hard_targets,
                             self.weights)  # fmt: skip
         else:
             tasks.aim(prob)
-        if not prob.interactive:
-            return tasks.solver
         self._qps[key] = tasks  # the most recent last
         while len(self._qps) > QP_CACHE:
             self._qps.pop(next(iter(self._qps)))
