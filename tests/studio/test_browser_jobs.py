@@ -170,7 +170,6 @@ def shot(page, name: str) -> None:
 def test_dynamics_preview_ghost_moves(page, studio):
     dyn = studio.sidebar[DynamicsPanel]
     click(page, "Simulate")
-    page.get_by_text(re.compile("simulated in")).first.wait_for(timeout=60_000)
     wait_until(lambda: dyn.preview.result is not None and not dyn.preview.busy, timeout_s=120,
                what="the simulation's result")  # fmt: skip
     r = dyn.preview.result
@@ -178,7 +177,10 @@ def test_dynamics_preview_ghost_moves(page, studio):
 
     again = measure_motion(measure_model(studio.robot), studio.session.motion)
     np.testing.assert_allclose(r.Ts_dyn, again.Ts_dyn, atol=1e-12)  # the engine's simulation
-    assert r.chi == again.chi and f"χ {again.chi:.6g}" in status_text(page)
+    assert r.chi == again.chi
+    # and the page shows it (not the legend's "simulated in MuJoCo")
+    page.get_by_text(f"χ {again.chi:.6g}").first.wait_for(timeout=30_000)
+    page.get_by_text(f"simulated in {r.wall_s:.2f} s").first.wait_for(timeout=30_000)
     click(page, "Play")
     seen = []
     deadline = time.monotonic() + 5.0

@@ -184,7 +184,9 @@ def test_the_ghost_is_orange_over_the_robot_and_new_clears_it(page, studio):
     # this click's result (an earlier test's "simulated in" may still be on the page)
     wait_until(lambda: dyn.preview.result is not earlier and not dyn.preview.busy, timeout_s=120,
                what="the simulation's result")  # fmt: skip
-    page.get_by_text(re.compile("simulated in")).first.wait_for(timeout=120_000)
+    # the page shows it (the legend's "simulated in MuJoCo" is not it)
+    wall_s = dyn.preview.result.wall_s
+    page.get_by_text(f"simulated in {wall_s:.2f} s").first.wait_for(timeout=120_000)
     click(page, "Side")
     studio.wait_drawn()
     shot(page, "studio-ghost.png")
