@@ -5,7 +5,6 @@ from __future__ import annotations
 import argparse
 
 from app.output import print_json
-from engine.robot.importer import ServoOverrides, import_robot
 
 
 def register_import(actions: argparse._SubParsersAction) -> None:
@@ -31,6 +30,9 @@ def register_import(actions: argparse._SubParsersAction) -> None:
 
 def cmd_import(args: argparse.Namespace) -> int:
     """Import the robot; print where it went and what was assumed."""
+    # here, not at the top: the importer's trimesh would cost every command 1.4 s of start-up
+    from engine.robot.importer import ServoOverrides, import_robot  # noqa: PLC0415
+
     res = import_robot(
         args.file,
         args.name,

@@ -9,6 +9,7 @@ import pytest
 from app.commands.models import model_summary
 from engine.robot import load_robot, shipped_models
 from engine.robot.generate import generated_files
+from engine.robot.meshes import box_mesh_stl
 from engine.robot.registry import MODELS_DIR
 
 VARIANTS = {"khr1": 17, "khr1-21": 21}
@@ -123,6 +124,16 @@ def test_feet_have_flat_soles_and_the_placo_frames_exist(robot):
     for sole in ("left_sole", "right_sole"):
         assert data.site(sole).xpos[2] == pytest.approx(0.0, abs=1e-9)
         assert np.allclose(data.site(sole).xmat.reshape(3, 3), np.eye(3), atol=1e-9)
+
+
+def test_box_meshes_are_trimesh_boxes_byte_for_byte():
+    trimesh = pytest.importorskip("trimesh")  # the importer's dependency, not the loader's
+    rng = np.random.default_rng(7)
+    for _ in range(50):
+        size, pos = tuple(rng.uniform(1e-3, 0.3, 3)), tuple(rng.uniform(-0.2, 0.2, 3))
+        box = trimesh.creation.box(extents=size)
+        box.apply_translation(pos)
+        assert box_mesh_stl(size, pos) == box.export(file_type="stl"), (size, pos)
 
 
 def test_regenerating_the_models_changes_no_byte():
