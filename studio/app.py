@@ -21,7 +21,7 @@ from engine.motion import Motion, phase_of
 from engine.paths import data_dir as resolve_data_dir
 from engine.program import MotionDocument
 from engine.robot import Robot, load_robot
-from studio import browser_hooks, documents, guards, security
+from studio import LIGHTINGS, browser_hooks, documents, guards, security
 from studio.camera import ViewControls, studio_legend
 from studio.gizmos import Gizmos
 from studio.jobs_view import JobsView
@@ -33,7 +33,7 @@ from studio.panels.ik import IKPanel
 from studio.panels.library import LibraryPanel
 from studio.panels.playback import PlaybackPanel
 from studio.preview_service import PreviewService
-from studio.scene import SUPPORT_COLOR, RobotView
+from studio.scene import SUPPORT_COLOR, RobotView, configure_lighting
 from studio.session import Session
 from studio.sidebar import Sidebar
 from studio.workspaces import Workspaces, workspace_autosave_file
@@ -59,8 +59,10 @@ class Studio:
         data_dir=None,
         board_port: str | None = None,
         workspaces: Workspaces | None = None,
+        lighting: str = "environment",
     ) -> None:
         self.server, self.robot, self.session = server, robot, session
+        self.lighting, self.lights = lighting, configure_lighting(server, lighting)
         self.workspaces = workspaces  # the process's studios (None: this one alone)
         self.autosave_path: Path | None = None  # where its session autosaves (start_studio)
         self._dirty = threading.Event()
@@ -260,13 +262,18 @@ def start_studio(
     demo: bool = False,
     access: security.Access | None = None,
     board_port: str | None = None,
+    lighting: str = "environment",
 ) -> Studio:
     """Start a studio on ``host:port`` (0: a free port) editing ``motion``; returns it running.
 
     ``access`` (default: a random token, the studio's own origins) says who may connect; the URL
     to open, token included, is ``studio.url``. ``board_port`` is the serial port *Upload set to
     board* uses (None: that button is disabled); only the command line names it, never a page.
+    ``lighting``: one of scene.LIGHTINGS ("plain" for browsers that render WebGL in software),
+    also for the workspaces it opens.
     """
+    if lighting not in LIGHTINGS:
+        raise ValueError(f"lighting must be one of {LIGHTINGS}, got {lighting!r}")
     access = access or security.Access.make(host)
     if not security.is_loopback(host):
         log.warning("the studio is bound to %s: anyone with its token can edit", host)
@@ -279,16 +286,19 @@ def start_studio(
     session = Session(r, motion, autosave=documents.Autosaver(autosave_path))
     library = Library(resolve_data_dir(data_dir, create=False) / "library")
     workspaces = Workspaces(
-        lambda name, ws: _start_workspace(name, ws, r, access, data_dir, board_port), library
+        lambda name, ws: _start_workspace(name, ws, r, access, data_dir, board_port, lighting),
+        library,
     )
-    studio = _serve(session, r, access, port, data_dir, workspaces, board_port)
+    studio = _serve(session, r, access, port, data_dir, workspaces, board_port, lighting)
     studio.autosave_path = autosave_path
     workspaces.add(studio)
     log.info("studio on %s (autosave %s)", studio.url, autosave_path)
     return studio
 
 
-def _serve(session, robot, access, port, data_dir, workspaces, board_port=None) -> Studio:
+def _serve(
+    session, robot, access, port, data_dir, workspaces, board_port=None, lighting="environment"
+) -> Studio:
     """A studio on ``session`` behind ``access`` on ``port`` (0: a free one), guards installed."""
     server = security.start_viser(access, port, label="gaitstudio", verbose=False)
     try:
@@ -296,21 +306,27 @@ def _serve(session, robot, access, port, data_dir, workspaces, board_port=None) 
     except guards.GuardError:
         server.stop()
         raise
-    studio = Studio(server, robot, session, data_dir, board_port, workspaces)
+    studio = Studio(server, robot, session, data_dir, board_port, workspaces, lighting)
     studio.guards = client_guards
     studio.url = access.url(server.get_port())
     return studio
 
 
 def _start_workspace(
-    name: str, workspaces: Workspaces, robot: Robot, access, data_dir, board_port=None
+    name: str,
+    workspaces: Workspaces,
+    robot: Robot,
+    access,
+    data_dir,
+    board_port=None,
+    lighting: str = "environment",
 ) -> Studio:
-    """A workspace: a studio on a free port (the same access, the same board port) editing
+    """A workspace: a studio on a free port (the same access, board port and lighting) editing
     library motion ``name``, autosaving to a file of its own."""
     doc = workspaces.library.open(name, robot)
     path = workspaces.autosave_path(workspace_autosave_file(data_dir, robot.name, name))
     session = Session(robot, doc, autosave=documents.Autosaver(path))
-    studio = _serve(session, robot, access, 0, data_dir, workspaces, board_port)
+    studio = _serve(session, robot, access, 0, data_dir, workspaces, board_port, lighting)
     studio.autosave_path = path
     studio.library_commands.adopt(name)
     log.info("workspace %r on %s (autosave %s)", name, studio.url, path)

@@ -10,12 +10,32 @@ import viser
 
 from engine.kinematics.rotations import invert_transforms
 from engine.robot import Robot
+from studio import LIGHTINGS
 
 ROBOT_COLOR = (70, 90, 120)  # navy: the document's robot
 SUPPORT_COLOR = (60, 170, 90)  # green: its supporting foot
 FORWARD_COLOR = (250, 200, 30)  # the yellow arrow on the chest: where the robot faces (+x)
 POSITION_TOL_M = 1e-6  # m: a node that moved less is not re-sent (far below a pixel)
 ROTATION_TOL = 1e-6  # largest change of a rotation matrix entry (≈ rad) that is not re-sent
+# "environment": viser's image-based light (its HDRI), the default look. "plain": one hemisphere
+# light instead, for a browser without a GPU: WebGL in software spends ≈ 16 CPU-seconds of a
+# page load (half of it) building the environment map, measured in headless Chromium.
+PLAIN_SKY, PLAIN_GROUND, PLAIN_INTENSITY = (255, 255, 255), (120, 120, 130), 2.5
+
+
+def configure_lighting(server: viser.ViserServer, lighting: str) -> list:
+    """Light the scene the ``lighting`` way (one of LIGHTINGS); returns the lights it added."""
+    if lighting not in LIGHTINGS:
+        raise ValueError(f"lighting must be one of {LIGHTINGS}, got {lighting!r}")
+    if lighting == "environment":
+        return []  # viser's default environment map
+    server.scene.configure_environment_map(hdri=None)
+    return [
+        server.scene.add_light_hemisphere(
+            "/lights/plain", sky_color=PLAIN_SKY, ground_color=PLAIN_GROUND,
+            intensity=PLAIN_INTENSITY,
+        )
+    ]  # fmt: skip
 
 
 class RobotView:

@@ -13,6 +13,7 @@ from engine.budgets import THREADS_MAX
 from engine.errors import ModelError
 from engine.jobs.local_workers import start_local_workers
 from engine.robot.registry import shipped_names
+from studio import LIGHTINGS
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -37,6 +38,11 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--board-port", metavar="PORT", type=_port,
         help="serial port of the robot's RCB-1 boards for the Library's *Upload set to board*, "
         "e.g. /dev/ttyUSB0 (a page can never choose one; without it uploads are off)",
+    )  # fmt: skip
+    p.add_argument(
+        "--lighting", choices=LIGHTINGS, default="environment",
+        help="the 3D view's light: 'environment' (image-based, the default) or 'plain' (a "
+        "hemisphere light: the page loads with half the CPU where the browser has no GPU)",
     )  # fmt: skip
     # jobs hook: local enhancer workers live as long as the studio (engine/jobs/local_workers.py)
     p.add_argument(
@@ -82,6 +88,7 @@ def cmd_serve(args: argparse.Namespace) -> int:
             demo=args.demo,
             access=access,
             board_port=args.board_port,
+            lighting=args.lighting,
         )
     finally:
         if workers is not None:

@@ -40,6 +40,10 @@ LOAD_MS = 180_000  # [ms] the first render alone can take ~35 s on a loaded mach
 # browser tests ~3× faster on 2 cores. Only the canvas is affected: the page's layout (CSS
 # pixels), its text and the bounding-box checks are the same.
 RENDER_DPR = 0.5
+# The other browser files' studios light the scene "plain" (studio/scene.configure_lighting): in
+# software WebGL the default environment map costs ≈ 16 CPU-seconds per page load, half the page's
+# load. This file keeps the default lighting, so the studio as shipped is tested in a real browser.
+LIGHTING = "plain"
 
 pytestmark = [
     pytest.mark.browser,

@@ -12,6 +12,7 @@ from engine.robot.registry import MODELS_DIR
 from studio.app import start_studio
 from tests.studio.test_browser import (
     CHROMIUM,
+    LIGHTING,
     _drag_gizmo_axis,
     _open,
     chromium_context,
@@ -30,7 +31,7 @@ def studio(tmp_path_factory):
     with pytest.MonkeyPatch.context() as mp:
         mp.setenv("GAITSTUDIO_DATA", str(data))
         import_robot(MODELS_DIR / "examples" / "strider.xml", "strider")
-        st = start_studio(port=0, robot="strider", demo=True, data_dir=data)
+        st = start_studio(port=0, robot="strider", demo=True, data_dir=data, lighting=LIGHTING)
         yield st
         st.stop()
 

@@ -31,6 +31,7 @@ from tests.jobs.procs import arm_motion, kill_started, start_worker
 from tests.studio.test_browser import (
     ARTIFACTS,
     CHROMIUM,
+    LIGHTING,
     LOAD_MS,
     chromium_context,
     click,
@@ -60,7 +61,8 @@ def data_dir(tmp_path_factory):
 @pytest.fixture(scope="module")
 def studio(data_dir):
 
-    st = start_studio(port=0, motion=arm_motion(load_robot("khr1-21")), data_dir=data_dir)
+    robot = load_robot("khr1-21")
+    st = start_studio(port=0, motion=arm_motion(robot), data_dir=data_dir, lighting=LIGHTING)
     yield st
     st.stop()
     kill_started()

@@ -15,6 +15,7 @@ from studio.panels.dynamics import DynamicsPanel
 from studio.panels.library import LibraryPanel
 from tests.studio.test_browser import (
     CHROMIUM,
+    LIGHTING,
     LOAD_MS,
     chromium_context,
     click,
@@ -31,7 +32,9 @@ pytestmark = [
 
 @pytest.fixture(scope="module")
 def studio(tmp_path_factory):
-    st = start_studio(port=0, demo=True, data_dir=tmp_path_factory.mktemp("data"))
+    st = start_studio(
+        port=0, demo=True, data_dir=tmp_path_factory.mktemp("data"), lighting=LIGHTING
+    )
     yield st
     st.stop()
 

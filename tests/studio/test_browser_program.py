@@ -31,6 +31,7 @@ from studio.panels.program import ProgramPanel
 from tests.jobs.procs import kill_started, start_worker
 from tests.studio.test_browser import (
     CHROMIUM,
+    LIGHTING,
     LOAD_MS,
     chromium_context,
     click,
@@ -61,7 +62,7 @@ def data_dir(tmp_path_factory):
 @pytest.fixture(scope="module")
 def studio(data_dir):
 
-    st = start_studio(port=0, demo=True, data_dir=data_dir)
+    st = start_studio(port=0, demo=True, data_dir=data_dir, lighting=LIGHTING)
     yield st
     st.stop()
     kill_started()

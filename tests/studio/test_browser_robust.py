@@ -18,6 +18,7 @@ from studio.app import start_studio
 from studio.panels.dynamics import DynamicsPanel
 from tests.studio.test_browser import (
     CHROMIUM,
+    LIGHTING,
     chromium_context,
     click,
     open_page,
@@ -35,7 +36,9 @@ MODELS = 6
 
 @pytest.fixture(scope="module")
 def studio(tmp_path_factory):
-    st = start_studio(port=0, demo=True, data_dir=tmp_path_factory.mktemp("data"))
+    st = start_studio(
+        port=0, demo=True, data_dir=tmp_path_factory.mktemp("data"), lighting=LIGHTING
+    )
     yield st
     st.stop()
 

@@ -21,6 +21,7 @@ from studio.sidebar import TABS
 from tests.studio.test_browser import (
     ARTIFACTS,
     CHROMIUM,
+    LIGHTING,
     chromium_context,
     click,
     open_page,
@@ -49,7 +50,9 @@ ALWAYS = ("Undo", "Insert after", "Play")
 
 @pytest.fixture(scope="module")
 def studio(tmp_path_factory):
-    st = start_studio(port=0, demo=True, data_dir=tmp_path_factory.mktemp("data"))
+    st = start_studio(
+        port=0, demo=True, data_dir=tmp_path_factory.mktemp("data"), lighting=LIGHTING
+    )
     yield st
     st.stop()
 

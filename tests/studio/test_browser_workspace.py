@@ -19,6 +19,7 @@ from studio.panels.joints import limb_of
 from tests.studio.test_browser import (
     ARTIFACTS,
     CHROMIUM,
+    LIGHTING,
     _open,
     chromium_context,
     click,
@@ -39,7 +40,7 @@ pytestmark = [
 @pytest.fixture(scope="module")
 def studio(tmp_path_factory):
     data = tmp_path_factory.mktemp("data")
-    st = start_studio(port=0, demo=True, data_dir=data)
+    st = start_studio(port=0, demo=True, data_dir=data, lighting=LIGHTING)
     st.data_dir = data
     yield st
     st.stop()

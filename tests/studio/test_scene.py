@@ -7,7 +7,9 @@ import pytest
 import viser
 
 from engine.robot import load_robot
-from studio.scene import PoseSender, RobotView
+from studio import LIGHTINGS
+from studio.app import start_studio
+from studio.scene import PoseSender, RobotView, configure_lighting
 
 
 @pytest.fixture
@@ -100,3 +102,28 @@ def test_robot_view_nests_the_segments_and_sends_only_the_joints_that_turned(ser
         ("SetOrientationMessage", robot.segment_names[j + 1])
     ]
     np.testing.assert_allclose(_world(view._frames, view._parents), Ts2, atol=1e-9)
+
+
+@pytest.mark.parametrize("lighting", LIGHTINGS)
+def test_lighting_plain_swaps_the_environment_map_for_a_hemisphere_light(
+    server, monkeypatch, lighting
+):
+    sent: list = []
+    queue = server.scene._websock_interface.queue_message
+    monkeypatch.setattr(
+        server.scene._websock_interface, "queue_message", lambda m: (sent.append(m), queue(m))
+    )
+    lights = configure_lighting(server, lighting)
+    kinds = [type(m).__name__ for m in sent]
+    if lighting == "environment":  # viser's default environment map stays: nothing sent
+        assert lights == [] and "EnvironmentMapMessage" not in kinds
+    else:
+        env = [m for m in sent if type(m).__name__ == "EnvironmentMapMessage"]
+        assert len(env) == 1 and env[0].hdri_data is None  # no image to build in the browser
+        assert len(lights) == 1 and "HemisphereLightMessage" in kinds
+
+
+def test_an_unknown_lighting_is_refused_before_a_studio_starts(tmp_path):
+    with pytest.raises(ValueError, match="lighting must be one of"):
+        start_studio(port=0, demo=True, data_dir=tmp_path, lighting="disco")
+    assert not (tmp_path / "autosave").exists()  # refused before anything was made

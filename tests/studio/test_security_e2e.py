@@ -44,7 +44,7 @@ class Served:
         cmd = [sys.executable, "-m", "app", "-v", "--data-dir", str(data_dir), "serve"]
         cmd += ["--port", "0"]
         self.proc = subprocess.Popen(
-            [*cmd, "--workers", "0", "--demo"],
+            [*cmd, "--workers", "0", "--demo", "--lighting", "plain"],  # see test_browser.LIGHTING
             stdout=subprocess.DEVNULL,
             stderr=self.log_path.open("wb"),
         )

@@ -12,6 +12,8 @@ import urllib.request
 
 import pytest
 
+from app.cli import main
+
 
 def test_serve_demo_serves_the_studio_page(tmp_path):
     cmd = [sys.executable, "-m", "app", "--data-dir", str(tmp_path), "serve", "--port", "0"]
@@ -44,3 +46,10 @@ def test_no_token_off_loopback_is_refused_before_anything_starts(tmp_path):
         capture_output=True, text=True, timeout=60, check=False,
     )  # fmt: skip
     assert out.returncode == 2 and "--no-token" in out.stderr and "Traceback" not in out.stderr
+
+
+def test_an_unknown_lighting_is_refused_with_the_choices(capsys):  # in process: the parser
+    with pytest.raises(SystemExit) as e:
+        main(["serve", "--lighting", "disco", "--workers", "0"])
+    err = capsys.readouterr().err
+    assert e.value.code == 2 and "--lighting" in err and "'environment', 'plain'" in err
