@@ -21,7 +21,7 @@ from engine.motion import Motion, phase_of
 from engine.paths import data_dir as resolve_data_dir
 from engine.program import MotionDocument
 from engine.robot import Robot, load_robot
-from studio import LIGHTINGS, browser_hooks, documents, guards, security
+from studio import browser_hooks, documents, guards, security
 from studio.camera import ViewControls, studio_legend
 from studio.gizmos import Gizmos
 from studio.jobs_view import JobsView
@@ -33,7 +33,7 @@ from studio.panels.ik import IKPanel
 from studio.panels.library import LibraryPanel
 from studio.panels.playback import PlaybackPanel
 from studio.preview_service import PreviewService
-from studio.scene import SUPPORT_COLOR, RobotView, configure_lighting
+from studio.scene import SUPPORT_COLOR, RobotView, check_lighting, configure_lighting
 from studio.session import Session
 from studio.sidebar import Sidebar
 from studio.workspaces import Workspaces, workspace_autosave_file
@@ -62,7 +62,7 @@ class Studio:
         lighting: str = "environment",
     ) -> None:
         self.server, self.robot, self.session = server, robot, session
-        self.lighting, self.lights = lighting, configure_lighting(server, lighting)
+        configure_lighting(server, lighting)
         self.workspaces = workspaces  # the process's studios (None: this one alone)
         self.autosave_path: Path | None = None  # where its session autosaves (start_studio)
         self._dirty = threading.Event()
@@ -269,11 +269,10 @@ def start_studio(
     ``access`` (default: a random token, the studio's own origins) says who may connect; the URL
     to open, token included, is ``studio.url``. ``board_port`` is the serial port *Upload set to
     board* uses (None: that button is disabled); only the command line names it, never a page.
-    ``lighting``: one of scene.LIGHTINGS ("plain" for browsers that render WebGL in software),
+    ``lighting``: one of studio.LIGHTINGS ("plain" for browsers that render WebGL in software),
     also for the workspaces it opens.
     """
-    if lighting not in LIGHTINGS:
-        raise ValueError(f"lighting must be one of {LIGHTINGS}, got {lighting!r}")
+    check_lighting(lighting)  # before anything starts
     access = access or security.Access.make(host)
     if not security.is_loopback(host):
         log.warning("the studio is bound to %s: anyone with its token can edit", host)

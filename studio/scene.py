@@ -23,10 +23,15 @@ ROTATION_TOL = 1e-6  # largest change of a rotation matrix entry (≈ rad) that 
 PLAIN_SKY, PLAIN_GROUND, PLAIN_INTENSITY = (255, 255, 255), (120, 120, 130), 2.5
 
 
-def configure_lighting(server: viser.ViserServer, lighting: str) -> list:
-    """Light the scene the ``lighting`` way (one of LIGHTINGS); returns the lights it added."""
+def check_lighting(lighting: str) -> None:
+    """Raise ValueError unless ``lighting`` is one of LIGHTINGS."""
     if lighting not in LIGHTINGS:
         raise ValueError(f"lighting must be one of {LIGHTINGS}, got {lighting!r}")
+
+
+def configure_lighting(server: viser.ViserServer, lighting: str) -> list:
+    """Light the scene the ``lighting`` way (one of LIGHTINGS); returns the lights it added."""
+    check_lighting(lighting)
     if lighting == "environment":
         return []  # viser's default environment map
     server.scene.configure_environment_map(hdri=None)

@@ -8,7 +8,7 @@ from engine.robot.description import RobotDescription
 
 # A unit box's corners, index = 4·(x > 0) + 2·(y > 0) + (z > 0), its 12 outward triangles and their
 # normals in trimesh's `creation.box` order: the committed meshes stay byte for byte what they were
-# (trimesh itself costs 1.7 s to import, on every robot load).
+# (trimesh, with what it imports, cost ≈ 1 s of every robot load).
 _CORNERS = np.array([[(i >> 2) & 1, (i >> 1) & 1, i & 1] for i in range(8)], float) - 0.5
 _FACES = np.array(
     [[1, 3, 0], [4, 1, 0], [0, 3, 2], [2, 4, 0], [1, 7, 3], [5, 1, 4],

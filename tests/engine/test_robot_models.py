@@ -5,6 +5,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 import pytest
+import trimesh  # the importer's dependency, no longer the loader's
 
 from app.commands.models import model_summary
 from engine.robot import load_robot, shipped_models
@@ -127,7 +128,6 @@ def test_feet_have_flat_soles_and_the_placo_frames_exist(robot):
 
 
 def test_box_meshes_are_trimesh_boxes_byte_for_byte():
-    trimesh = pytest.importorskip("trimesh")  # the importer's dependency, not the loader's
     rng = np.random.default_rng(7)
     for _ in range(50):
         size, pos = tuple(rng.uniform(1e-3, 0.3, 3)), tuple(rng.uniform(-0.2, 0.2, 3))
