@@ -152,10 +152,11 @@ def _free(r: dict) -> str:
 def main(results_dir: Path) -> None:
     """Run the cases; write bench_program.md and .json to results_dir."""
     cases, max_iter = _cases()
-    rows = [run_case(length, foot, name, max_iter) for length, foot, name in cases]
-    text = table(rows)
-    print(text, flush=True)
     results_dir = Path(results_dir)
     results_dir.mkdir(parents=True, exist_ok=True)
-    (results_dir / "bench_program.md").write_text(text + "\n")
-    (results_dir / "bench_program.json").write_text(json.dumps(rows, indent=2))
+    rows: list[dict] = []
+    for length, foot, name in cases:  # the files grow case by case: a cut run keeps its rows
+        rows.append(run_case(length, foot, name, max_iter))
+        (results_dir / "bench_program.md").write_text(table(rows) + "\n")
+        (results_dir / "bench_program.json").write_text(json.dumps(rows, indent=2))
+    print(table(rows), flush=True)
