@@ -10,32 +10,17 @@ import sys
 import traceback
 from collections.abc import Sequence
 
+from app.commands import COMMANDS
 from app.inputs import utf8_text
 from engine.errors import StudioError
 from engine.paths import ENV_VAR
 
 log = logging.getLogger("gaitstudio")
 
-# Subcommand modules, each with `register(subparsers)` that sets `func(args) -> int` as default.
-COMMANDS = [
-    "app.commands.enhance",
-    "app.commands.models",
-    "app.commands.motion",
-    "app.commands.library",
-    "app.commands.export",
-    "app.commands.import_",
-    "app.commands.upload",
-    "app.commands.serve",
-    "app.commands.simulate",
-    "app.commands.jobs",
-    "app.commands.worker",
-    "app.commands.bench",
-    "app.commands.calibrate",
-]
 
-
-def build_parser() -> argparse.ArgumentParser:
-    """The argument parser with every subcommand registered."""
+def build_parser(argv: Sequence[str] | None = None) -> argparse.ArgumentParser:
+    """The argument parser: every command in full, or with ``argv`` only the command it names
+    (the others by name and help line, their modules not imported: ``--help`` stays fast)."""
     parser = argparse.ArgumentParser(
         prog="gaitstudio",
         description="Author, simulate, enhance and export keyframe gaits for humanoid robots.",
@@ -49,9 +34,24 @@ def build_parser() -> argparse.ArgumentParser:
     )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
-    for name in COMMANDS:
-        importlib.import_module(name).register(sub)
+    wanted = None if argv is None else command_named(argv)
+    for name, (module, text) in COMMANDS.items():
+        if argv is None or name == wanted:
+            importlib.import_module(f"app.commands.{module}").register(sub)
+        else:
+            sub.add_parser(name, help=text)
     return parser
+
+
+def command_named(argv: Sequence[str]) -> str | None:
+    """The command ``argv`` names (its first word after the global options), else None."""
+    words = iter(argv)
+    for word in words:
+        if word == "--data-dir":
+            next(words, None)
+        elif not word.startswith("-"):
+            return word if word in COMMANDS else None
+    return None
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -61,7 +61,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     on stderr; ``-v`` adds the traceback of an unexpected error (a bug). A closed stdout (``|
     head``) ends quietly with 0. Logging: warnings always, INFO with ``-v``, DEBUG with ``-vv``.
     """
-    parser = build_parser()
+    argv = sys.argv[1:] if argv is None else list(argv)
+    parser = build_parser(argv)
     args = parser.parse_args(argv)
     configure_logging(args.verbose)
     previous = os.environ.get(ENV_VAR)

@@ -14,7 +14,6 @@ from pathlib import Path
 from typing import Any
 
 from engine.errors import ModelError
-from engine.robot import load_robot
 from engine.robot.options import is_model_option
 from engine.robot.overlay import is_overlay
 from engine.robot.overrides import overrides_from_sets
@@ -78,6 +77,7 @@ def robot_from_args(
 def robot_for(name: str | None, robot_file: str | None = None, sets: list[str] | None = None):
     """Robot ``name`` (a registered one, or the variant of ``robot_file``: a calibration overlay,
     a shipped overlay's name, or a description table) with the ``--set`` values ``sets`` applied."""
+    from engine.robot import load_robot  # noqa: PLC0415 - MuJoCo, Pinocchio: only when needed
 
     overrides = overrides_from_sets(list(sets or []))
     if robot_file:

@@ -8,6 +8,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+from app.commands import help_of
 from engine.errors import StudioError
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -15,7 +16,7 @@ ROOT = Path(__file__).resolve().parents[2]
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add `bench` to the command line."""
-    p = sub.add_parser("bench", help="run the benchmarks (results under results/)")
+    p = sub.add_parser("bench", help=help_of("bench"))
     p.add_argument(
         "names",
         nargs="*",

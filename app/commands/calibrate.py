@@ -7,6 +7,7 @@ import json
 import sys
 from pathlib import Path
 
+from app.commands import help_of
 from app.robot_options import add_robot_options, model_sets
 from engine.calibrate.bench import fit_bench, read_bench
 from engine.calibrate.fit import fit_trials
@@ -23,7 +24,7 @@ BENCH_DEFAULT = "servo.kp,servo.frictionloss,servo.backlash_deg"
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add `calibrate` to the command line."""
-    p = sub.add_parser("calibrate", help="fit the robot model to measured trials: an overlay")
+    p = sub.add_parser("calibrate", help=help_of("calibrate"))
     p.add_argument("--robot", default="khr1-21", help="base robot variant (default khr1-21)")
     p.add_argument("--trials", type=Path, help="whole-robot trials CSV (docs/calibration.md)")
     p.add_argument("--bench", type=Path, help="servo bench log CSV: a servo and a pendulum")

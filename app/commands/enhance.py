@@ -9,6 +9,7 @@ import sys
 import time
 from pathlib import Path
 
+from app.commands import help_of
 from app.inputs import check_writable, load_document_and_robot
 from app.output import print_json
 from app.robot_options import add_program_options, add_robot_options, export_aware_of, model_sets
@@ -28,7 +29,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     """Add `enhance` to the command line."""
     p = sub.add_parser(
         "enhance",
-        help="make a board program of a motion against the dynamic model",
+        help=help_of("enhance"),
         description="Keeps the drawn keyframes and writes, beside them, a board program: denser "
         "keyframes for this robot model and board, optimised (by default) as the board plays "
         "them, with chi always against the drawn motion. A program already in the file is the "

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
+from app.commands import help_of
 from app.inputs import check_writable, load_document_and_robot
 from app.output import print_json, print_table
 from app.robot_options import add_robot_options, model_sets
@@ -17,7 +18,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     """Add `export` to the command line."""
     p = sub.add_parser(
         "export",
-        help="write a motion as HTH CSV, HTH3 .RCB or an RCB-1 upload stream",
+        help=help_of("export"),
         description="Quantise a motion exactly as the KHR-1 board stores it (whole degrees or "
         "RCB-3 units, speed codes by the board's timing profile, keyframes too slow for one pose "
         "as sub-poses) and write it: the document's board program when fresh, else its drawn "

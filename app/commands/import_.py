@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 
+from app.commands import help_of
 from app.inputs import check_writable, robot_by_name
 from app.robot_options import add_robot_options
 from engine.formats.khr1.exchange import FORMATS, import_motion
@@ -14,7 +15,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     """Add `import` to the command line."""
     p = sub.add_parser(
         "import",
-        help="read an HTH CSV, HTH3 .RCB or RCB-1 upload stream into a native motion",
+        help=help_of("import"),
         description="Speed codes become intervals by the board's timing profile; the support foot "
         "of each phase is the lower sole at its end keyframe (the files do not store it).",
     )

@@ -9,6 +9,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+from app.commands import help_of
 from app.inputs import SQLITE_INT_MAX, check_writable, int_in, robot_by_name, sqlite_int, utf8_text
 from app.output import print_json, print_settings, print_table
 from app.robot_options import (
@@ -43,7 +44,7 @@ def data_dir_parent() -> argparse.ArgumentParser:
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add `jobs` and its subcommands to the command line."""
-    p = sub.add_parser("jobs", help="enhancer jobs: submit, list, show, watch, cancel, result")
+    p = sub.add_parser("jobs", help=help_of("jobs"))
     common = data_dir_parent()
     jsub = p.add_subparsers(dest="jobs_command", metavar="ACTION")
     jsub.required = True

@@ -12,6 +12,7 @@ import sys
 
 import numpy as np
 
+from app.commands import help_of
 from app.inputs import check_writable, load_document_and_robot, robot_by_name, seconds
 from app.output import print_json, print_table
 from app.robot_options import add_robot_options, robot_for
@@ -27,7 +28,7 @@ from engine.program import MotionDocument
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add `library …` to the command line."""
-    p = sub.add_parser("library", help="the motion library: list, add, rename, slots, export")
+    p = sub.add_parser("library", help=help_of("library"))
     lsub = p.add_subparsers(dest="library_command", metavar="ACTION")
     lsub.required = True
     ls = lsub.add_parser("list", help="the motions, their slots and the trash")

@@ -8,6 +8,7 @@ import math
 import mujoco
 import numpy as np
 
+from app.commands import help_of
 from app.commands.models_import import register_import
 from app.output import print_json, print_table
 from app.robot_options import add_robot_options, robot_from_args
@@ -19,7 +20,7 @@ from engine.robot.registry import MODELS_DIR, imported_models
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add `models` and its actions to the command line."""
-    p = sub.add_parser("models", help="robot models: list, show, generate, import")
+    p = sub.add_parser("models", help=help_of("models"))
     actions = p.add_subparsers(dest="action", metavar="ACTION")
     actions.required = True
     lst = actions.add_parser("list", help="list the shipped and the imported robots")

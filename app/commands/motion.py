@@ -6,6 +6,7 @@ import argparse
 import math
 import sys
 
+from app.commands import help_of
 from app.commands.motion_gaits import register_gaits
 from app.inputs import check_writable, load_motion_and_robot, robot_by_name
 from app.output import print_json, print_table
@@ -17,7 +18,7 @@ from engine.gaits.step import DEFAULT_DURATIONS, DEFAULT_LIFT, forward_step
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add `motion step|walk|turn|side|mirror|reverse|show|validate` to the command line."""
-    p = sub.add_parser("motion", help="generate, show or validate keyframe motions")
+    p = sub.add_parser("motion", help=help_of("motion"))
     msub = p.add_subparsers(dest="motion_command", metavar="ACTION")
     msub.required = True
 

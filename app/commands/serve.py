@@ -7,6 +7,7 @@ import logging
 import signal
 import sys
 
+from app.commands import help_of
 from app.inputs import int_in
 from app.robot_options import add_robot_options, robot_from_args
 from engine.budgets import THREADS_MAX
@@ -18,7 +19,7 @@ from studio import LIGHTINGS
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add `serve` to the command line."""
-    p = sub.add_parser("serve", help="run the browser studio")
+    p = sub.add_parser("serve", help=help_of("serve"))
     p.add_argument("--host", default="127.0.0.1", help="bind address (default loopback only)")
     p.add_argument("--port", type=int_in(0, 65535), default=8080, help="port (0 picks a free one)")
     p.add_argument("--robot", default="khr1-21", help="robot variant")

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
+from app.commands import help_of
 from app.inputs import load_document_and_robot
 from app.output import print_json, print_table
 from app.robot_options import add_robot_options, model_sets
@@ -17,7 +18,7 @@ from engine.robust.ranges import check_count
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add `simulate MOTION [--json]` to the command line."""
-    p = sub.add_parser("simulate", help="simulate a motion in MuJoCo: χ, fall, final foot poses")
+    p = sub.add_parser("simulate", help=help_of("simulate"))
     p.add_argument("motion", help="motion file (JSON)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument(

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from app.commands import help_of
 from app.inputs import load_document_and_robot, robot_by_name, seconds
 from app.robot_options import add_robot_options
 from engine.formats.khr1.exchange import (
@@ -19,7 +20,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     """Add `upload` to the command line."""
     p = sub.add_parser(
         "upload",
-        help="upload a motion into an RCB-1 motion slot over the serial cable",
+        help=help_of("upload"),
         description="Sends 0xF9 per pose to both boards, then 0xF7 with the pose count, waits "
         "for each acknowledgement and reads the slot back to verify.",
     )

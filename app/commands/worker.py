@@ -8,6 +8,7 @@ import signal
 import sys
 import threading
 
+from app.commands import help_of
 from app.commands.jobs import data_dir_parent
 from app.inputs import SQLITE_INT_MAX, int_in, seconds, utf8_text
 from engine.budgets import THREADS_MAX
@@ -24,7 +25,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "worker",
         parents=[data_dir_parent()],
-        help="run queued enhancer jobs (SIGTERM: hand jobs back, exit)",
+        help=help_of("worker"),
     )
     p.add_argument(
         "--concurrency", type=int_in(1, THREADS_MAX), default=1, help="jobs run at once (default 1)"

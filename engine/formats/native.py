@@ -28,7 +28,6 @@ from engine.errors import FormatError, ModelError, MotionError
 from engine.fileio import write_atomic
 from engine.formats import strict_json
 from engine.motion import LINEAR, Motion, validate_motion
-from engine.robot import load_robot
 from engine.robot.registry import shipped_names
 
 if TYPE_CHECKING:
@@ -167,6 +166,8 @@ def _robot_for(name: str, robot: Robot | None, source: str) -> Robot:
             f"{source}: robot: unknown robot {name!r}; known robots: {known} (a robot described "
             "in a file is given with --robot-file FILE)"
         )
+    from engine.robot import load_robot  # noqa: PLC0415 - MuJoCo, Pinocchio: with the first robot
+
     try:
         return load_robot(name)
     except ModelError as e:

@@ -14,7 +14,8 @@ import time
 import pytest
 
 import app.commands.motion as motion_cmd
-from app.cli import build_parser, configure_logging, main
+from app.cli import build_parser, command_named, configure_logging, main
+from app.commands import COMMANDS
 from app.commands.enhance import settings_from_args
 from engine.jobs import JobStore
 from tests.hardening.helpers import ROOT, small_document, write_document
@@ -279,3 +280,36 @@ def test_non_utf8_data_dir_refused(tmp_path, motion_file, capsys):
         with pytest.raises(SystemExit) as e:
             main(argv)
         assert e.value.code == 2 and "not UTF-8 text" in capsys.readouterr().err
+
+
+def _help_lines(parser: argparse.ArgumentParser) -> dict[str, str]:
+    sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))  # noqa: SLF001
+    return {a.dest: str(a.help) for a in sub._choices_actions}  # noqa: SLF001
+
+
+def test_a_command_line_registers_only_the_command_it_names_with_the_same_help_lines():
+    full = _help_lines(build_parser())
+    assert full == {name: text for name, (_, text) in COMMANDS.items()}  # one table, every module
+    assert _help_lines(build_parser(["--help"])) == full
+    assert command_named(["-vv", "--data-dir", "enhance", "jobs", "list"]) == "jobs"
+    assert command_named(["--data-dir=x", "-v", "simulate", "m.json"]) == "simulate"
+    assert command_named(["--help"]) is None and command_named(["nonsense"]) is None
+    parser = build_parser(["simulate", "m.json"])  # the named command is registered in full
+    assert parser.parse_args(["simulate", "m.json", "--json"]).json is True
+
+
+def test_help_lists_every_command_without_loading_mujoco_or_pinocchio():
+    code = (
+        "import sys\nfrom app.cli import main\ntry:\n    main(['--help'])\nexcept SystemExit:\n"
+        "    pass\nprint(sorted(m for m in ('mujoco', 'pinocchio', 'placo') if m in sys.modules))"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code], env=ENV, cwd=ROOT, capture_output=True, text=True, check=True
+    ).stdout
+    assert out.strip().splitlines()[-1] == "[]"
+    assert all(f"    {name}" in out for name in COMMANDS)
+    rc = subprocess.run(
+        [sys.executable, "-m", "app", "nonsense"], env=ENV, cwd=ROOT, capture_output=True,
+        text=True, check=False,
+    )  # fmt: skip
+    assert rc.returncode == 2 and "invalid choice: 'nonsense'" in rc.stderr
