@@ -8,12 +8,15 @@ leading foot's final position and yaw error against the drawn landing (goal: 3 m
 the played duration and the wall time. Environment: BENCH_PROGRAM_QUICK=1 runs one case (3 cm,
 left, khr1-21) with BENCH_PROGRAM_MAX_ITER iterations (default 2 quick, else the default
 settings' 30); BENCH_PROGRAM_LENGTHS (cm), BENCH_PROGRAM_FEET, BENCH_PROGRAM_ROBOTS select cases;
-BENCH_PROGRAM_TIME_LIMIT [s] bounds each enhancement.
+BENCH_PROGRAM_TIME_LIMIT [s] bounds each enhancement; BENCH_PROGRAM_RESUME=1 keeps the rows of
+results/bench_program.json of an earlier run (the full run takes hours on 2 cores) and, with
+BENCH_PROGRAM_FLOOR=1, adds the floor to those without it.
 
 The floor whole degrees put under χ: every row also shows the program simulated unquantised
 (its continuous angles at the designed timing), and BENCH_PROGRAM_FLOOR=1 also runs the best
-program *without* quantisation (``export_aware`` off, same settings) and shows its χ unquantised
-and as exported.
+program *without* quantisation (``export_aware`` off, same settings but the Jacobian
+BENCH_PROGRAM_FLOOR_JACOBIAN, default ``broyden``: the same or a lower χ with about a fifth of
+``fd``'s simulations, docs/enhancer-goals.md) and shows its χ unquantised and as exported.
 """
 
 from __future__ import annotations
@@ -64,8 +67,7 @@ def run_case(length: float, foot: str, robot_name: str, max_iter: int | None) ->
     model = measure_model(robot, spec)
     base = measure_motion(model, drawn, drawn, spec)
     drawn_export = check_export(robot, doc, "hth-csv", measure=True)
-    settings = EnhanceSettings() if max_iter is None else EnhanceSettings(max_iter=max_iter)
-    settings = settings.replace(time_limit=_time_limit())
+    settings = _settings(max_iter)
     t0 = time.perf_counter()
     out, res = build_program(robot, doc, settings, iter_callback=_progress)
     wall = time.perf_counter() - t0
@@ -105,17 +107,43 @@ def run_case(length: float, foot: str, robot_name: str, max_iter: int | None) ->
     return row
 
 
+def _earlier_rows(path: Path) -> dict[tuple[str, float, str], dict]:
+    """With BENCH_PROGRAM_RESUME=1, the rows of an earlier run by (robot, cm, foot), else none."""
+    if os.environ.get("BENCH_PROGRAM_RESUME", "") in ("", "0") or not path.is_file():
+        return {}
+    rows = json.loads(path.read_text())
+    return {(r["robot"], round(r["length_cm"], 6), r["foot"]): r for r in rows}
+
+
+def _floor_of_case(length: float, foot: str, robot_name: str, max_iter: int | None) -> dict:
+    """The floor columns of one case (for a resumed row that has none)."""
+    robot = load_robot(robot_name)
+    drawn = forward_step(robot, length, foot)
+    spec = MeasureSettings()
+    settings = _settings(max_iter)
+    return _floor(robot, MotionDocument(drawn), settings, measure_model(robot, spec), drawn, spec)
+
+
+def _settings(max_iter: int | None) -> EnhanceSettings:
+    settings = EnhanceSettings() if max_iter is None else EnhanceSettings(max_iter=max_iter)
+    return settings.replace(time_limit=_time_limit())
+
+
 def _want_floor() -> bool:
     return os.environ.get("BENCH_PROGRAM_FLOOR", "") not in ("", "0")
 
 
 def _floor(robot, doc, settings, model, drawn, spec) -> dict:
     """The best program without quantisation: its χ unquantised and as exported."""
-    out, res = build_program(robot, doc, settings, export_aware=False, iter_callback=_progress)
+    jacobian = os.environ.get("BENCH_PROGRAM_FLOOR_JACOBIAN", "broyden")
+    free = settings.replace(jacobian=jacobian)
+    out, res = build_program(robot, doc, free, export_aware=False, iter_callback=_progress)
     exp = check_export(robot, out, "hth-csv", measure=True)
     return {
         "chi_free_unquantised": measure_motion(model, drawn, res.motion, spec).chi,
         "chi_free_as_exported": exp.chi_as_exported,
+        "free_jacobian": jacobian,
+        "free_simulations": res.simulations,
     }
 
 
@@ -154,9 +182,15 @@ def main(results_dir: Path) -> None:
     cases, max_iter = _cases()
     results_dir = Path(results_dir)
     results_dir.mkdir(parents=True, exist_ok=True)
+    done = _earlier_rows(results_dir / "bench_program.json")
     rows: list[dict] = []
     for length, foot, name in cases:  # the files grow case by case: a cut run keeps its rows
-        rows.append(run_case(length, foot, name, max_iter))
+        row = done.get((name, round(100 * length, 6), foot))
+        if row is None:
+            row = run_case(length, foot, name, max_iter)
+        elif _want_floor() and "chi_free_unquantised" not in row:
+            row = {**row, **_floor_of_case(length, foot, name, max_iter)}
+        rows.append(row)
         (results_dir / "bench_program.md").write_text(table(rows) + "\n")
         (results_dir / "bench_program.json").write_text(json.dumps(rows, indent=2))
     print(table(rows), flush=True)
