@@ -92,20 +92,11 @@ class Overlays:
 
 def _sole_corners(robot: Robot) -> dict[str, np.ndarray]:
     """The four sole corners (4, 3) [m] in each foot's frame, from the foot's collision box."""
-    out = {}
-    for seg in robot.description.segments:
-        if seg.name not in FEET or not seg.boxes:
-            continue
-        box = seg.boxes[0]
-        c, h = np.asarray(box.offset, dtype=float), np.asarray(box.size, dtype=float) / 2.0
-        z = c[2] - h[2]
-        out[seg.name] = np.array(
-            [
-                [c[0] + sx * h[0], c[1] + sy * h[1], z]
-                for sx, sy in ((1, 1), (-1, 1), (-1, -1), (1, -1))
-            ]
-        )
-    return out
+    return {
+        seg.name: np.array(seg.boxes[0].bottom_corners())
+        for seg in robot.description.segments
+        if seg.name in FEET and seg.boxes
+    }
 
 
 def legend_html(entries: tuple[tuple[str, tuple[int, int, int], str], ...]) -> str:

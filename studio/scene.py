@@ -121,7 +121,8 @@ def _add_forward_arrow(server: viser.ViserServer, robot: Robot, trunk: str):
     length, radius = 0.5 * box.size[0], 0.2 * box.size[1]
     cone = trimesh.creation.cone(radius=radius, height=length, sections=16)
     cone.apply_transform(trimesh.transformations.rotation_matrix(np.pi / 2, (0.0, 1.0, 0.0)))
-    cone.apply_translation((box.offset[0] + 0.5 * box.size[0] + 0.004, 0.0, box.offset[2]))
+    cx, _, cz = box.centre  # the box in the trunk's frame
+    cone.apply_translation((cx + 0.5 * box.size[0] + 0.004, 0.0, cz))
     return server.scene.add_mesh_simple(
         f"{trunk}/forward",
         vertices=np.asarray(cone.vertices, dtype=np.float32),

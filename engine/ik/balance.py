@@ -5,8 +5,6 @@ whose centre of mass is still over the sole."""
 
 from __future__ import annotations
 
-import functools
-
 import numpy as np
 
 from engine.robot import Robot
@@ -20,21 +18,11 @@ def sole_polygon(robot: Robot, support: str, T_world_support: np.ndarray) -> np.
     collision box posed at T_world_support (4, 4) [m]."""
     seg = robot.description.segment(support)
     box = next((b for b in seg.boxes if b.source == support), seg.boxes[0])
-    world = _box_sole(box) @ T_world_support[:3, :3].T + T_world_support[:3, 3]
+    world = np.array(box.bottom_corners()) @ T_world_support[:3, :3].T + T_world_support[:3, 3]
     xy = world[:, :2]
     nxt = xy[_NEXT4]  # each corner's successor
     area = np.sum(xy[:, 0] * nxt[:, 1] - nxt[:, 0] * xy[:, 1])
     return xy if area > 0 else xy[::-1]
-
-
-@functools.lru_cache(maxsize=64)
-def _box_sole(box) -> np.ndarray:
-    """A collision box's four bottom corners (4, 3) [m] in its segment's frame (read-only)."""
-    c, h = np.asarray(box.offset, dtype=float), np.asarray(box.size, dtype=float) / 2.0
-    signs = ((1, 1), (-1, 1), (-1, -1), (1, -1))
-    out = np.array([[c[0] + sx * h[0], c[1] + sy * h[1], c[2] - h[2]] for sx, sy in signs])
-    out.flags.writeable = False
-    return out
 
 
 def inside(polygon: np.ndarray, point: np.ndarray) -> bool:

@@ -47,6 +47,9 @@ class ServoSpec:
         return self.value("stall_torque") / self.value("no_load_speed")
 
 
+_FOUR = ((1, 1), (-1, 1), (-1, -1), (1, -1))  # the corner signs of Box.bottom_corners
+
+
 @dataclass(frozen=True)
 class Box:
     """A box of full extents ``size`` (3,) [m] centred at ``pos`` (3,) [m] in the frame of the
@@ -63,6 +66,12 @@ class Box:
     def centre(self) -> tuple[float, float, float]:
         """The box centre in the owning segment's frame [m]."""
         return _shift(self.pos, self.offset)
+
+    def bottom_corners(self) -> tuple[tuple[float, float, float], ...]:
+        """The four corners of the bottom face [m] in the owning segment's frame, counter-
+        clockwise seen from above: (+x, +y), (−x, +y), (−x, −y), (+x, −y) (a sole's polygon)."""
+        (cx, cy, cz), (hx, hy, hz) = self.centre, (v / 2.0 for v in self.size)
+        return tuple((cx + sx * hx, cy + sy * hy, cz - hz) for sx, sy in _FOUR)
 
 
 @dataclass(frozen=True)
