@@ -3,22 +3,23 @@
 Each case enhances one drawn motion twice with the same settings (``lm``, leg joints free, the
 intervals fixed): on the nominal model, and then robustly on N models drawn with seed 1
 (``EnhanceSettings(robust=N)``: the mean χ over the N models, a fall in any one a fall),
-starting from the nominal result for half its iterations (from the drawn motion the robust run
-stalls: README). Both
+starting from the nominal result for BENCH_ROBUST_ROBUST_ITER iterations (10; from the drawn
+motion the robust run stalls: README). Both
 results, and the drawn motion, are then played on M *fresh* perturbed models (seed 1001, none of
 the N) with ``engine.robust.robust_measure``: χ median / p90, fall rate, landing p90.
 
 Cases:
 
-- ``step3`` — the 3 cm forward step (left foot first). Goal (a): robust median χ ≤ 0.8 × the
-  nominal enhancement's median χ on the same fresh models, and no fall.
+- ``step3`` — the 3 cm forward step (left foot first, khr1-21). Goal (a): robust median χ ≤
+  0.8 × the nominal enhancement's median χ on the same fresh models, and no fall.
 - ``hard`` (see HARD) — a case where the nominally enhanced motion falls in ≥ 20 % of the fresh
   models. Goal (b): robust enhancement brings that to ≤ 5 %.
 - Cost (c): seconds per iteration of the robust run over the nominal one, the same run.
 
-Environment: GAITSTUDIO_BENCH_QUICK=1 (N = 4, M = 20, 2 iterations), BENCH_ROBUST_N,
-BENCH_ROBUST_EVAL (M), BENCH_ROBUST_MAX_ITER, BENCH_ROBUST_CASES (comma separated: step3,hard),
-BENCH_ROBUST_THREADS. Writes bench_robust.md and bench_robust.json to results/.
+Environment: GAITSTUDIO_BENCH_QUICK=1 (N = 4, M = 20, 2 + 1 iterations), BENCH_ROBUST_N,
+BENCH_ROBUST_EVAL (M), BENCH_ROBUST_MAX_ITER (nominal), BENCH_ROBUST_ROBUST_ITER,
+BENCH_ROBUST_CASES (comma separated: step3,hard), BENCH_ROBUST_THREADS. Writes bench_robust.md
+and bench_robust.json to results/.
 """
 
 from __future__ import annotations
@@ -39,13 +40,15 @@ from engine.robust import robust_measure
 log = logging.getLogger(__name__)
 
 TRAIN_SEED, EVAL_SEED = 1, 1001
-# The hard case: the 3 cm step played 2.6 times as fast (every interval / 2.6). On the nominal
-# model it stands (χ 0.068); drawn, it falls in 20 % of 20 fresh models (seed 1001) but in none
-# of the 8 training models (seed 1), so a robust run can start (a fall in any model is a fall).
-# At 2.5× it fell in 5–10 %; at 2.65× it falls on the nominal model itself.
-HARD = {"name": "hard: 3 cm step at 2.6x speed", "length": 0.03, "speed": 2.6}
+# The hard case: the 3 cm step played 2.6 times as fast (every interval / 2.6) on the 17-servo
+# khr1. Drawn it falls in 31 % of the 100 fresh models (seed 1001); its nominal enhancement stops
+# after 2 iterations (no improvement) and still falls in 28 %; none of the 8 training models
+# (seed 1) falls, so a robust run can start. On khr1-21 the nominal enhancement of the same step
+# falls in none (at 2.65x the nominal model itself falls); with backlash 1° it falls undisturbed.
+HARD = {"name": "hard: 3 cm step at 2.6x speed, khr1", "length": 0.03, "speed": 2.6,
+        "robot": "khr1"}  # fmt: skip
 CASES = {
-    "step3": {"name": "3 cm step", "length": 0.03, "speed": 1.0},
+    "step3": {"name": "3 cm step", "length": 0.03, "speed": 1.0, "robot": "khr1-21"},
     "hard": HARD,
 }
 
@@ -63,6 +66,7 @@ def _config() -> dict:
         "n": _env_int("BENCH_ROBUST_N", 4 if quick else 8),
         "eval": _env_int("BENCH_ROBUST_EVAL", 20 if quick else 100),
         "max_iter": _env_int("BENCH_ROBUST_MAX_ITER", 2 if quick else 6),
+        "robust_iter": _env_int("BENCH_ROBUST_ROBUST_ITER", 1 if quick else 10),
         "threads": _env_int("BENCH_ROBUST_THREADS", 0) or None,
         "cases": [c.strip() for c in cases.split(",") if c.strip()],
     }
@@ -87,14 +91,11 @@ def run_case(robot, key: str, cfg: dict) -> dict:
         ("nominal", settings),
         (
             "robust",
-            settings.replace(
-                robust=cfg["n"], robust_seed=TRAIN_SEED, max_iter=max(1, cfg["max_iter"] // 2)
-            ),
+            settings.replace(robust=cfg["n"], robust_seed=TRAIN_SEED, max_iter=cfg["robust_iter"]),
         ),  # fmt: skip
     ):
         # the robust run starts where the nominal one ended (as `enhance --robust N` of a file
-        # with a program does), for half as many iterations: from the drawn motion it stalls
-        # near the fall of some model
+        # with a program does): from the drawn motion it stalls near the fall of some model
         start = runs["nominal"]["result"].motion if label == "robust" else None
         t0 = time.perf_counter()
         res = enhance(robot, drawn, s, start=start)
@@ -149,7 +150,8 @@ def markdown(cfg: dict, rows: list[dict]) -> str:
     lines = [
         "# Robust enhancement vs nominal" + (" (quick)" if cfg["quick"] else ""),
         "",
-        f"lm, {cfg['max_iter']} iterations, leg joints free, intervals fixed; robust on N = "
+        f"lm, {cfg['max_iter']} nominal iterations, then {cfg['robust_iter']} robust ones from the "
+        "nominal result; leg joints free, intervals fixed; robust on N = "
         f"{cfg['n']} models (seed {TRAIN_SEED}); judged on {cfg['eval']} fresh models (seed "
         f"{EVAL_SEED}).",
         "",
@@ -181,8 +183,7 @@ def markdown(cfg: dict, rows: list[dict]) -> str:
 def main(results_dir: Path) -> None:
     """Run the cases; write bench_robust.md and bench_robust.json."""
     cfg = _config()
-    robot = load_robot("khr1-21")
-    rows = [run_case(robot, key, cfg) for key in cfg["cases"]]
+    rows = [run_case(load_robot(CASES[key]["robot"]), key, cfg) for key in cfg["cases"]]
     text = markdown(cfg, rows)
     results_dir.mkdir(parents=True, exist_ok=True)
     doc = {**cfg, "rows": rows}
