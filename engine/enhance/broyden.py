@@ -29,6 +29,7 @@ from scipy.linalg import blas
 
 from engine.enhance.evaluator import Budget, Evaluator, Point, run_batch
 from engine.enhance.gradient import fd_gradient
+from engine.enhance.linearised import Lineariser, hybrid_jacobian
 from engine.enhance.space import DecisionSpace
 from engine.enhance.state import COLUMNS_ENTRY, BroydenMemory
 
@@ -41,8 +42,10 @@ COLUMNS = 1 / 3  # share of the columns (largest norm first) a stalled model dif
 class JacobianModel:
     """J (m, n) of the residuals at the current iterate, its Gram matrix and dropped columns."""
 
-    def __init__(self, evaluate: Evaluator, space: DecisionSpace, kind: str, refresh: int):
+    def __init__(self, evaluate: Evaluator, space: DecisionSpace, kind: str, refresh: int,
+                 linearise: bool = False):  # fmt: skip
         self.evaluate, self.space = evaluate, space
+        self.lineariser = Lineariser(evaluate) if linearise else None
         self.kind, self.refresh = kind, max(int(refresh), 1)
         self.jac: np.ndarray | None = None  # (m, n)
         self.gram: np.ndarray | None = None  # JᵀJ (n, n)
@@ -57,10 +60,9 @@ class JacobianModel:
     def get(self, point: Point, budget: Budget) -> tuple[np.ndarray, np.ndarray, bool]:
         """(J (m, n), dropped (n,), fresh) at ``point``; differences or rebuilds as needed."""
         if self.kind == "fd":
-            fd = fd_gradient(self.evaluate, self.space, point, budget)
+            jac, dropped = self._full(point, budget)
             self.full_count += 1
-            assert fd.jac is not None  # lm points carry residuals
-            return fd.jac, fd.dropped, True
+            return jac, dropped, True
         if self.pending is not None:
             self._rebuild(self.pending, budget)
             self.pending = None
@@ -106,13 +108,21 @@ class JacobianModel:
         actual = float(point.chi**2 - new.chi**2)
         return actual / pred if pred > 0 else 1.0
 
-    def _difference(self, point: Point, budget: Budget) -> None:
+    def _full(self, point: Point, budget: Budget) -> tuple[np.ndarray, np.ndarray]:
+        """A full Jacobian (m, n) and its dropped columns (n,): differenced, or hybrid."""
+        if self.lineariser is not None:
+            return hybrid_jacobian(self.lineariser, self.space, point, budget)
         fd = fd_gradient(self.evaluate, self.space, point, budget)
+        assert fd.jac is not None  # lm points carry residuals
+        return fd.jac, fd.dropped
+
+    def _difference(self, point: Point, budget: Budget) -> None:
+        jac, dropped = self._full(point, budget)
         self.full_count += 1
-        assert fd.jac is not None and point.residuals is not None
-        self.jac = np.array(fd.jac, order="F")  # own copy: updated in place
+        assert point.residuals is not None
+        self.jac = np.array(jac, order="F")  # own copy: updated in place
         self.gram = self.jac.T @ self.jac
-        self.dropped = fd.dropped.copy()
+        self.dropped = dropped.copy()
         self.memory = BroydenMemory(point.z.copy(), point.chi, point.residuals.copy(), ())
         self.fresh, self.partial = True, False
 

@@ -57,7 +57,11 @@ class EnhanceSettings:
     ``jacobian`` (lm only; nlcg always differences): ``"fd"`` a full finite-difference Jacobian
     at every iterate, ``"broyden"`` one, then Broyden secant updates from the trial points,
     re-differenced at the latest after ``jacobian_refresh`` iterations (1…1000) or when the
-    updated matrix misleads a step (engine/enhance/broyden.py).
+    updated matrix misleads a step (engine/enhance/broyden.py). ``linearise`` (lm, nominal
+    model): every full Jacobian takes the angle columns whose servo targets settle before the
+    first change of support from the dynamics linearised along the iterate's run, the rest by
+    finite differences (engine/enhance/linearised.py; off by default, see
+    docs/enhancer-goals.md for what it saves).
     """
 
     method: str = "lm"
@@ -94,6 +98,7 @@ class EnhanceSettings:
     robust_ranges: dict | None = None
     jacobian: str = "fd"
     jacobian_refresh: int = 8
+    linearise: bool = False
 
     def __post_init__(self) -> None:
         for name in ("free_keyframes", "free_joints", "free_intervals"):
@@ -132,6 +137,7 @@ class EnhanceSettings:
             or (self.subdivide < 1)
         ):
             raise EnhanceError(f"subdivide must be an integer >= 1, got {self.subdivide!r}")
+        _check_linearise(self)
         if self.jacobian not in JACOBIANS:
             raise EnhanceError(f"unknown jacobian {self.jacobian!r}; jacobians: {list(JACOBIANS)}")
         if not 1 <= self.jacobian_refresh <= JACOBIAN_REFRESH_MAX:
@@ -201,6 +207,14 @@ class EnhanceSettings:
         return dataclasses.replace(self, **changes)
 
 
+def _check_linearise(s: EnhanceSettings) -> None:
+    if s.linearise and (s.method != "lm" or s.robust):
+        raise EnhanceError(
+            f"linearise applies to lm on the nominal model, got method {s.method!r}, "
+            f"robust {s.robust!r}"
+        )
+
+
 def _positive(name: str, v) -> None:
     if not isinstance(v, int | float) or not is_finite(v) or v <= 0:
         raise EnhanceError(f"{name} must be a finite number > 0, got {shown(v)}")
@@ -220,7 +234,7 @@ _INTS = (
     "robust_seed",
     "jacobian_refresh",
 )
-_BOOLS = ("fixed_duration", "export_aware", "check_derivatives")
+_BOOLS = ("fixed_duration", "export_aware", "check_derivatives", "linearise")
 
 
 def _check_types(s: EnhanceSettings) -> None:

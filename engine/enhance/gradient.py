@@ -37,37 +37,46 @@ class FDResult:
 
 
 def fd_gradient(
-    evaluate: Evaluator, space: DecisionSpace, point: Point, budget: Budget
+    evaluate: Evaluator,
+    space: DecisionSpace,
+    point: Point,
+    budget: Budget,
+    cols: np.ndarray | None = None,
 ) -> FDResult:
-    """Forward differences of χ (and of the residuals, if any) at ``point``."""
+    """Forward differences of χ (and of the residuals, if any) at ``point``; only of the
+    components ``cols`` (sorted indices) if given, the others then 0 and not dropped."""
     n = space.n
-    h = space.fd_step
+    idx = np.arange(n) if cols is None else np.asarray(cols, dtype=int)
+    h = space.fd_step[idx]
     z = point.z
-    sign = np.where(z + h <= space.upper, 1.0, -1.0)
-    probes = run_batch(evaluate, budget, z + np.diag(sign * h), point, probes=True)
+    sign = np.where(z[idx] + h <= space.upper[idx], 1.0, -1.0)
+    steps = np.diag(sign * h) if cols is None else np.eye(n)[idx] * (sign * h)[:, None]
+    probes = run_batch(evaluate, budget, z + steps, point, probes=True) if idx.size else []
     used = list(probes)
-    fell = np.array([p.fell for p in probes])
-    room = np.where(sign > 0, z - h >= space.lower, z + h <= space.upper)
+    fell = np.array([p.fell for p in probes], dtype=bool)
+    room = np.where(sign > 0, z[idx] - h >= space.lower[idx], z[idx] + h <= space.upper[idx])
     flip = np.flatnonzero(fell & room)
     flipped = np.zeros(n, dtype=bool)
     if flip.size:
         sign2 = -sign[flip]
-        dz = np.eye(n)[flip] * (sign2 * h[flip])[:, None]
+        dz = np.eye(n)[idx[flip]] * (sign2 * h[flip])[:, None]
         again = run_batch(evaluate, budget, z + dz, point, probes=True)
         used += again
-        for i, s2, p in zip(flip, sign2, again, strict=True):
-            probes[i] = p
-            sign[i] = s2
-            flipped[i] = not p.fell
-    dropped = np.array([p.fell for p in probes])
+        for k, s2, p in zip(flip, sign2, again, strict=True):
+            probes[k] = p
+            sign[k] = s2
+            flipped[idx[k]] = not p.fell
+    dropped = np.zeros(n, dtype=bool)
+    dropped[idx] = [p.fell for p in probes]
     step = sign * h
     chi = np.array([p.chi if not p.fell else point.chi for p in probes])
-    grad = np.where(dropped, 0.0, (chi - point.chi) / step)
+    grad = np.zeros(n)
+    grad[idx] = np.where(dropped[idx], 0.0, (chi - point.chi) / step)
     jac = None
     if point.residuals is not None:
         r0 = point.residuals
         jac_t = np.zeros((n, r0.size))  # row i = column i of the Jacobian (contiguous writes)
-        for i, (p, s) in enumerate(zip(probes, step, strict=True)):
+        for i, p, s in zip(idx, probes, step, strict=True):
             if not p.fell:
                 assert p.residuals is not None  # the evaluator returns residuals for all
                 np.subtract(p.residuals, r0, out=jac_t[i])

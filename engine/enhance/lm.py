@@ -32,7 +32,9 @@ class LevenbergMarquardt:
     def __init__(self, evaluate: Evaluator, space: DecisionSpace, settings: EnhanceSettings):
         self.evaluate, self.space, self.settings = evaluate, space, settings
         self.mu = max(settings.lm_damping, MU_MIN)
-        self.model = JacobianModel(evaluate, space, settings.jacobian, settings.jacobian_refresh)
+        self.model = JacobianModel(
+            evaluate, space, settings.jacobian, settings.jacobian_refresh, settings.linearise
+        )
 
     def state(self) -> LMState:
         """The memory carried to the next iteration (the damping μ, a Broyden model's record)."""

@@ -163,3 +163,23 @@ def _quat_case(R: np.ndarray, i: int) -> np.ndarray:
     out[:, 1 + b] = (r(a, b) + r(b, a)) / s
     out[:, 1 + c] = (r(a, c) + r(c, a)) / s
     return out
+
+
+def quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Hamilton products a ⊗ b (..., 4) of quaternions (..., 4) [w x y z]."""
+    aw, ax, ay, az = np.moveaxis(np.asarray(a, dtype=float), -1, 0)
+    bw, bx, by, bz = np.moveaxis(np.asarray(b, dtype=float), -1, 0)
+    return np.stack([aw * bw - ax * bx - ay * by - az * bz,
+                     aw * bx + ax * bw + ay * bz - az * by,
+                     aw * by - ax * bz + ay * bw + az * bx,
+                     aw * bz + ax * by - ay * bx + az * bw], axis=-1)  # fmt: skip
+
+
+def quat_exp(rotvec: np.ndarray) -> np.ndarray:
+    """Unit quaternions (..., 4) [w x y z] of rotation vectors (..., 3) [rad]."""
+    v = np.asarray(rotvec, dtype=float)
+    angle = np.linalg.norm(v, axis=-1, keepdims=True)
+    half = 0.5 * angle
+    with np.errstate(divide="ignore", invalid="ignore"):
+        k = np.where(angle > 1e-12, np.sin(half) / angle, 0.5 - angle * angle / 48.0)
+    return np.concatenate([np.cos(half), k * v], axis=-1)

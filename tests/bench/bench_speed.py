@@ -46,6 +46,7 @@ def _methods(fast_iter: int, base_iter: int) -> dict[str, dict]:
     return {
         "lm": {"max_iter": base_iter},
         "lm-broyden": {"max_iter": fast_iter, "jacobian": "broyden"},
+        "lm-broyden-linearised": {"max_iter": fast_iter, "jacobian": "broyden", "linearise": True},
     }
 
 

@@ -1,0 +1,129 @@
+"""Linearised Jacobian columns (issue 17, ``linearise``): what they claim against full finite
+differences on the real model, the replay, the fall-back, determinism, cancellation, settings."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import pytest
+
+from engine.enhance import EnhanceSettings, Status, enhance
+from engine.enhance.driver import make_reference, make_weights
+from engine.enhance.evaluator import Budget, Stop
+from engine.enhance.gradient import fd_gradient
+from engine.enhance.linearised import (
+    Lineariser,
+    _integrate,
+    _rotating_joints,
+    hybrid_jacobian,
+    linear_columns,
+)
+from engine.enhance.local_backend import LocalBackend
+from engine.enhance.problem import SimulationEvaluator
+from engine.enhance.space import build_space
+from engine.errors import EnhanceError
+from engine.gaits import forward_step
+from engine.robot import load_robot
+
+# Measured on this problem (docs/enhancer-goals.md): the chosen block differs from forward
+# differences by 0.16 (Frobenius, relative); the tolerance leaves room for other machines' BLAS.
+CHOSEN_TOL = 0.3
+
+
+@pytest.fixture(scope="module")
+def problem():
+    robot = load_robot("khr1")
+    motion = forward_step(robot, 0.03, "left")
+    settings = EnhanceSettings()
+    space = build_space(motion, robot.joints.lower, robot.joints.upper, settings)
+    sim, reference = make_reference(robot, motion, settings)
+    weights = make_weights(robot, settings)
+    ev = SimulationEvaluator(robot, space, LocalBackend(), reference, weights, sim, True, None)
+    point = ev(np.zeros((1, space.n)))[0]
+    return robot, motion, space, ev, point
+
+
+def test_chosen_columns_agree_with_full_finite_differences(problem):
+    robot, motion, space, ev, point = problem
+    lin = Lineariser(ev)
+    changes = lin.control_changes(point.z)
+    cols = linear_columns(space, motion, changes, lin.model.timestep)
+    # the angles of keyframes whose servo targets settle before the first support change only
+    change_t = float(np.sum(motion.tau[: list(motion.support).index("left_foot")]))
+    assert cols.size and np.all(cols < space.n_theta)
+    assert all((changes[int(i)].last + 1) * lin.model.timestep <= change_t - 0.1 for i in cols)
+    fd = fd_gradient(ev, space, point, Budget(None))
+    assert point.residuals is not None and fd.jac is not None
+    J = lin.jacobian(point.z, point.residuals, cols, changes, Budget(None))
+    assert J is not None
+    err = np.linalg.norm(J - fd.jac[:, cols]) / np.linalg.norm(fd.jac[:, cols])
+    assert err < CHOSEN_TOL
+    # the hybrid: linearised where chosen, the other columns exactly today's differences
+    jac, dropped = hybrid_jacobian(lin, space, point, Budget(None))
+    rest = np.setdiff1d(np.arange(space.n), cols)
+    assert np.array_equal(jac[:, rest], fd.jac[:, rest]) and not dropped.any()
+    np.testing.assert_array_equal(jac[:, cols], J)  # deterministic for a thread count
+
+
+def test_a_replay_that_does_not_reproduce_the_iterate_falls_back_to_differences(problem):
+    _, _, space, ev, point = problem
+    lin = Lineariser(ev)
+    changes = lin.control_changes(point.z)
+    wrong = point.residuals + 1e-6
+    assert lin.jacobian(point.z, wrong, np.array([0]), changes, Budget(None)) is None
+
+
+def test_cancellation_stops_the_linearisation_before_its_next_chunk(problem):
+    _, motion, space, ev, point = problem
+    lin = Lineariser(ev)
+    changes = lin.control_changes(point.z)
+    cols = linear_columns(space, motion, changes, lin.model.timestep)
+    polls = []
+
+    def stop() -> bool:
+        polls.append(1)
+        return len(polls) > 3
+
+    with pytest.raises(Stop):
+        lin.jacobian(point.z, point.residuals, cols, changes, Budget(None, stop))
+    assert len(polls) == 4  # replay, kinematics, first chunk, then the stop
+
+
+def test_tangent_integration_is_mujocos():
+    robot = load_robot("khr1")
+    mm = robot.mj_model
+    rng = np.random.default_rng(3)
+    qpos = np.tile(mm.qpos0, (5, 1))
+    qpos[:, 3:7] = rng.normal(size=(5, 4))
+    qpos[:, 3:7] /= np.linalg.norm(qpos[:, 3:7], axis=1, keepdims=True)
+    dq = 0.3 * rng.normal(size=(5, mm.nv))
+    ours = _integrate(_rotating_joints(mm), qpos, dq)
+    for q, d, o in zip(qpos, dq, ours, strict=True):
+        ref = q.copy()
+        mujoco.mj_integratePos(mm, ref, d, 1.0)
+        np.testing.assert_allclose(o, ref, atol=1e-12)
+
+
+def test_linearised_lm_lowers_chi_deterministically_with_fewer_simulations(problem):
+    robot, motion, *_ = problem
+    a, b, fd = (
+        enhance(robot, motion, EnhanceSettings(max_iter=1, linearise=lin))
+        for lin in (True, True, False)
+    )
+    assert a.status is not Status.CANCELLED and a.chi_final < a.chi_initial
+    assert a.chi_final == b.chi_final and np.array_equal(a.motion.theta, b.motion.theta)
+    # the linearised columns need no probe each (on 9 keyframes the linearisation costs more
+    # physics steps than it saves: 271 012 against 196 162; on 4 parts it saves, see the docs)
+    assert a.simulations < fd.simulations
+    assert a.chi_final <= 1.05 * fd.chi_final  # a step as good (measured: 0.015367, 0.015336)
+
+
+@pytest.mark.parametrize("changes", [{"method": "nlcg"}, {"robust": 2}])
+def test_linearise_is_refused_off_lm_on_the_nominal_model(changes):
+    with pytest.raises(EnhanceError, match="linearise applies to lm on the nominal model"):
+        EnhanceSettings(linearise=True, **changes).validate()
+
+
+def test_linearise_needs_a_simulation_evaluator():
+    with pytest.raises(EnhanceError, match="simulation evaluator"):
+        Lineariser(object())
