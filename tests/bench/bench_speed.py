@@ -2,7 +2,8 @@
 
 On the forward steps (right foot first) of BENCH_SPEED_LENGTHS cm (default 2.5, 3, 4, 5), the
 motion refined to 4 parts per interval: today's ``lm`` (full finite-difference Jacobian every
-iteration) against ``jacobian="broyden"`` (engine/enhance/broyden.py), each to its own end; per
+iteration) against ``jacobian="broyden"`` (engine/enhance/broyden.py) and broyden with
+``linearise`` (engine/enhance/linearised.py), each to its own end; per
 run the simulations, simulated steps and wall time [s] until χ ≤ χ₀/5 first holds, the final χ
 and the landing (both feet: forward error [mm], yaw [°], fall). On the paper's 9-keyframe
 problem (3 cm): the simulations each method needs to reach lm's final χ. Plus the many-core
