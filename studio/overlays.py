@@ -93,9 +93,9 @@ class Overlays:
 def _sole_corners(robot: Robot) -> dict[str, np.ndarray]:
     """The four sole corners (4, 3) [m] in each foot's frame, from the foot's collision box."""
     return {
-        seg.name: np.array(seg.boxes[0].bottom_corners())
+        seg.name: np.array(seg.own_box.bottom_corners())
         for seg in robot.description.segments
-        if seg.name in FEET and seg.boxes
+        if seg.name in FEET
     }
 
 

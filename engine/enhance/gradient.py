@@ -50,7 +50,7 @@ def fd_gradient(
     h = space.fd_step[idx]
     z = point.z
     sign = np.where(z[idx] + h <= space.upper[idx], 1.0, -1.0)
-    steps = np.diag(sign * h) if cols is None else np.eye(n)[idx] * (sign * h)[:, None]
+    steps = np.eye(n)[idx] * (sign * h)[:, None]  # one row per differenced component
     probes = run_batch(evaluate, budget, z + steps, point, probes=True) if idx.size else []
     used = list(probes)
     fell = np.array([p.fell for p in probes], dtype=bool)

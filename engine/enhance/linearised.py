@@ -66,16 +66,26 @@ class ControlChange:
         return self.first + self.block.shape[0] - 1
 
 
-def linear_columns(space: DecisionSpace, motion: Motion, changes: dict[int, ControlChange],
-                   dt: float) -> np.ndarray:  # fmt: skip
+@dataclass(frozen=True, eq=False)
+class RunInputs:
+    """What the iterate z simulates: its motion, servo targets (M, nu) [rad] for the physics
+    steps 0…M−1, and each angle column's servo target change per unit z, by column index."""
+
+    motion: Motion
+    ctrl: np.ndarray
+    changes: dict[int, ControlChange]
+
+
+def linear_columns(run: RunInputs, dt: float) -> np.ndarray:
     """The columns to linearise (sorted): the angles whose servo targets stop changing ``LEAD``
-    s before ``motion``'s first change of support, none if it never changes (dt: physics step
+    s before the motion's first change of support, none if it never changes (dt: physics step
     [s])."""
-    change = next((k for k, s in enumerate(motion.support) if s != motion.support[0]), None)
+    support = run.motion.support
+    change = next((k for k, s in enumerate(support) if s != support[0]), None)
     if change is None:
         return np.zeros(0, dtype=int)
-    t_change = float(np.sum(motion.tau[:change]))
-    cols = [i for i, c in sorted(changes.items()) if (c.last + 1) * dt <= t_change - LEAD]
+    t_change = float(np.sum(run.motion.tau[:change]))
+    cols = [i for i, c in sorted(run.changes.items()) if (c.last + 1) * dt <= t_change - LEAD]
     return np.array(cols, dtype=int)
 
 
@@ -84,9 +94,9 @@ def hybrid_jacobian(lin: Lineariser, space: DecisionSpace, point: Point, budget:
     """J (m, n) and dropped (n,) at ``point``: :func:`linear_columns` linearised, the rest (and
     all, if the replay disagrees) by forward differences with the paper's fall rule."""
     assert point.residuals is not None  # lm points carry residuals
-    changes = lin.control_changes(point.z)
-    cols = linear_columns(space, lin.ev.motion(point.z), changes, lin.model.timestep)
-    jl = lin.jacobian(point.z, point.residuals, cols, changes, budget) if cols.size else None
+    run = lin.inputs(point.z)
+    cols = linear_columns(run, lin.model.timestep)
+    jl = lin.jacobian(run, point.residuals, cols, budget) if cols.size else None
     rest = np.setdiff1d(np.arange(space.n), cols) if jl is not None else None
     fd = fd_gradient(lin.ev, space, point, budget, cols=rest)
     assert fd.jac is not None
@@ -108,13 +118,13 @@ class Lineariser:
         self._rot = _rotating_joints(self.model.mj_model)
         self._batch: Batch | None = None
         self._pq: PQReference | None = None
-        self.linearisations = 0  # how many times columns were linearised (for reports)
 
-    def control_changes(self, z: np.ndarray) -> dict[int, ControlChange]:
-        """Each angle column's servo target change per unit z at z (n,), by column index."""
+    def inputs(self, z: np.ndarray) -> RunInputs:
+        """The motion, servo targets and angle columns' target changes of the iterate z (n,)."""
         ev, sp = self.ev, self.ev.space
         n_steps = int(self.model.steps_of(ev.reference.times)[-1])
-        base = self.model.controls(ev.motion(z), n_steps)
+        motion = ev.motion(z)
+        base = self.model.controls(motion, n_steps)
         out = {}
         for i in range(sp.n_theta):
             dz = np.zeros(sp.n)
@@ -123,25 +133,18 @@ class Lineariser:
             rows = np.flatnonzero(np.any(d != 0.0, axis=1))
             lo, hi = (int(rows[0]), int(rows[-1]) + 1) if rows.size else (0, 0)
             out[i] = ControlChange(lo, d[lo:hi].copy())
-        return out
+        return RunInputs(motion, base, out)
 
     def jacobian(
-        self,
-        z: np.ndarray,
-        residuals: np.ndarray,
-        cols: np.ndarray,
-        changes: dict[int, ControlChange],
-        budget: Budget,
+        self, run: RunInputs, residuals: np.ndarray, cols: np.ndarray, budget: Budget
     ) -> np.ndarray | None:
-        """The Jacobian columns ``cols`` (m, c) of the residuals at z (n,), whose residuals are
-        ``residuals`` (m,); None if the replay does not reproduce them."""
-        m = self.model
-        motion = self.ev.motion(z)
+        """The Jacobian columns ``cols`` (m, c) of the residuals at the iterate of ``run``, whose
+        residuals are ``residuals`` (m,); None if the replay does not reproduce them."""
+        m, ctrl = self.model, run.ctrl
         sample_steps = m.steps_of(self.ev.reference.times)
-        n_steps = int(sample_steps[-1])
-        ctrl = m.controls(motion, n_steps)
+        n_steps = ctrl.shape[0]
         budget.check()
-        states = self._replay(motion, ctrl)
+        states = self._replay(run.motion, ctrl)
         G, r0 = self._residual_rows(states[sample_steps], budget)
         if np.max(np.abs(r0.reshape(-1) - residuals)) > REPLAY_TOL:
             log.warning("linearise: the replay differs from the iterate; differencing instead")
@@ -156,7 +159,7 @@ class Lineariser:
                 budget.check()
                 hi = min(lo + CHUNK_STEPS, n_steps)
                 A, B = self._transitions(states[lo:hi], ctrl[lo:hi], pool)
-                U = _controls_block(changes, cols, lo, hi, mm.nu)  # (hi − lo, nu, c)
+                U = _controls_block(run.changes, cols, lo, hi, mm.nu)  # (hi − lo, nu, c)
                 for k in range(hi - lo):
                     i = sample_of.get(lo + k)
                     if i is not None:
@@ -166,7 +169,6 @@ class Lineariser:
             jac[i * R : (i + 1) * R] = G[i] @ S[:nv]
         self.ev.simulations += 1  # the replay
         self.ev.simulated_steps += n_steps * (nx + mm.nu + 2)  # replay + one-step differences
-        self.linearisations += 1
         return jac
 
     # --- internals -------------------------------------------------------------------------

@@ -16,8 +16,7 @@ _NEXT4 = np.array([1, 2, 3, 0])  # the next corner of a 4-cornered sole
 def sole_polygon(robot: Robot, support: str, T_world_support: np.ndarray) -> np.ndarray:
     """The support sole's corners (4, 2) [m], world xy, counter-clockwise, from the foot's own
     collision box posed at T_world_support (4, 4) [m]."""
-    seg = robot.description.segment(support)
-    box = next((b for b in seg.boxes if b.source == support), seg.boxes[0])
+    box = robot.description.segment(support).own_box
     world = np.array(box.bottom_corners()) @ T_world_support[:3, :3].T + T_world_support[:3, 3]
     xy = world[:, :2]
     nxt = xy[_NEXT4]  # each corner's successor

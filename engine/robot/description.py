@@ -84,6 +84,14 @@ class SegmentSpec:
     inertia: tuple[tuple[float, float, float], ...]
     boxes: tuple[Box, ...]
 
+    @property
+    def own_box(self) -> Box:
+        """The box of this table segment itself (not one fused into it): a foot's sole box."""
+        box = next((b for b in self.boxes if b.source == self.name), None)
+        if box is None:
+            raise ModelError(f"segment {self.name!r} has no collision box of its own")
+        return box
+
 
 @dataclass(frozen=True)
 class JointSpec:

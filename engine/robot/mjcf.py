@@ -185,7 +185,7 @@ def _joint_extras(desc: RobotDescription, law: ServoLaw) -> str:
 
 def _sole_box(desc: RobotDescription, seg: str) -> Box:
     """The sole box of foot segment ``seg`` (its own box)."""
-    return next(b for b in desc.segment(seg).boxes if b.source == seg)
+    return desc.segment(seg).own_box
 
 
 def _home_height(xml: str, desc: RobotDescription, mesh_dir: str) -> float:

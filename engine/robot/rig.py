@@ -69,7 +69,7 @@ def foot_rig(desc: RobotDescription, foot: str, mass: float) -> mujoco.MjModel:
     """Foot segment ``foot``'s sole carrying ``mass`` [kg] on the floor (x, y, z, yaw free)."""
     contact = desc.foot["contact"].value
     condim = int(desc.foot["condim"].value)
-    box = next(b for b in desc.segment(foot).boxes if b.source == foot)
+    box = desc.segment(foot).own_box
     cx, cy, cz = box.centre
     hz = box.size[2] / 2
     if contact == "box":

@@ -60,11 +60,8 @@ def _time_limit() -> float | None:
 def run_case(length: float, foot: str, robot_name: str, max_iter: int | None) -> dict:
     """One step: baseline, drawn as exported, the default program as exported."""
 
-    robot = load_robot(robot_name)
-    drawn = forward_step(robot, length, foot)
+    robot, drawn, spec, model = _problem(length, foot, robot_name)
     doc = MotionDocument(drawn)
-    spec = MeasureSettings()
-    model = measure_model(robot, spec)
     base = measure_motion(model, drawn, drawn, spec)
     drawn_export = check_export(robot, doc, "hth-csv", measure=True)
     settings = _settings(max_iter)
@@ -117,11 +114,15 @@ def _earlier_rows(path: Path) -> dict[tuple[str, float, str], dict]:
 
 def _floor_of_case(length: float, foot: str, robot_name: str, max_iter: int | None) -> dict:
     """The floor columns of one case (for a resumed row that has none)."""
+    robot, drawn, spec, model = _problem(length, foot, robot_name)
+    return _floor(robot, MotionDocument(drawn), _settings(max_iter), model, drawn, spec)
+
+
+def _problem(length: float, foot: str, robot_name: str):
+    """One case's robot, drawn step, measure settings and measuring model."""
     robot = load_robot(robot_name)
-    drawn = forward_step(robot, length, foot)
     spec = MeasureSettings()
-    settings = _settings(max_iter)
-    return _floor(robot, MotionDocument(drawn), settings, measure_model(robot, spec), drawn, spec)
+    return robot, forward_step(robot, length, foot), spec, measure_model(robot, spec)
 
 
 def _settings(max_iter: int | None) -> EnhanceSettings:

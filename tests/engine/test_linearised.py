@@ -44,17 +44,18 @@ def problem():
 
 
 def test_chosen_columns_agree_with_full_finite_differences(problem):
-    robot, motion, space, ev, point = problem
+    _, motion, space, ev, point = problem
     lin = Lineariser(ev)
-    changes = lin.control_changes(point.z)
-    cols = linear_columns(space, motion, changes, lin.model.timestep)
+    run = lin.inputs(point.z)
+    changes = run.changes
+    cols = linear_columns(run, lin.model.timestep)
     # the angles of keyframes whose servo targets settle before the first support change only
     change_t = float(np.sum(motion.tau[: list(motion.support).index("left_foot")]))
     assert cols.size and np.all(cols < space.n_theta)
     assert all((changes[int(i)].last + 1) * lin.model.timestep <= change_t - 0.1 for i in cols)
     fd = fd_gradient(ev, space, point, Budget(None))
     assert point.residuals is not None and fd.jac is not None
-    J = lin.jacobian(point.z, point.residuals, cols, changes, Budget(None))
+    J = lin.jacobian(run, point.residuals, cols, Budget(None))
     assert J is not None
     err = np.linalg.norm(J - fd.jac[:, cols]) / np.linalg.norm(fd.jac[:, cols])
     assert err < CHOSEN_TOL
@@ -66,18 +67,17 @@ def test_chosen_columns_agree_with_full_finite_differences(problem):
 
 
 def test_a_replay_that_does_not_reproduce_the_iterate_falls_back_to_differences(problem):
-    _, _, space, ev, point = problem
+    *_, ev, point = problem
     lin = Lineariser(ev)
-    changes = lin.control_changes(point.z)
     wrong = point.residuals + 1e-6
-    assert lin.jacobian(point.z, wrong, np.array([0]), changes, Budget(None)) is None
+    assert lin.jacobian(lin.inputs(point.z), wrong, np.array([0]), Budget(None)) is None
 
 
 def test_cancellation_stops_the_linearisation_before_its_next_chunk(problem):
-    _, motion, space, ev, point = problem
+    *_, ev, point = problem
     lin = Lineariser(ev)
-    changes = lin.control_changes(point.z)
-    cols = linear_columns(space, motion, changes, lin.model.timestep)
+    run = lin.inputs(point.z)
+    cols = linear_columns(run, lin.model.timestep)
     polls = []
 
     def stop() -> bool:
@@ -85,7 +85,7 @@ def test_cancellation_stops_the_linearisation_before_its_next_chunk(problem):
         return len(polls) > 3
 
     with pytest.raises(Stop):
-        lin.jacobian(point.z, point.residuals, cols, changes, Budget(None, stop))
+        lin.jacobian(run, point.residuals, cols, Budget(None, stop))
     assert len(polls) == 4  # replay, kinematics, first chunk, then the stop
 
 
