@@ -15,7 +15,10 @@ simulations plus a few passes over J (m, n). The matrix is re-differenced when i
 gained less than a tenth of what the model predicted. When an updated step lowers χ by less than
 a quarter of what the last differenced step did (the model has gone stale where it matters),
 only the third of the columns with the largest norm (the variables whose recent effect was
-largest) is differenced again; the others keep their updated values.
+largest) is differenced again; the others keep their updated values. With ``linearise`` the
+choice is among the columns the last full Jacobian differenced: the linearised ones (smooth
+dynamics, before the first change of support) keep their updated values, and the third is of
+the others — where contacts make the response change from iterate to iterate.
 
 Exact resume: the state holds where the last full Jacobian was taken (z, χ, residuals) and the
 trial batches since; a resumed run re-simulates those (deterministic for a thread count), so
@@ -36,7 +39,7 @@ from engine.enhance.state import COLUMNS_ENTRY, BroydenMemory
 POOR_GAIN = 0.1  # actual / predicted decrease of χ² below this: re-difference
 STALL = 0.25  # relative decrease below this share of the last differenced step's: columns
 SECANT_RCOND = 1e-2  # trial directions below this share of the largest singular value: unused
-COLUMNS = 1 / 3  # share of the columns (largest norm first) a stalled model differences
+COLUMNS = 1 / 3  # share of the differenced columns (largest norm first) a stalled model redoes
 
 
 class JacobianModel:
@@ -50,6 +53,7 @@ class JacobianModel:
         self.jac: np.ndarray | None = None  # (m, n)
         self.gram: np.ndarray | None = None  # JᵀJ (n, n)
         self.dropped = np.zeros(space.n, dtype=bool)
+        self.linearised = np.zeros(space.n, dtype=bool)  # last full J: columns not differenced
         self.memory: BroydenMemory | None = None  # what rebuilds jac exactly
         self.pending: BroydenMemory | None = None  # restored, not yet rebuilt
         self.fresh = False  # jac is a full finite-difference Jacobian at the current iterate
@@ -111,7 +115,9 @@ class JacobianModel:
     def _full(self, point: Point, budget: Budget) -> tuple[np.ndarray, np.ndarray]:
         """A full Jacobian (m, n) and its dropped columns (n,): differenced, or hybrid."""
         if self.lineariser is not None:
-            return hybrid_jacobian(self.lineariser, self.space, point, budget)
+            jac, dropped, self.linearised = hybrid_jacobian(self.lineariser, self.space, point,
+                                                            budget)  # fmt: skip
+            return jac, dropped
         fd = fd_gradient(self.evaluate, self.space, point, budget)
         assert fd.jac is not None  # lm points carry residuals
         return fd.jac, fd.dropped
@@ -127,11 +133,13 @@ class JacobianModel:
         self.fresh, self.partial = True, False
 
     def _chosen(self) -> np.ndarray:
-        """The columns a stalled model differences again: the largest norms (ties by index)."""
+        """The columns a stalled model differences again: of those the last full Jacobian
+        differenced, the share ``COLUMNS`` with the largest norms (ties by index)."""
         assert self.jac is not None
-        norms = np.linalg.norm(self.jac, axis=0)
-        k = max(1, round(COLUMNS * self.space.n))
-        self._chosen_last = np.sort(np.argsort(-norms, kind="stable")[:k])
+        cand = np.flatnonzero(~self.linearised)
+        norms = np.linalg.norm(self.jac[:, cand], axis=0)
+        k = max(1, round(COLUMNS * cand.size))
+        self._chosen_last = np.sort(cand[np.argsort(-norms, kind="stable")[:k]])
         return self._chosen_last
 
     def _columns(self, point: Point, cols: np.ndarray, budget: Budget) -> None:

@@ -90,9 +90,10 @@ def linear_columns(run: RunInputs, dt: float) -> np.ndarray:
 
 
 def hybrid_jacobian(lin: Lineariser, space: DecisionSpace, point: Point, budget: Budget
-                    ) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
-    """J (m, n) and dropped (n,) at ``point``: :func:`linear_columns` linearised, the rest (and
-    all, if the replay disagrees) by forward differences with the paper's fall rule."""
+                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
+    """J (m, n), dropped (n,) and linearised (n,) at ``point``: :func:`linear_columns`
+    linearised, the rest (and all, if the replay disagrees) by forward differences with the
+    paper's fall rule; ``linearised`` marks the columns that were not differenced."""
     assert point.residuals is not None  # lm points carry residuals
     run = lin.inputs(point.z)
     cols = linear_columns(run, lin.model.timestep)
@@ -100,11 +101,13 @@ def hybrid_jacobian(lin: Lineariser, space: DecisionSpace, point: Point, budget:
     rest = np.setdiff1d(np.arange(space.n), cols) if jl is not None else None
     fd = fd_gradient(lin.ev, space, point, budget, cols=rest)
     assert fd.jac is not None
+    linearised = np.zeros(space.n, dtype=bool)
     if jl is None:
-        return fd.jac, fd.dropped
+        return fd.jac, fd.dropped, linearised
     jac = np.array(fd.jac, order="F")
     jac[:, cols] = jl
-    return jac, fd.dropped
+    linearised[cols] = True
+    return jac, fd.dropped, linearised
 
 
 class Lineariser:
@@ -125,15 +128,34 @@ class Lineariser:
         n_steps = int(self.model.steps_of(ev.reference.times)[-1])
         motion = ev.motion(z)
         base = self.model.controls(motion, n_steps)
-        out = {}
-        for i in range(sp.n_theta):
+        out, channel = {}, self._channel
+        for group in self._groups():
             dz = np.zeros(sp.n)
-            dz[i] = sp.fd_step[i]
-            d = (self.model.controls(ev.motion(z + dz), n_steps) - base) / sp.fd_step[i]
-            rows = np.flatnonzero(np.any(d != 0.0, axis=1))
-            lo, hi = (int(rows[0]), int(rows[-1]) + 1) if rows.size else (0, 0)
-            out[i] = ControlChange(lo, d[lo:hi].copy())
+            dz[group] = sp.fd_step[group]
+            d = (self.model.controls(ev.motion(z + dz), n_steps) - base) / sp.fd_step[group[0]]
+            for i in group:
+                di = d if len(group) == 1 else np.where(channel[i], d, 0.0)
+                rows = np.flatnonzero(np.any(di != 0.0, axis=1))
+                lo, hi = (int(rows[0]), int(rows[-1]) + 1) if rows.size else (0, 0)
+                out[int(i)] = ControlChange(lo, di[lo:hi].copy())
         return RunInputs(motion, base, out)
+
+    def _groups(self) -> list[np.ndarray]:
+        """Angle columns whose servo targets can be differenced together: those of one
+        keyframe, each joint driving its own channels (the board interpolates every joint on
+        its own), bit for bit as one at a time; one at a time under an export transform."""
+        sp = self.ev.space
+        cols = np.arange(sp.n_theta)
+        if self.ev.transform is not None or not np.all(sp.fd_step[cols] == sp.fd_step[0]):
+            return [np.array([i]) for i in cols]
+        keys = sp.theta_idx[:, 0]
+        return [cols[keys == k] for k in np.unique(keys)]
+
+    @property
+    def _channel(self) -> np.ndarray:
+        """(n_theta, nu) whether angle column i's joint drives servo channel c."""
+        sp, joint_of = self.ev.space, np.asarray(self.ev.robot.mj_ctrl_joint)
+        return sp.theta_idx[:, 1][:, None] == joint_of[None, :]
 
     def jacobian(
         self, run: RunInputs, residuals: np.ndarray, cols: np.ndarray, budget: Budget
@@ -154,21 +176,24 @@ class Lineariser:
         jac = np.zeros((residuals.size, len(cols)))
         S = np.zeros((nx, len(cols)))
         sample_of = {int(s): i for i, s in enumerate(sample_steps)}
+        last_u = max(run.changes[int(c)].last for c in cols)  # B is needed up to this step
         with ThreadPoolExecutor(m.threads) as pool, threadpool_limits(1, user_api="blas"):
             for lo in range(0, n_steps, CHUNK_STEPS):  # small products: one BLAS thread each
                 budget.check()
                 hi = min(lo + CHUNK_STEPS, n_steps)
-                A, B = self._transitions(states[lo:hi], ctrl[lo:hi], pool)
-                U = _controls_block(run.changes, cols, lo, hi, mm.nu)  # (hi − lo, nu, c)
+                nb = min(max(last_u + 1 - lo, 0), hi - lo)
+                A, B = self._transitions(states[lo:hi], ctrl[lo:hi], pool, nb)
+                U = _controls_block(run.changes, cols, lo, nb + lo, mm.nu)  # (nb, nu, c)
                 for k in range(hi - lo):
                     i = sample_of.get(lo + k)
                     if i is not None:
                         jac[i * R : (i + 1) * R] = G[i] @ S[:nv]
-                    S = A[k] @ S + B[k] @ U[k]
+                    S = A[k] @ S + B[k] @ U[k] if k < nb else A[k] @ S
             i = sample_of[n_steps]
             jac[i * R : (i + 1) * R] = G[i] @ S[:nv]
         self.ev.simulations += 1  # the replay
-        self.ev.simulated_steps += n_steps * (nx + mm.nu + 2)  # replay + one-step differences
+        # the replay, then one-step differences: nominal, states, servo targets up to last_u
+        self.ev.simulated_steps += n_steps * (nx + 2) + min(last_u + 1, n_steps) * mm.nu
         return jac
 
     # --- internals -------------------------------------------------------------------------
@@ -190,19 +215,21 @@ class Lineariser:
         rec = one.rollout(ctrl.shape[0], ctrl[None], record=(STATE_SPEC,))[STATE_SPEC]
         return np.vstack([x0[None], rec[0]])
 
-    def _transitions(self, states: np.ndarray, ctrl: np.ndarray, pool: ThreadPoolExecutor
-                     ) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
-        """A (T, nx, nx) and B (T, nx, nu) at T states (T, nstate) with servo targets (T, nu)."""
+    def _transitions(self, states: np.ndarray, ctrl: np.ndarray, pool: ThreadPoolExecutor,
+                     nb: int) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+        """A (T, nx, nx) at T states (T, nstate) with servo targets (T, nu), and B (nb, nx, nu)
+        at the first nb of them (the servo-target columns cost ≈ a sixth of a transition)."""
         mm = self.model.mj_model
         T, nx = states.shape[0], 2 * mm.nv + mm.na
-        A, B = np.empty((T, nx, nx)), np.empty((T, nx, mm.nu))
+        A, B = np.empty((T, nx, nx)), np.empty((nb, nx, mm.nu))
 
         def work(lo: int, hi: int) -> None:
             d = mujoco.MjData(mm)
             for k in range(lo, hi):
                 mujoco.mj_setState(mm, d, states[k], STATE_SPEC)
                 d.ctrl[:] = ctrl[k]
-                mujoco.mjd_transitionFD(mm, d, EPS, False, A[k], B[k], None, None)
+                b = B[k] if k < nb else None
+                mujoco.mjd_transitionFD(mm, d, EPS, False, A[k], b, None, None)
 
         edges = np.linspace(0, T, self.model.threads + 1).astype(int)
         list(pool.map(work, edges[:-1], edges[1:]))

@@ -82,14 +82,15 @@ class DecisionSpace:
 
     def tangent(self, fixed: np.ndarray | None = None) -> np.ndarray:
         """Orthonormal basis (n, d) of the steps that keep ``fixed`` (n,) components and Σ τ."""
-        rows = [] if fixed is None else [np.eye(self.n)[i] for i in np.flatnonzero(fixed)]
-        if self.fixed_duration and self.n > self.n_theta:
-            row = np.zeros(self.n)
-            row[self.n_theta :] = 1.0
-            rows.append(row)
-        if not rows:
+        held = np.zeros(0, dtype=int) if fixed is None else np.flatnonzero(fixed)
+        duration = self.fixed_duration and self.n > self.n_theta
+        if held.size == 0 and not duration:
             return np.eye(self.n)
-        _, s, vt = np.linalg.svd(np.array(rows), full_matrices=True)
+        rows = np.zeros((held.size + int(duration), self.n))  # one unit row per held component
+        rows[np.arange(held.size), held] = 1.0
+        if duration:
+            rows[-1, self.n_theta :] = 1.0
+        _, s, vt = np.linalg.svd(rows, full_matrices=True)
         rank = int(np.sum(s > 1e-9))
         return vt[rank:].T
 

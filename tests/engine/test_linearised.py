@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from engine.enhance import EnhanceSettings, Status, enhance
+from engine.enhance.broyden import JacobianModel
 from engine.enhance.driver import make_reference, make_weights
 from engine.enhance.evaluator import Budget, Stop
 from engine.enhance.gradient import fd_gradient
@@ -60,10 +61,26 @@ def test_chosen_columns_agree_with_full_finite_differences(problem):
     err = np.linalg.norm(J - fd.jac[:, cols]) / np.linalg.norm(fd.jac[:, cols])
     assert err < CHOSEN_TOL
     # the hybrid: linearised where chosen, the other columns exactly today's differences
-    jac, dropped = hybrid_jacobian(lin, space, point, Budget(None))
+    jac, dropped, linearised = hybrid_jacobian(lin, space, point, Budget(None))
     rest = np.setdiff1d(np.arange(space.n), cols)
     assert np.array_equal(jac[:, rest], fd.jac[:, rest]) and not dropped.any()
+    assert np.array_equal(np.flatnonzero(linearised), cols)
     np.testing.assert_array_equal(jac[:, cols], J)  # deterministic for a thread count
+
+
+def test_servo_target_changes_by_keyframe_are_those_of_one_column_at_a_time(problem):
+    *_, space, ev, point = problem
+    lin = Lineariser(ev)
+    z = point.z + 0.01 * np.arange(space.n) / space.n  # not the base: a general iterate
+    grouped = lin.inputs(z)
+    assert len(lin._groups()) < space.n_theta  # grouped by keyframe here
+    lin._groups = lambda: [np.array([i]) for i in range(space.n_theta)]
+    single = lin.inputs(z)
+    assert grouped.changes.keys() == single.changes.keys()
+    for i, c in single.changes.items():
+        g = grouped.changes[i]
+        assert g.first == c.first and np.array_equal(g.block, c.block)  # bit for bit
+    assert np.array_equal(grouped.ctrl, single.ctrl)
 
 
 def test_a_replay_that_does_not_reproduce_the_iterate_falls_back_to_differences(problem):
@@ -116,6 +133,26 @@ def test_linearised_lm_lowers_chi_deterministically_with_fewer_simulations(probl
     # physics steps than it saves: 271 012 against 196 162; on 4 parts it saves, see the docs)
     assert a.simulations < fd.simulations
     assert a.chi_final <= 1.05 * fd.chi_final  # a step as good (measured: 0.015367, 0.015336)
+
+
+def test_a_stalled_linearised_model_redoes_only_differenced_columns(problem):
+    *_, space, ev, point = problem
+    model = JacobianModel(ev, space, "broyden", 8, linearise=True)
+    model.get(point, Budget(None))
+    lin = model.linearised.copy()
+    assert lin.any() and not lin.all()
+    model.memory = model.memory.stalled_copy()
+    before, sims = model.jac.copy(), ev.simulations
+    model.get(point, Budget(None))
+    cols = model._chosen_last
+    others = np.flatnonzero(~lin)
+    # a third of the differenced columns, the largest of them; the linearised ones untouched
+    assert len(cols) == round(len(others) / 3) and ev.simulations - sims == len(cols)
+    assert not lin[cols].any()
+    rest = np.setdiff1d(others, cols)
+    norms = np.linalg.norm(before, axis=0)
+    assert norms[cols].min() >= norms[rest].max()
+    assert np.array_equal(model.jac[:, lin], before[:, lin])
 
 
 @pytest.mark.parametrize("changes", [{"method": "nlcg"}, {"robust": 2}])
