@@ -15,10 +15,9 @@ simulations plus a few passes over J (m, n). The matrix is re-differenced when i
 gained less than a tenth of what the model predicted. When an updated step lowers χ by less than
 a quarter of what the last differenced step did (the model has gone stale where it matters),
 only the third of the columns with the largest norm (the variables whose recent effect was
-largest) is differenced again; the others keep their updated values. With ``linearise`` the
-choice is among the columns the last full Jacobian differenced: the linearised ones (smooth
-dynamics, before the first change of support) keep their updated values, and the third is of
-the others — where contacts make the response change from iterate to iterate.
+largest) is differenced again; the others keep their updated values. With ``linearise``, a
+matrix with linearised columns never stops the run: where its steps find nothing lower (or
+too little), every column is differenced once before the run may stop.
 
 Exact resume: the state holds where the last full Jacobian was taken (z, χ, residuals) and the
 trial batches since; a resumed run re-simulates those (deterministic for a thread count), so
@@ -39,7 +38,7 @@ from engine.enhance.state import COLUMNS_ENTRY, BroydenMemory
 POOR_GAIN = 0.1  # actual / predicted decrease of χ² below this: re-difference
 STALL = 0.25  # relative decrease below this share of the last differenced step's: columns
 SECANT_RCOND = 1e-2  # trial directions below this share of the largest singular value: unused
-COLUMNS = 1 / 3  # share of the differenced columns (largest norm first) a stalled model redoes
+COLUMNS = 1 / 3  # share of the columns (largest norm first) a stalled model differences
 
 
 class JacobianModel:
@@ -54,6 +53,7 @@ class JacobianModel:
         self.gram: np.ndarray | None = None  # JᵀJ (n, n)
         self.dropped = np.zeros(space.n, dtype=bool)
         self.linearised = np.zeros(space.n, dtype=bool)  # last full J: columns not differenced
+        self.exact_next = False  # the next full Jacobian differences every column (linearise)
         self.memory: BroydenMemory | None = None  # what rebuilds jac exactly
         self.pending: BroydenMemory | None = None  # restored, not yet rebuilt
         self.fresh = False  # jac is a full finite-difference Jacobian at the current iterate
@@ -61,11 +61,19 @@ class JacobianModel:
         self._chosen_last = np.zeros(0, dtype=int)
         self.full_count = 0  # full finite-difference Jacobians taken (for reports)
 
+    @property
+    def trusted(self) -> bool:
+        """Whether a step of the current matrix may stop the run: a full Jacobian just taken,
+        with no linearised column (a linearised matrix that finds nothing lower is differenced
+        in full before the run stops: the linearisation is inexact away from the first iterate)."""
+        return self.fresh and not self.linearised.any()
+
     def get(self, point: Point, budget: Budget) -> tuple[np.ndarray, np.ndarray, bool]:
         """(J (m, n), dropped (n,), fresh) at ``point``; differences or rebuilds as needed."""
         if self.kind == "fd":
             jac, dropped = self._full(point, budget)
             self.full_count += 1
+            self.fresh = True
             return jac, dropped, True
         if self.pending is not None:
             self._rebuild(self.pending, budget)
@@ -95,8 +103,10 @@ class JacobianModel:
         self.memory = mem
         self.fresh = self.partial = False
 
-    def invalidate(self) -> None:
-        """Re-difference at the next :meth:`get` (the model misled the last step)."""
+    def invalidate(self, exact: bool = False) -> None:
+        """Re-difference at the next :meth:`get` (the model misled the last step); ``exact``:
+        every column by finite differences, none linearised."""
+        self.exact_next = self.exact_next or exact
         if self.memory is not None:
             self.memory = self.memory.stale_copy()
 
@@ -114,32 +124,34 @@ class JacobianModel:
 
     def _full(self, point: Point, budget: Budget) -> tuple[np.ndarray, np.ndarray]:
         """A full Jacobian (m, n) and its dropped columns (n,): differenced, or hybrid."""
-        if self.lineariser is not None:
+        exact, self.exact_next = self.exact_next, False
+        if self.lineariser is not None and not exact:
             jac, dropped, self.linearised = hybrid_jacobian(self.lineariser, self.space, point,
                                                             budget)  # fmt: skip
             return jac, dropped
+        self.linearised = np.zeros(self.space.n, dtype=bool)
         fd = fd_gradient(self.evaluate, self.space, point, budget)
         assert fd.jac is not None  # lm points carry residuals
         return fd.jac, fd.dropped
 
     def _difference(self, point: Point, budget: Budget) -> None:
+        exact = self.exact_next and self.lineariser is not None
         jac, dropped = self._full(point, budget)
         self.full_count += 1
         assert point.residuals is not None
-        self.jac = np.array(jac, order="F")  # own copy: updated in place
+        self.jac = np.asfortranarray(jac)  # updated in place: a fresh array (no copy if F-ordered)
         self.gram = self.jac.T @ self.jac
         self.dropped = dropped.copy()
-        self.memory = BroydenMemory(point.z.copy(), point.chi, point.residuals.copy(), ())
+        self.memory = BroydenMemory(point.z.copy(), point.chi, point.residuals.copy(), (),
+                                    exact=exact)  # fmt: skip
         self.fresh, self.partial = True, False
 
     def _chosen(self) -> np.ndarray:
-        """The columns a stalled model differences again: of those the last full Jacobian
-        differenced, the share ``COLUMNS`` with the largest norms (ties by index)."""
+        """The columns a stalled model differences again: the largest norms (ties by index)."""
         assert self.jac is not None
-        cand = np.flatnonzero(~self.linearised)
-        norms = np.linalg.norm(self.jac[:, cand], axis=0)
-        k = max(1, round(COLUMNS * cand.size))
-        self._chosen_last = np.sort(cand[np.argsort(-norms, kind="stable")[:k]])
+        norms = np.linalg.norm(self.jac, axis=0)
+        k = max(1, round(COLUMNS * self.space.n))
+        self._chosen_last = np.sort(np.argsort(-norms, kind="stable")[:k])
         return self._chosen_last
 
     def _columns(self, point: Point, cols: np.ndarray, budget: Budget) -> None:
@@ -196,7 +208,9 @@ class JacobianModel:
     def _rebuild(self, mem: BroydenMemory, budget: Budget) -> None:
         """Re-simulate a restored memory: the same full Jacobian, then the same updates."""
         ref = Point(mem.z.copy(), mem.chi, False, mem.residuals.copy())
+        later, self.exact_next = self.exact_next, mem.exact  # the record's kind, then the state's
         self._difference(ref, budget)
+        self.exact_next = later
         base = ref
         for zs, accepted in mem.iterations:
             if accepted == COLUMNS_ENTRY:

@@ -25,7 +25,7 @@ only the former, and finite differences (the paper's fall rule) do the rest
 from __future__ import annotations
 
 import logging
-from concurrent.futures import ThreadPoolExecutor
+from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass
 
 import mujoco
@@ -104,7 +104,7 @@ def hybrid_jacobian(lin: Lineariser, space: DecisionSpace, point: Point, budget:
     linearised = np.zeros(space.n, dtype=bool)
     if jl is None:
         return fd.jac, fd.dropped, linearised
-    jac = np.array(fd.jac, order="F")
+    jac = fd.jac  # the differences' own (F-ordered) array: filled in, not copied
     jac[:, cols] = jl
     linearised[cols] = True
     return jac, fd.dropped, linearised
@@ -178,11 +178,21 @@ class Lineariser:
         sample_of = {int(s): i for i, s in enumerate(sample_steps)}
         last_u = max(run.changes[int(c)].last for c in cols)  # B is needed up to this step
         with ThreadPoolExecutor(m.threads) as pool, threadpool_limits(1, user_api="blas"):
+
+            def start(lo: int) -> tuple[np.ndarray, np.ndarray, list[Future], int]:
+                hi = min(lo + CHUNK_STEPS, n_steps)
+                nb = min(max(last_u + 1 - lo, 0), hi - lo)
+                return *self._transitions(states[lo:hi], ctrl[lo:hi], pool, nb), nb
+
+            ahead = start(0)
             for lo in range(0, n_steps, CHUNK_STEPS):  # small products: one BLAS thread each
                 budget.check()
                 hi = min(lo + CHUNK_STEPS, n_steps)
-                nb = min(max(last_u + 1 - lo, 0), hi - lo)
-                A, B = self._transitions(states[lo:hi], ctrl[lo:hi], pool, nb)
+                A, B, running, nb = ahead
+                for f in running:
+                    f.result()
+                if hi < n_steps:  # the next chunk's transitions while this one propagates
+                    ahead = start(hi)
                 U = _controls_block(run.changes, cols, lo, nb + lo, mm.nu)  # (nb, nu, c)
                 for k in range(hi - lo):
                     i = sample_of.get(lo + k)
@@ -216,9 +226,10 @@ class Lineariser:
         return np.vstack([x0[None], rec[0]])
 
     def _transitions(self, states: np.ndarray, ctrl: np.ndarray, pool: ThreadPoolExecutor,
-                     nb: int) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+                     nb: int) -> tuple[np.ndarray, np.ndarray, list[Future]]:  # fmt: skip
         """A (T, nx, nx) at T states (T, nstate) with servo targets (T, nu), and B (nb, nx, nu)
-        at the first nb of them (the servo-target columns cost ≈ a sixth of a transition)."""
+        at the first nb of them (the servo-target columns cost ≈ a sixth of a transition),
+        filled by the returned futures of the pool."""
         mm = self.model.mj_model
         T, nx = states.shape[0], 2 * mm.nv + mm.na
         A, B = np.empty((T, nx, nx)), np.empty((nb, nx, mm.nu))
@@ -232,8 +243,8 @@ class Lineariser:
                 mujoco.mjd_transitionFD(mm, d, EPS, False, A[k], b, None, None)
 
         edges = np.linspace(0, T, self.model.threads + 1).astype(int)
-        list(pool.map(work, edges[:-1], edges[1:]))
-        return A, B
+        spans = zip(edges[:-1], edges[1:], strict=True)
+        return A, B, [pool.submit(work, int(lo), int(hi)) for lo, hi in spans]
 
     def _residual_rows(self, states: np.ndarray, budget: Budget) -> tuple[np.ndarray, np.ndarray]:
         """G (N, R, nv) and the residuals (N, R) at N sample states (N, nstate)."""

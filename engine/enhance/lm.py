@@ -38,12 +38,14 @@ class LevenbergMarquardt:
 
     def state(self) -> LMState:
         """The memory carried to the next iteration (the damping μ, a Broyden model's record)."""
-        return LMState(self.mu, self.model.memory if self.model.kind == "broyden" else None)
+        memory = self.model.memory if self.model.kind == "broyden" else None
+        return LMState(self.mu, memory, self.model.exact_next)
 
     def restore(self, state: LMState) -> None:
         """Continue from a saved :meth:`state` (a Broyden model is rebuilt on the next step)."""
         self.mu = float(state.mu)
         self.model.pending = state.jacobian
+        self.model.exact_next = state.exact_next
 
     def step(self, point: Point, budget: Budget) -> Step:
         """One LM iteration from ``point``: Jacobian, damped Gauss–Newton steps, best of batch."""
@@ -51,6 +53,7 @@ class LevenbergMarquardt:
             raise TypeError("the lm method needs an evaluator that returns residuals")
         mu0 = self.mu
         J, dropped, fresh = self.model.get(point, budget)
+        trusted = self.model.trusted  # may a small step stop the run
         if np.all(dropped):
             return Step(None, 0.0, 0.0, Status.ALL_DROPPED)
         r = point.residuals
@@ -83,13 +86,13 @@ class LevenbergMarquardt:
                 self.mu = float(np.clip(mus[i] * (0.3 if i == 0 else 1.0), MU_MIN, MU_MAX))
                 best = pts[i]
                 small = (point.chi - best.chi) < self.settings.ftol * max(point.chi, 1e-300)
-                if gain < POOR_GAIN or (small and not fresh):
-                    self.model.invalidate()  # re-difference before trusting a stop
-                return Step(best, gn, float(np.linalg.norm(best.z - point.z)), None, fresh)
+                if gain < POOR_GAIN or (small and not trusted):
+                    self.model.invalidate(exact=small and fresh)  # re-difference before a stop
+                return Step(best, gn, float(np.linalg.norm(best.z - point.z)), None, trusted)
             self.mu = float(np.clip(mus[-1] * 10.0, MU_MIN, MU_MAX))
-        if not fresh:  # an updated model found nothing: re-difference and try again
+        if not trusted:  # an updated or linearised model found nothing: difference, retry
             self.mu = mu0
-            self.model.invalidate()
+            self.model.invalidate(exact=fresh)
             return self.step(point, budget)
         return Step(None, gn, 0.0, Status.NO_DESCENT)
 

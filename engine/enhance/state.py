@@ -58,6 +58,7 @@ class BroydenMemory:
         stale: the model is to be re-differenced in full at the next iteration.
         stalled: some of its columns are to be differenced again at the next iteration.
         fresh_decrease: relative χ decrease of the last step taken right after differencing.
+        exact: the full Jacobian differenced every column (``linearise`` then linearised none).
     """
 
     z: np.ndarray
@@ -67,6 +68,7 @@ class BroydenMemory:
     stale: bool = False
     stalled: bool = False
     fresh_decrease: float = 0.0
+    exact: bool = False
 
     @property
     def age(self) -> int:
@@ -106,7 +108,7 @@ class BroydenMemory:
             "iterations": [[array_to_json(zs), int(a)] for zs, a in self.iterations],
             "stale": bool(self.stale),
             "stalled": bool(self.stalled),
-        }
+        } | ({"exact": True} if self.exact else {})
 
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> BroydenMemory:
@@ -120,22 +122,27 @@ class BroydenMemory:
             stale=bool(d["stale"]),
             stalled=bool(d["stalled"]),
             fresh_decrease=float(decrease),
+            exact=bool(d.get("exact", False)),
         )
 
 
 @dataclass(frozen=True, eq=False)
 class LMState:
-    """Levenberg–Marquardt's memory between iterations: the damping factor μ (dimensionless)
-    and, with ``jacobian="broyden"``, what rebuilds its updated Jacobian (None with "fd")."""
+    """Levenberg–Marquardt's memory between iterations: the damping factor μ (dimensionless),
+    with ``jacobian="broyden"`` what rebuilds its updated Jacobian (None with "fd"), and
+    whether the next full Jacobian is to difference every column (``linearise``)."""
 
     mu: float
     jacobian: BroydenMemory | None = None
+    exact_next: bool = False
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-safe dict."""
         out: dict[str, Any] = {"mu": float(self.mu)}
         if self.jacobian is not None:
             out["jacobian"] = self.jacobian.to_dict()
+        if self.exact_next:
+            out["exact_next"] = True
         return out
 
     @classmethod
@@ -143,7 +150,9 @@ class LMState:
         """From :meth:`to_dict`."""
         jac = d.get("jacobian")
         return cls(
-            mu=float(d["mu"]), jacobian=None if jac is None else BroydenMemory.from_dict(jac)
+            mu=float(d["mu"]),
+            jacobian=None if jac is None else BroydenMemory.from_dict(jac),
+            exact_next=bool(d.get("exact_next", False)),
         )
 
 

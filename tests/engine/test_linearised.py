@@ -3,6 +3,8 @@ differences on the real model, the replay, the fall-back, determinism, cancellat
 
 from __future__ import annotations
 
+import json
+
 import mujoco
 import numpy as np
 import pytest
@@ -22,6 +24,7 @@ from engine.enhance.linearised import (
 from engine.enhance.local_backend import LocalBackend
 from engine.enhance.problem import SimulationEvaluator
 from engine.enhance.space import build_space
+from engine.enhance.state import BroydenMemory, LMState
 from engine.errors import EnhanceError
 from engine.gaits import forward_step
 from engine.robot import load_robot
@@ -135,24 +138,29 @@ def test_linearised_lm_lowers_chi_deterministically_with_fewer_simulations(probl
     assert a.chi_final <= 1.05 * fd.chi_final  # a step as good (measured: 0.015367, 0.015336)
 
 
-def test_a_stalled_linearised_model_redoes_only_differenced_columns(problem):
+def test_a_linearised_jacobian_never_stops_the_run_an_exact_one_is_taken_first(problem):
     *_, space, ev, point = problem
-    model = JacobianModel(ev, space, "broyden", 8, linearise=True)
-    model.get(point, Budget(None))
-    lin = model.linearised.copy()
-    assert lin.any() and not lin.all()
-    model.memory = model.memory.stalled_copy()
-    before, sims = model.jac.copy(), ev.simulations
-    model.get(point, Budget(None))
-    cols = model._chosen_last
-    others = np.flatnonzero(~lin)
-    # a third of the differenced columns, the largest of them; the linearised ones untouched
-    assert len(cols) == round(len(others) / 3) and ev.simulations - sims == len(cols)
-    assert not lin[cols].any()
-    rest = np.setdiff1d(others, cols)
-    norms = np.linalg.norm(before, axis=0)
-    assert norms[cols].min() >= norms[rest].max()
-    assert np.array_equal(model.jac[:, lin], before[:, lin])
+    for kind in ("fd", "broyden"):
+        model = JacobianModel(ev, space, kind, 8, linearise=True)
+        model.get(point, Budget(None))
+        assert model.linearised.any() and not model.trusted  # its small step cannot stop a run
+        model.invalidate(exact=True)
+        J, _, fresh = model.get(point, Budget(None))
+        fd = fd_gradient(ev, space, point, Budget(None))
+        assert fresh and model.trusted and not model.linearised.any()
+        assert np.array_equal(J, fd.jac)  # every column differenced, bit for bit
+        if kind == "broyden":
+            assert model.memory is not None and model.memory.exact
+        model.get(point, Budget(None))
+        assert kind == "broyden" or model.linearised.any()  # then linearised again
+
+
+def test_the_exact_flags_survive_a_saved_state():
+    mem = BroydenMemory(np.zeros(2), 0.5, np.ones(3), (), exact=True)
+    back = LMState.from_dict(json.loads(json.dumps(LMState(0.1, mem, True).to_dict())))
+    assert back.exact_next and back.jacobian is not None and back.jacobian.exact
+    old = LMState.from_dict({"mu": 0.1})  # states saved before the flags: both off
+    assert not old.exact_next
 
 
 @pytest.mark.parametrize("changes", [{"method": "nlcg"}, {"robust": 2}])
