@@ -173,7 +173,7 @@ class Lineariser:
             return None
         mm, R = m.mj_model, G.shape[1]
         nv, nx = mm.nv, 2 * mm.nv + mm.na
-        jac = np.zeros((residuals.size, len(cols)))
+        jac = np.zeros((residuals.size, len(cols)), order="F")  # as the hybrid's columns
         S = np.zeros((nx, len(cols)))
         sample_of = {int(s): i for i, s in enumerate(sample_steps)}
         last_u = max(run.changes[int(c)].last for c in cols)  # B is needed up to this step
