@@ -148,17 +148,34 @@ def shown_angle(name: str, model_deg: float) -> float:
     return SHOWN_SIGN[name] * model_deg
 
 
+FILL_TRIES, FILL_MS = 3, 40_000  # a box that takes no text within 40 s is found again
+
+
 def set_slider(page, label: str, value: float) -> None:
-    """Type ``value`` into a slider's box; a joint's ``value`` is in the model's convention."""
-    box = slider_input(page, label)
-    if label in SHOWN_SIGN:
-        value = shown_angle(label, value)
-        reveal(page, page.get_by_text(limb_of(label), exact=True).first)
-        if not _shows(box, timeout_ms=2_000):  # a collapsed limb folder (arms, head): open it
-            page.get_by_text(limb_of(label), exact=True).first.click()
-    box.wait_for(state="visible", timeout=10_000)
-    box.fill(f"{value:g}")
-    box.press("Enter")
+    """Type ``value`` into a slider's box; a joint's ``value`` is in the model's convention.
+
+    One fresh-clone run (2 loaded cores, two tabs open) saw a visible box take no text for
+    180 s; the box is looked up again, its tab brought to the front, up to FILL_TRIES times.
+    """
+    from playwright.sync_api import TimeoutError as PlaywrightTimeout  # noqa: PLC0415 - optional
+
+    shown = shown_angle(label, value) if label in SHOWN_SIGN else value
+    for attempt in range(FILL_TRIES):
+        box = slider_input(page, label)
+        if label in SHOWN_SIGN:
+            reveal(page, page.get_by_text(limb_of(label), exact=True).first)
+            if not _shows(box, timeout_ms=2_000):  # a collapsed limb folder (arms, head): open it
+                page.get_by_text(limb_of(label), exact=True).first.click()
+        box.wait_for(state="visible", timeout=10_000)
+        try:
+            box.fill(f"{shown:g}", timeout=FILL_MS)
+        except PlaywrightTimeout:
+            if attempt == FILL_TRIES - 1:
+                raise
+            page.bring_to_front()
+            continue
+        box.press("Enter")
+        return
 
 
 def _shows(locator, timeout_ms: float) -> bool:
