@@ -125,13 +125,18 @@ def wait_until(predicate, timeout_s: float = 10.0, what: str = "condition") -> N
 
 
 def reveal(page, locator) -> None:
-    """Make ``locator`` visible: if it is not, show each tab of the main panel until it is."""
+    """Make ``locator`` visible: if it is not, show each tab of the main panel until it is.
+
+    A tab just clicked renders its content a moment later (seconds on a loaded machine), so
+    each tab is given a moment, and a second round a longer one, before the next is tried.
+    """
     if locator.is_visible():
         return
-    for tab in TABS:
-        page.get_by_role("tab", name=tab, exact=True).click()
-        if locator.is_visible():
-            return
+    for wait_ms in (300, 5_000):
+        for tab in TABS:
+            page.get_by_role("tab", name=tab, exact=True).click()
+            if _shows(locator, timeout_ms=wait_ms):
+                return
 
 
 def slider_input(page, label: str):
@@ -148,14 +153,17 @@ def shown_angle(name: str, model_deg: float) -> float:
     return SHOWN_SIGN[name] * model_deg
 
 
-FILL_TRIES, FILL_MS = 3, 40_000  # a box that takes no text within 40 s is found again
+FILL_TRIES, FILL_MS = 3, 40_000  # a box hidden for 20 s or deaf for 40 s is found again
+OPENED: set[tuple[int, str]] = set()  # (page, limb folder) this helper opened
 
 
 def set_slider(page, label: str, value: float) -> None:
     """Type ``value`` into a slider's box; a joint's ``value`` is in the model's convention.
 
-    One fresh-clone run (2 loaded cores, two tabs open) saw a visible box take no text for
-    180 s; the box is looked up again, its tab brought to the front, up to FILL_TRIES times.
+    A limb folder is opened by a click only if it starts collapsed (arms, head: the studio
+    expands the legs) and this helper has not opened it on this page yet: deciding by whether
+    the box showed within a moment closed open folders on loaded machines (two tabs, 2 cores),
+    where the box then stayed hidden. The box is looked up again, up to FILL_TRIES times.
     """
     from playwright.sync_api import TimeoutError as PlaywrightTimeout  # noqa: PLC0415 - optional
 
@@ -163,11 +171,15 @@ def set_slider(page, label: str, value: float) -> None:
     for attempt in range(FILL_TRIES):
         box = slider_input(page, label)
         if label in SHOWN_SIGN:
-            reveal(page, page.get_by_text(limb_of(label), exact=True).first)
-            if not _shows(box, timeout_ms=2_000):  # a collapsed limb folder (arms, head): open it
-                page.get_by_text(limb_of(label), exact=True).first.click()
-        box.wait_for(state="visible", timeout=10_000)
+            limb = limb_of(label)
+            folder = page.get_by_text(limb, exact=True).first
+            reveal(page, folder)
+            if not limb.endswith("leg") and (id(page), limb) not in OPENED:
+                if not _shows(box, timeout_ms=2_000):  # collapsed (else a test opened it)
+                    folder.click()
+                OPENED.add((id(page), limb))
         try:
+            box.wait_for(state="visible", timeout=20_000)
             box.fill(f"{shown:g}", timeout=FILL_MS)
         except PlaywrightTimeout:
             if attempt == FILL_TRIES - 1:
