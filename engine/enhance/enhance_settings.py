@@ -61,7 +61,8 @@ class EnhanceSettings:
     model): every full Jacobian takes the angle columns whose servo targets settle before the
     first change of support from the dynamics linearised along the iterate's run, the rest by
     finite differences (engine/enhance/linearised.py; off by default, see
-    docs/enhancer-goals.md for what it saves).
+    docs/enhancer-goals.md for what it saves); such a matrix never stops the run: before a
+    stop every column is differenced once.
     """
 
     method: str = "lm"
