@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import re
 import time
+import weakref
 from pathlib import Path
 
 import numpy as np
@@ -154,7 +155,7 @@ def shown_angle(name: str, model_deg: float) -> float:
 
 
 FILL_TRIES, FILL_MS = 3, 40_000  # a box hidden for 20 s or deaf for 40 s is found again
-OPENED: set[tuple[int, str]] = set()  # (page, limb folder) this helper opened
+OPENED: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()  # page → limb folders opened
 
 
 def set_slider(page, label: str, value: float) -> None:
@@ -174,10 +175,11 @@ def set_slider(page, label: str, value: float) -> None:
             limb = limb_of(label)
             folder = page.get_by_text(limb, exact=True).first
             reveal(page, folder)
-            if not limb.endswith("leg") and (id(page), limb) not in OPENED:
+            opened = OPENED.setdefault(page, set())
+            if not limb.endswith("leg") and limb not in opened:
                 if not _shows(box, timeout_ms=2_000):  # collapsed (else a test opened it)
                     folder.click()
-                OPENED.add((id(page), limb))
+                opened.add(limb)
         try:
             box.wait_for(state="visible", timeout=20_000)
             box.fill(f"{shown:g}", timeout=FILL_MS)
